@@ -1,0 +1,51 @@
+"""The one place that decides how numerics are compiled.
+
+Every kernel is decorated with :func:`jit`. With ``NUMBA_DISABLE_JIT=1`` numba
+returns the plain Python function, so the same code runs uncompiled for
+coverage and debugging.
+
+numba's on-disk cache is keyed by each function's own source file only: a
+kernel calling a function from another module would silently keep a stale
+compiled copy after that module changed. The cache directory is therefore
+keyed by a hash of all numerics sources, so any change compiles afresh.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+
+_PACKAGE = Path(__file__).resolve().parent
+_NUMERIC_SOURCES = ("_jit.py", "friction.py", "system.py", "integrate")
+
+
+def _source_hash() -> str:
+    digest = hashlib.sha256()
+    for name in _NUMERIC_SOURCES:
+        path = _PACKAGE / name
+        files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
+        for file in files:
+            digest.update(file.name.encode())
+            digest.update(file.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _configure_cache() -> None:
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return  # the user chose a place; respect it
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    numba.config.CACHE_DIR = str(base / "fricobs" / "numba" / _source_hash())
+
+
+_configure_cache()
+
+
+def jit(func):
+    """Compile ``func`` in nopython mode with on-disk caching."""
+    return numba.njit(cache=True, error_model="numpy")(func)
+
+
+JIT_ENABLED = not numba.config.DISABLE_JIT

@@ -1,0 +1,107 @@
+"""The ``fricobs`` command line: parse, call, print. No numerics here."""
+
+from __future__ import annotations
+
+import functools
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from . import __version__
+from . import config as config_mod
+from . import report
+from .errors import RunError, UserError
+
+app = typer.Typer(
+    name="fricobs",
+    help="Friction-compensated motion control experiments: observer, PD control, stick/slip.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+ConfigArg = Annotated[
+    Optional[Path],
+    typer.Argument(help="YAML config; the packaged default (thesis fig. 4.13) when omitted.", show_default=False),
+]
+SetOpt = Annotated[
+    Optional[list[str]],
+    typer.Option("--set", help="Override a config key: dotted.key=value (YAML scalar); repeatable.", show_default=False),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of a table.")]
+
+
+def command(func):
+    """Turn user errors into one message and exit 2, run failures into exit 1."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except UserError as exc:
+            if kwargs.get("json_out") and getattr(exc, "json", None):
+                report.print_json(exc.json)
+            report.print_errors(exc.lines)
+            raise typer.Exit(exc.exit_code) from None
+        except RunError as exc:
+            report.print_errors([str(exc)])
+            raise typer.Exit(RunError.exit_code) from None
+
+    return wrapper
+
+
+def _load(cfg: Optional[Path], sets: Optional[list[str]]):
+    return config_mod.load(cfg, sets or [])
+
+
+def _version(value: bool):
+    if value:
+        typer.echo(f"fricobs {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Show the version and exit.")
+    ] = False,
+):
+    """fricobs: reproduce and extend observer-based friction compensation experiments."""
+
+
+@app.command()
+@command
+def validate(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
+    """Validate a config and print it fully resolved (YAML), or its errors."""
+    try:
+        conf = _load(cfg, set_)
+    except UserError as exc:
+        if json_out:
+            report.print_json({"valid": False, "errors": [{"loc": d["loc"], "msg": d["msg"]} for d in exc.details]})
+        raise
+    if json_out:
+        report.print_json({"valid": True, "errors": [], "config": conf.resolved()})
+    else:
+        sys.stdout.write(conf.to_yaml())
+        report.err.print(f"[green]{conf.source}: valid[/]")
+
+
+@app.command("critical-gain")
+@command
+def critical_gain(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
+    """Critical observer gain L_c (3.13) per side and overall, and the config's L against it."""
+    from .analysis.critical_gain import critical_gain as compute
+
+    conf = _load(cfg, set_)
+    res = compute(conf)
+    if json_out:
+        report.print_json(res.as_dict())
+    else:
+        report.critical_gain_table(res, conf)
+
+
+def main():
+    app()

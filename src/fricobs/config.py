@@ -1,0 +1,404 @@
+"""Experiment configs: pydantic models, YAML loading with line numbers, ``--set``.
+
+A config is a YAML mapping with the sections ``plant``, ``friction``,
+``controller``, ``observer``, ``compensation`` and ``simulation`` (DESIGN.md
+section 4). Unknown keys are rejected; every error names the file, the YAML
+line where there is one, the dotted field path and what was expected.
+"""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .errors import UserError
+
+# --------------------------------------------------------------------- YAML
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that reads ``1e-9`` as a float (YAML 1.2) and rejects duplicate keys."""
+
+
+_FLOAT_12 = re.compile(
+    r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""",
+    re.X,
+)
+_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+for _first in list("-+0123456789."):
+    _Loader.yaml_implicit_resolvers[_first] = [
+        (tag, rx) for tag, rx in _Loader.yaml_implicit_resolvers.get(_first, []) if tag != "tag:yaml.org,2002:float"
+    ]
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
+
+
+def _construct_mapping(loader, node, deep=False):
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (first on line {seen[key] + 1})", key_node.start_mark
+            )
+        seen[key] = key_node.start_mark.line
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def parse_scalar(text: str) -> Any:
+    """Parse one ``--set`` value as a YAML scalar (or flow sequence)."""
+    return yaml.load(text, Loader=_Loader) if text.strip() else None
+
+
+def _line_map(node, prefix=(), lines=None) -> dict[tuple, int]:
+    """Map dotted paths (tuples) of a composed YAML node tree to 1-based lines."""
+    lines = {} if lines is None else lines
+    if isinstance(node, yaml.MappingNode):
+        for key_node, value_node in node.value:
+            path = prefix + (str(key_node.value),)
+            lines[path] = key_node.start_mark.line + 1
+            _line_map(value_node, path, lines)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            lines[prefix + (i,)] = item.start_mark.line + 1
+            _line_map(item, prefix + (i,), lines)
+    return lines
+
+
+# ------------------------------------------------------------------- models
+
+PosFloat = Annotated[float, Field(gt=0)]
+NonNegFloat = Annotated[float, Field(ge=0)]
+Tolerance = Annotated[float, Field(gt=0, lt=1)]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_numbers(cls, v):
+        # YAML 'true' must not silently become 1.0; no field of a config is a boolean
+        if isinstance(v, bool) or (isinstance(v, list) and any(isinstance(x, bool) for x in v)):
+            raise ValueError("expected a number, got a boolean")
+        return v
+
+
+class Plant(_Section):
+    """Plant (2.3): the link's inertia."""
+
+    J: PosFloat = Field(description="total inertia of driveline and arm, kg m^2/rad")
+
+
+class FrictionSide(_Section):
+    """One parameter set of the Stribeck curve (2.2) plus viscous friction."""
+
+    Fs: PosFloat = Field(description="static (break-away) level, Nm")
+    Fc: PosFloat = Field(description="Coulomb level, Nm")
+    vs: PosFloat = Field(description="Stribeck velocity, rad/s")
+    b: NonNegFloat = Field(description="viscous coefficient, Nms/rad")
+    beta: float = Field(1.0, ge=1, description="Stribeck shape, -")
+
+    @model_validator(mode="after")
+    def _levels(self):
+        if self.Fs < self.Fc:
+            raise ValueError(f"@Fc: expected Fs >= Fc > 0, got Fs = {self.Fs} < Fc = {self.Fc}")
+        return self
+
+    def as_tuple(self) -> tuple[float, float, float, float, float]:
+        return (self.Fs, self.Fc, self.vs, self.b, self.beta)
+
+
+class Friction(_Section):
+    """Friction model: ``smooth`` (3.1) or ``nonsmooth`` (4.1) with a treatment."""
+
+    model: Literal["smooth", "nonsmooth"]
+    eps: PosFloat | None = Field(None, description="atan steepness of (3.1), s/rad")
+    treatment: Literal["switch", "event"] | None = None
+    eta: PosFloat | None = Field(None, description="switch-band half width of (4.50), rad/s")
+    Fs: PosFloat | None = None
+    Fc: PosFloat | None = None
+    vs: PosFloat | None = None
+    b: NonNegFloat | None = None
+    beta: float | None = Field(None, ge=1)
+    positive: FrictionSide | None = None
+    negative: FrictionSide | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _shape(cls, data):
+        if not isinstance(data, dict):
+            return data
+        sym = [k for k in ("Fs", "Fc", "vs", "b", "beta") if k in data]
+        asym = [k for k in ("positive", "negative") if k in data]
+        if sym and asym:
+            raise ValueError(
+                f"give either Fs, Fc, vs, b, beta (symmetric) or positive: and negative: (asymmetric), "
+                f"not both (found {', '.join(sym + asym)})"
+            )
+        if asym and len(asym) != 2:
+            raise ValueError("asymmetric friction needs both positive: and negative: parameter sets")
+        if not asym:
+            missing = [k for k in ("Fs", "Fc", "vs", "b") if k not in data]
+            if missing:
+                raise ValueError(
+                    f"missing friction parameter(s) {', '.join(missing)}: expected Fs, Fc, vs, b (and optional "
+                    "beta) for symmetric friction, or positive: and negative: sets"
+                )
+        model = data.get("model")
+        if model == "smooth":
+            if data.get("eps") is None:
+                raise ValueError("@eps: model: smooth needs eps (atan steepness, s/rad)")
+            extra = [k for k in ("treatment", "eta") if data.get(k) is not None]
+            if extra:
+                raise ValueError(f"{', '.join(extra)} apply only to model: nonsmooth; remove them for model: smooth")
+        elif model == "nonsmooth":
+            if data.get("eps") is not None:
+                raise ValueError("eps applies only to model: smooth; remove it for model: nonsmooth")
+            treatment = data.get("treatment")
+            if treatment is None:
+                raise ValueError("@treatment: model: nonsmooth needs treatment: switch (with eta) or treatment: event")
+            if treatment == "switch" and data.get("eta") is None:
+                raise ValueError("@eta: treatment: switch needs eta (band half width, rad/s)")
+            if treatment == "event" and data.get("eta") is not None:
+                raise ValueError("eta applies only to treatment: switch; remove it for treatment: event")
+        return data
+
+    @model_validator(mode="after")
+    def _levels(self):
+        if self.positive is None and self.Fs is not None and self.Fc is not None and self.Fs < self.Fc:
+            raise ValueError(f"@Fc: expected Fs >= Fc > 0, got Fs = {self.Fs} < Fc = {self.Fc}")
+        if self.positive is None and self.beta is None:
+            self.beta = 1.0
+        return self
+
+    @property
+    def symmetric(self) -> bool:
+        return self.positive is None
+
+    def sides(self) -> tuple[FrictionSide, FrictionSide]:
+        """``(positive, negative)`` parameter sets; equal for symmetric friction."""
+        if self.positive is not None:
+            return self.positive, self.negative
+        s = FrictionSide(Fs=self.Fs, Fc=self.Fc, vs=self.vs, b=self.b, beta=self.beta)
+        return s, s
+
+    @property
+    def label(self) -> str:
+        if self.model == "smooth":
+            return f"smooth, eps={self.eps:g}"
+        return f"nonsmooth/{self.treatment}" + (f", eta={self.eta:g}" if self.treatment == "switch" else "")
+
+
+class Controller(_Section):
+    """PD controller on measured position and estimated velocity (2.12)."""
+
+    n1: PosFloat = Field(description="proportional gain, Nm/rad")
+    n2: PosFloat = Field(description="derivative gain, Nms/rad")
+
+
+class Observer(_Section):
+    """Reduced-order observer (2.8)."""
+
+    L: PosFloat = Field(description="observer gain, 1/s")
+    b: NonNegFloat | None = Field(None, description="observer's viscous coefficient, Nms/rad")
+
+
+class Compensation(_Section):
+    """Model-based friction compensation scaled by ``r`` (5.1)/(5.7)."""
+
+    r: NonNegFloat = Field(1.0, description="compensation scale, -")
+
+
+class Simulation(_Section):
+    """Initial state and solver settings."""
+
+    t_end: PosFloat = Field(20.0, description="end time, s")
+    x0: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[x1, x2, xh] at t = 0")
+    rtol: Tolerance = 1e-10
+    atol: Tolerance = 1e-12
+    method: Literal["auto", "dopri5", "radau5"] = "auto"
+    coordinates: Literal["error", "estimate"] = "error"
+    output_dt: PosFloat | None = Field(None, description="output sampling, s; none: every accepted step")
+
+    @field_validator("x0")
+    @classmethod
+    def _three(cls, v):
+        if len(v) != 3:
+            raise ValueError(f"expected three numbers [x1, x2, xh], got {len(v)}")
+        return v
+
+
+class Config(_Section):
+    """One closed-loop experiment."""
+
+    plant: Plant
+    friction: Friction
+    controller: Controller
+    observer: Observer
+    compensation: Compensation = Field(default_factory=Compensation)
+    simulation: Simulation = Field(default_factory=Simulation)
+    # where the config came from (not a YAML key)
+    _source: str = "<config>"
+
+    def observer_b(self) -> float:
+        """Observer's viscous coefficient: ``observer.b``, else the plant's (mean) ``b``."""
+        if self.observer.b is not None:
+            return self.observer.b
+        pos, neg = self.friction.sides()
+        return 0.5 * (pos.b + neg.b)
+
+    @property
+    def name(self) -> str:
+        if self._source == DEFAULT_SOURCE:
+            return "default"
+        return Path(self._source).stem if self._source != "<config>" else "config"
+
+    @property
+    def source(self) -> str:
+        return self._source
+
+    def to_yaml(self) -> str:
+        """The fully resolved config as YAML (defaults filled in)."""
+        return yaml.safe_dump(self.resolved(), sort_keys=False, default_flow_style=None)
+
+    def resolved(self) -> dict:
+        return self.model_dump(mode="json", exclude_none=True)
+
+
+# ---------------------------------------------------------------- loading
+
+DEFAULT_NAME = "default.yaml"
+DEFAULT_SOURCE = f"{DEFAULT_NAME} (packaged default)"
+
+
+def default_config_text() -> str:
+    return resources.files("fricobs").joinpath("configs", DEFAULT_NAME).read_text()
+
+
+def _describe(value) -> str:
+    text = repr(value)
+    return text if len(text) < 60 else text[:57] + "..."
+
+
+def _dotted(loc: tuple) -> str:
+    text = ""
+    for part in loc:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text or "(top level)"
+
+
+def _format_errors(err: ValidationError, source: str, lines: dict, overridden: set) -> UserError:
+    messages, details = [], []
+    for item in err.errors():
+        loc = tuple(x for x in item["loc"] if not (isinstance(x, str) and "[" in x))
+        msg = item["msg"]
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+        if msg.startswith("@"):  # a model-level check that names its field
+            key, _, msg = msg[1:].partition(": ")
+            loc = loc + (key,)
+        dotted = _dotted(loc)
+        if item["type"] == "extra_forbidden":
+            msg = "unknown key (check the spelling; see configs/example-annotated.yaml)"
+        elif item["type"] == "missing":
+            msg = "required key is missing"
+        elif item["type"] != "value_error" and "input" in item:
+            msg = f"{msg}, got {_describe(item['input'])}"
+        where = source
+        line = None
+        for n in range(len(loc), 0, -1):
+            if loc[:n] in lines:
+                line = lines[loc[:n]]
+                break
+        if any(loc[: len(o)] == o for o in overridden):
+            where = f"{source} (from --set)"
+        elif line is not None:
+            where = f"{source}:{line}"
+        messages.append(f"{where}: {dotted}: {msg}")
+        details.append({"loc": dotted, "msg": msg, "line": line})
+    return UserError(messages, details)
+
+
+def _apply_set(data: dict, item: str, source: str) -> tuple:
+    if "=" not in item:
+        raise UserError(f"--set {item!r}: expected dotted.key=value, e.g. --set observer.L=80")
+    key, _, text = item.partition("=")
+    path = tuple(key.strip().split("."))
+    if not all(path):
+        raise UserError(f"--set {item!r}: expected dotted.key=value, e.g. --set observer.L=80")
+    try:
+        value = parse_scalar(text)
+    except yaml.YAMLError as exc:
+        raise UserError(f"--set {key}: value {text!r} is not a valid YAML scalar ({exc.problem})") from None
+    node = data
+    for part in path[:-1]:
+        child = node.get(part) if isinstance(node, dict) else None
+        if child is None:
+            child = {}
+            node[part] = child
+        if not isinstance(child, dict):
+            raise UserError(f"{source} (--set {key}): {part} is not a section, cannot set {key}")
+        node = child
+    if value is None:
+        node.pop(path[-1], None)
+    else:
+        node[path[-1]] = value
+    return path
+
+
+def load(path: str | Path | None = None, overrides: list[str] | tuple = ()) -> Config:
+    """Read, override and validate a config; raise :class:`UserError` on any problem.
+
+    ``path=None`` loads the packaged default config.
+    """
+    if path is None:
+        source, text = DEFAULT_SOURCE, default_config_text()
+    else:
+        source = str(path)
+        p = Path(path)
+        if not p.exists():
+            raise UserError(f"{source}: no such config file")
+        if p.is_dir():
+            raise UserError(f"{source}: is a directory, expected a YAML config file")
+        try:
+            text = p.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise UserError(f"{source}: cannot read config file ({exc})") from None
+    return loads(text, source, overrides)
+
+
+def loads(text: str, source: str = "<config>", overrides: list[str] | tuple = ()) -> Config:
+    """Validate config ``text``; ``source`` names it in messages."""
+    try:
+        node = yaml.compose(text, Loader=_Loader)
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        where = f"{source}:{mark.line + 1}" if mark is not None else source
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise UserError(f"{where}: malformed YAML: {problem}") from None
+    if data is None:
+        raise UserError(f"{source}: the config is empty; expected a YAML mapping with plant, friction, ... sections")
+    if not isinstance(data, dict):
+        kind = type(data).__name__
+        raise UserError(f"{source}:1: expected a YAML mapping of sections (plant, friction, ...), got a {kind}")
+    lines = _line_map(node)
+    overridden = {_apply_set(data, item, source) for item in overrides}
+    try:
+        cfg = Config.model_validate(data)
+    except ValidationError as err:
+        raise _format_errors(err, source, lines, overridden) from None
+    cfg._source = source
+    return cfg

@@ -1,0 +1,97 @@
+"""The parameter record shared by every compiled kernel.
+
+Kernels take one float64 array ``p``; the index names below are module
+constants, which numba treats as compile-time constants. Friction parameters
+come in two sets, one per direction of motion (Table 2.1); symmetric friction
+fills both with the same values.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# plant, controller, observer, compensation
+J = 0  # inertia, kg m^2/rad
+N1 = 1  # proportional gain, Nm/rad
+N2 = 2  # derivative gain, Nms/rad
+L = 3  # observer gain, 1/s
+R = 4  # compensation scale (5.1)/(5.7), -
+B_OBS = 5  # observer's viscous coefficient, Nms/rad
+
+# friction side blocks: offset + FS ... offset + BETA
+POS = 6
+NEG = 11
+FS = 0  # static level, Nm
+FC = 1  # Coulomb level, Nm
+VS = 2  # Stribeck velocity, rad/s
+B = 3  # plant viscous coefficient, Nms/rad
+BETA = 4  # Stribeck shape, -
+
+EPS = 16  # atan steepness (3.1), s/rad
+ETA = 17  # switch-band half width (4.50), rad/s
+MODEL = 18  # one of the model codes below
+NPAR = 19
+
+SMOOTH = 0
+SWITCH = 1
+EVENT = 2
+
+MODEL_CODES = {"smooth": SMOOTH, "switch": SWITCH, "event": EVENT}
+
+# aliases so that keyword names in make() do not shadow the index constants
+J_ = J
+L_ = L
+
+
+def make(
+    *,
+    J: float,
+    n1: float,
+    n2: float,
+    L: float,
+    r: float,
+    positive: tuple[float, float, float, float, float],
+    negative: tuple[float, float, float, float, float] | None = None,
+    b_obs: float | None = None,
+    eps: float = 0.0,
+    eta: float = 0.0,
+    model: str = "smooth",
+) -> np.ndarray:
+    """Build a parameter record from plain numbers.
+
+    ``positive`` and ``negative`` are ``(Fs, Fc, vs, b, beta)``; ``negative``
+    defaults to ``positive`` (symmetric friction) and ``b_obs`` to the mean of
+    the two sides' ``b``.
+    """
+    negative = positive if negative is None else negative
+    p = np.zeros(NPAR)
+    p[J_] = J
+    p[N1], p[N2], p[L_], p[R] = n1, n2, L, r
+    p[POS : POS + 5] = positive
+    p[NEG : NEG + 5] = negative
+    p[B_OBS] = 0.5 * (positive[B] + negative[B]) if b_obs is None else b_obs
+    p[EPS], p[ETA] = eps, eta
+    p[MODEL] = MODEL_CODES[model]
+    return p
+
+
+
+
+def from_config(cfg) -> np.ndarray:
+    """Parameter record of a validated :class:`fricobs.config.Config`."""
+    fr = cfg.friction
+    pos, neg = fr.sides()
+    model = "smooth" if fr.model == "smooth" else fr.treatment
+    return make(
+        J=cfg.plant.J,
+        n1=cfg.controller.n1,
+        n2=cfg.controller.n2,
+        L=cfg.observer.L,
+        r=cfg.compensation.r,
+        positive=pos.as_tuple(),
+        negative=neg.as_tuple(),
+        b_obs=cfg.observer_b(),
+        eps=fr.eps or 0.0,
+        eta=fr.eta or 0.0,
+        model=model,
+    )
