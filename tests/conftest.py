@@ -1,0 +1,27 @@
+import numpy as np
+import pytest
+
+from fricobs import params
+
+AVERAGE = (0.5429, 0.3939, 0.0753, 0.0809, 1.0)  # Table 2.1, average (Fs, Fc, vs, b, beta)
+POSITIVE = (0.5735, 0.3990, 0.0688, 0.0828, 1.0)
+NEGATIVE = (0.5123, 0.3887, 0.0817, 0.0790, 1.0)
+
+
+def make_params(model="smooth", *, L=74.0, r=1.0, n1=0.4, n2=0.02, eps=1e3, eta=1e-9, asymmetric=False, **kw):
+    return params.make(
+        J=0.026, n1=n1, n2=n2, L=L, r=r,
+        positive=POSITIVE if asymmetric else kw.pop("positive", AVERAGE),
+        negative=NEGATIVE if asymmetric else kw.pop("negative", None),
+        eps=eps, eta=eta, model=model, **kw,
+    )
+
+
+@pytest.fixture
+def smooth_params():
+    return make_params("smooth", eps=1e3)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
