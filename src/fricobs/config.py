@@ -84,7 +84,8 @@ Tolerance = Annotated[float, Field(gt=0, lt=1)]
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+    # strict: a quoted "0.5" (a YAML string) is not a number either
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True, strict=True)
 
     @field_validator("*", mode="before")
     @classmethod
@@ -150,7 +151,7 @@ class Friction(_Section):
         if asym and len(asym) != 2:
             raise ValueError("asymmetric friction needs both positive: and negative: parameter sets")
         if not asym:
-            missing = [k for k in ("Fs", "Fc", "vs", "b") if k not in data]
+            missing = [k for k in ("Fs", "Fc", "vs", "b") if data.get(k) is None]  # "Fs: ~" is missing too
             if missing:
                 raise ValueError(
                     f"missing friction parameter(s) {', '.join(missing)}: expected Fs, Fc, vs, b (and optional "
@@ -231,6 +232,7 @@ class Simulation(_Section):
     method: Literal["auto", "dopri5", "radau5"] = "auto"
     coordinates: Literal["error", "estimate"] = "error"
     output_dt: PosFloat | None = Field(None, description="output sampling, s; none: every accepted step")
+    max_steps: int = Field(5_000_000, gt=0, description="step budget; the run fails beyond it")
 
     @field_validator("x0")
     @classmethod
@@ -306,6 +308,7 @@ def _format_errors(err: ValidationError, source: str, lines: dict, overridden: s
         msg = item["msg"]
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
+        at = loc  # the key (or section) the check ran on
         if msg.startswith("@"):  # a model-level check that names its field
             key, _, msg = msg[1:].partition(": ")
             loc = loc + (key,)
@@ -322,7 +325,9 @@ def _format_errors(err: ValidationError, source: str, lines: dict, overridden: s
             if loc[:n] in lines:
                 line = lines[loc[:n]]
                 break
-        if any(loc[: len(o)] == o for o in overridden):
+        # from --set: the key (or one inside it) was overridden, or a --set created or changed
+        # something inside the section whose check failed
+        if any(loc[: len(o)] == o or (at and o[: len(at)] == at) for o in overridden):
             where = f"{source} (from --set)"
         elif line is not None:
             where = f"{source}:{line}"

@@ -174,3 +174,104 @@ def to_estimate(xc) -> np.ndarray:
     """``[x1, x2, e] -> [x1, x2, xh]``."""
     xc = np.asarray(xc, dtype=float)
     return np.array([xc[0], xc[1], xc[1] - xc[2]])
+
+
+# --------------------------------------------- event treatment: slip phases
+
+SLIP_MODES = 4  # modes 1..4: (sgn x2, sgn xh) = (+,+), (+,-), (-,+), (-,-)
+
+
+@jit
+def slip_mode(sx, sh):
+    """Mode code of a slip phase with ``x2`` on side ``sx`` and ``xh`` on side ``sh``."""
+    return 1 + (2 if sx < 0.0 else 0) + (1 if sh < 0.0 else 0)
+
+
+@jit
+def mode_signs(mode):
+    """``(sx, sh)`` of a slip mode code."""
+    m = mode - 1
+    return (-1.0 if m >= 2 else 1.0), (-1.0 if m % 2 == 1 else 1.0)
+
+
+@jit
+def _stribeck_branch(v, p, off, sign):
+    """Stribeck curve of the branch ``sign`` continued smoothly across ``v = 0``.
+
+    On the branch, ``g`` uses ``s = sign v / vs``; for ``beta = 1`` the
+    exponential is continued analytically (``exp(-s)``), so the field stays
+    smooth while a step overshoots the switching surface before the event is
+    located.
+    """
+    s = sign * v / p[off + fr.VS]
+    beta = p[off + fr.BETA]
+    ex = -s if beta == 1.0 else -(abs(s) ** beta)
+    return p[off + fr.FC] + (p[off + fr.FS] - p[off + fr.FC]) * np.exp(ex)
+
+
+@jit
+def slip_torques(x1, x2, xh, e, p, coords, sx, sh):
+    """``(uc, u, f, fc, d)`` in a slip phase of the event treatment (4.1)/(4.2)."""
+    r = p[R]
+    ox = fr.POS if sx > 0.0 else fr.NEG
+    oh = fr.POS if sh > 0.0 else fr.NEG
+    uc = -p[N1] * x1 - p[N2] * xh
+    f = sx * _stribeck_branch(x2, p, ox, sx)
+    fc = sh * _stribeck_branch(xh, p, oh, sh)
+    if coords == ERROR and sx == sh:
+        if p[ox + fr.BETA] == 1.0:
+            # g(xh) - g(x2) = dF exp(-sx x2/vs) expm1(sx e/vs), exact for any e
+            vs = p[ox + fr.VS]
+            dF = p[ox + fr.FS] - p[ox + fr.FC]
+            dg = dF * np.exp(-sx * x2 / vs) * np.expm1(sx * e / vs)
+        elif fr.same_side(x2, xh):
+            dg = -e * fr.stribeck_mean_slope(x2, e, p, ox)
+        else:
+            dg = fc * sh - f * sx
+        d = r * sx * dg + (r - 1.0) * f
+    else:
+        d = r * fc - f
+    return uc, uc + r * fc, f, fc, d
+
+
+@jit
+def slip_field(y, p, coords, mode, out):
+    """Vector field of a slip phase (mode 1..4) of the event treatment."""
+    sx, sh = mode_signs(mode)
+    x1, x2, xh, e = split(y, coords)
+    uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
+    Jm = p[J]
+    bp = p[(fr.POS if sx > 0.0 else fr.NEG) + B]
+    out[0] = x2
+    out[1] = (uc - bp * x2 + d) / Jm
+    if coords == ERROR:
+        bo = p[B_OBS]
+        out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
+    else:
+        out[2] = -p[N1] / Jm * x1 + p[L] * x2 - observer_pole(p) * xh
+
+
+@jit
+def rhs(y, p, coords, mode, out):
+    """Dispatch: mode 0 is the continuous model (smooth or switch), 1..4 slip phases."""
+    if mode == 0:
+        field(y, p, coords, out)
+    else:
+        slip_field(y, p, coords, mode, out)
+
+
+@jit
+def loop_torques(y, p, coords, mode):
+    """``(uc, u, f, fc)`` of a state in a given mode (mode -1: stick, see hybrid)."""
+    x1, x2, xh, e = split(y, coords)
+    if mode == 0:
+        uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords)
+    elif mode > 0:
+        sx, sh = mode_signs(mode)
+        uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
+    else:  # stick: x2 = 0, friction balances u (4.1)
+        uc = -p[N1] * x1 - p[N2] * xh
+        fc = fr.compensation(uc, xh, p)
+        u = uc + p[R] * fc
+        f = fr.nonsmooth(u, 0.0, p)
+    return uc, u, f, fc

@@ -1,0 +1,210 @@
+"""The Python boundary of the compiled engine: one call runs one config.
+
+``simulate(cfg)`` chooses the integrator (``simulation.method``), runs the
+compiled kernels, and returns a :class:`Trajectory` with the state in
+``[x1, x2, xh]``, the observer error ``e`` as integrated (not recomputed by
+subtraction), torques, the stick/slip mode and every solver counter. Kernels
+return status codes; only this module raises.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import params as P
+from . import system
+from .errors import RunError, UserError
+from .integrate import common as C
+from .integrate import dopri5, events, hybrid, radau5
+
+KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate}
+
+# stick/slip mode recorded along a trajectory
+MODE_STICK, MODE_SLIP_POS, MODE_SLIP_NEG = 0, 1, 2
+MODE_NAMES = {MODE_STICK: "stick", MODE_SLIP_POS: "slip+", MODE_SLIP_NEG: "slip-"}
+
+MAX_RESTARTS = 100_000  # e = 0 restarts of the estimate-coordinate strategy (section 3.6)
+
+
+@dataclass
+class Trajectory:
+    """One simulated experiment. Arrays have one row per output time."""
+
+    t: np.ndarray
+    x: np.ndarray  # (N, 3): x1, x2, xh
+    e: np.ndarray  # observer error x2 - xh as integrated
+    u: np.ndarray
+    uc: np.ndarray
+    friction: np.ndarray
+    compensation: np.ndarray
+    mode: np.ndarray  # int8, MODE_* codes
+    method: str
+    coordinates: str
+    treatment: str
+    rtol: float
+    atol: float
+    output_dt: float | None
+    stats: dict
+    status: int
+    message: str
+    wall_s: float
+    compile_s: float
+    restarts: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def final_state(self) -> np.ndarray:
+        return self.x[-1]
+
+    @property
+    def final_error(self) -> float:
+        return float(self.e[-1])
+
+    @property
+    def transitions(self) -> int:
+        """Number of stick/slip mode changes along the output."""
+        return int(np.count_nonzero(np.diff(self.mode.astype(np.int64))))
+
+    @property
+    def solver(self) -> dict:
+        return {
+            "method": self.method,
+            "coordinates": self.coordinates,
+            "treatment": self.treatment,
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "output_dt": self.output_dt if self.output_dt is not None else 0.0,
+            "status": self.status,
+            "message": self.message,
+            "wall_s": self.wall_s,
+            "compile_s": self.compile_s,
+            "restarts": self.restarts,
+            **self.stats,
+        }
+
+
+def choose_method(cfg) -> str:
+    """``simulation.method``, with ``auto`` resolved by model (stiff smooth -> Radau IIA)."""
+    method = cfg.simulation.method
+    if method != "auto":
+        return method
+    return "radau5" if cfg.friction.model == "smooth" else "dopri5"
+
+
+def check(cfg) -> None:
+    """Refuse settings the engine cannot run faithfully, with one clear message each."""
+    fr = cfg.friction
+    sim = cfg.simulation
+    if fr.model == "nonsmooth" and fr.treatment == "switch" and sim.atol > 0.1 * fr.eta:
+        raise UserError(
+            f"{cfg.source}: simulation.atol: the switch model (4.50) needs tolerances well below the band: "
+            f"atol = {sim.atol:g} is not <= eta/10 = {fr.eta / 10:g} (thesis section 4.6: TOL << eta); "
+            "loose tolerances make the band chatter"
+        )
+    if choose_method(cfg) == "radau5" and fr.model == "nonsmooth" and fr.treatment == "event":
+        raise UserError(f"{cfg.source}: simulation.method: the event treatment runs with dopri5 (or auto)")
+
+
+def _empty_buffers(n=3):
+    return np.empty(256), np.empty((256, n))
+
+
+def _warm_up(kernel, p, coords, ev_kinds) -> float:
+    """Compile (or load from cache) before timing; returns the seconds it took."""
+    t0 = time.perf_counter()
+    ts, ys = _empty_buffers()
+    stats = np.zeros(C.NSTATS, np.int64)
+    y0 = np.array([1e-3, 1e-3, 1e-3])
+    kernel(y0, 0.0, 1e-6, 0.0, p, coords, 0, 1e-6, 1e-9, 10, 0.0, 0.0,
+           ev_kinds, np.ones(ev_kinds.shape[0]), ts, ys, 0, stats)
+    return time.perf_counter() - t0
+
+
+def _modes_continuous(x, u, p, treatment) -> np.ndarray:
+    mode = np.where(x[:, 1] > 0, MODE_SLIP_POS, np.where(x[:, 1] < 0, MODE_SLIP_NEG, MODE_STICK)).astype(np.int8)
+    if treatment == "switch":
+        eta = p[P.ETA]
+        level = np.where(u >= 0, p[P.POS + P.FS], p[P.NEG + P.FS])
+        mode[(np.abs(x[:, 1]) <= eta) & (np.abs(u) <= level)] = MODE_STICK
+    return mode
+
+
+def _torques(ys, p, coords, modes_kernel):
+    n = ys.shape[0]
+    out = np.empty((n, 4))
+    for i in range(n):
+        out[i] = system.loop_torques(ys[i], p, coords, int(modes_kernel[i]))
+    return out
+
+
+def simulate(cfg, progress=None) -> Trajectory:
+    """Run the experiment ``cfg``; raise :class:`RunError` if the solver fails."""
+    check(cfg)
+    sim = cfg.simulation
+    method = choose_method(cfg)
+    treatment = "smooth" if cfg.friction.model == "smooth" else cfg.friction.treatment
+    if treatment == "event":
+        return hybrid_simulate(cfg, progress)
+    p = P.from_config(cfg)
+    coords = system.COORDINATES[sim.coordinates]
+    kernel = KERNELS[method]
+    xb0 = np.asarray(sim.x0, dtype=float)
+    y0 = system.to_error(xb0) if coords == system.ERROR else xb0.copy()
+    dt_out = sim.output_dt or 0.0
+    restart = coords == system.ESTIMATE and treatment == "smooth" and p[P.R] == 1.0
+    e0 = xb0[1] - xb0[2]
+    if restart and e0 != 0.0:
+        ev_kinds, ev_signs = np.array([events.ERR], np.int64), np.array([np.sign(e0)])
+    else:
+        ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)
+        restart = False
+    compile_s = _warm_up(kernel, p, coords, ev_kinds)
+    ts, ys = _empty_buffers()
+    ts[0], ys[0] = 0.0, y0
+    nout = 1
+    stats = np.zeros(C.NSTATS, np.int64)
+    t, y, h = 0.0, y0, 0.0
+    restarts = 0
+    t_start = time.perf_counter()
+    while True:
+        status, t, y, h, nout, ts, ys, k_ev = kernel(
+            y, t, sim.t_end, h, p, coords, 0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
+            ev_kinds, ev_signs, ts, ys, nout, stats,
+        )
+        if status == C.EVENT and restart and restarts < MAX_RESTARTS:
+            # thesis section 3.6: stop at e = 0, restart one step back with a very small step
+            restarts += 1
+            h = 1e-6 * max(h, 1e-12)
+            continue
+        break
+    wall = time.perf_counter() - t_start
+    if status == C.EVENT:
+        status = C.DONE if t >= sim.t_end else status
+    if status < 0:
+        raise RunError(f"{cfg.source}: {method} failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
+    ts, ys = ts[:nout], ys[:nout]
+    if ts[-1] < sim.t_end:  # grid output: close with the end point
+        ts = np.append(ts, t)
+        ys = np.vstack([ys, y])
+    tq = _torques(ys, p, coords, np.zeros(len(ts), np.int64))
+    if coords == system.ERROR:
+        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - ys[:, 2]])
+        e = ys[:, 2].copy()
+    else:
+        x = ys.copy()
+        e = ys[:, 1] - ys[:, 2]
+    return Trajectory(
+        t=ts, x=x, e=e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
+        mode=_modes_continuous(x, tq[:, 1], p, treatment), method=method, coordinates=sim.coordinates,
+        treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt,
+        stats=dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True)), status=int(status),
+        message=C.STATUS_MESSAGES.get(int(status), ""), wall_s=wall, compile_s=compile_s, restarts=restarts,
+    )
+
+
+def hybrid_simulate(cfg, progress=None) -> Trajectory:
+    """Event treatment: exact stick/slip via :mod:`fricobs.integrate.hybrid`."""
+    return hybrid.simulate(cfg, Trajectory)

@@ -1,0 +1,125 @@
+"""Pieces shared by the compiled integrators: counters, status codes,
+output buffers, error norms, small dense LU factorizations."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import jit
+
+# counters, one int64 array per run
+STEPS = 0  # accepted steps
+REJECTED = 1  # rejected steps (error test or Newton failure)
+RHS = 2  # right-hand-side evaluations
+JACS = 3  # Jacobian evaluations
+LUS = 4  # LU factorizations (a real and a complex one count as two)
+EVENTS = 5  # located events
+NSTATS = 6
+STAT_NAMES = ("steps", "rejected_steps", "rhs_evals", "jacobian_evals", "lu_decompositions", "events")
+
+# status codes
+RUNNING = 0
+DONE = 1  # reached the end time
+EVENT = 2  # stopped at a located event
+TOO_MANY_STEPS = -1
+STEP_TOO_SMALL = -2
+SINGULAR = -3
+NOT_FINITE = -4
+
+STATUS_MESSAGES = {
+    DONE: "reached the end time",
+    EVENT: "stopped at an event",
+    TOO_MANY_STEPS: "too many steps (raise simulation.max_steps or loosen the tolerances)",
+    STEP_TOO_SMALL: "step size fell below the floating-point resolution of t",
+    SINGULAR: "singular iteration matrix",
+    NOT_FINITE: "the solution became non-finite",
+}
+
+
+@jit
+def rms_norm(err, scale):
+    acc = 0.0
+    n = err.shape[0]
+    for i in range(n):
+        q = err[i] / scale[i]
+        acc += q * q
+    return np.sqrt(acc / n)
+
+
+@jit
+def set_scale(y, y_new, rtol, atol, scale):
+    for i in range(y.shape[0]):
+        scale[i] = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+
+
+@jit
+def grow(buf, n):
+    """Return ``buf`` with room for at least ``n`` rows (doubling)."""
+    if n <= buf.shape[0]:
+        return buf
+    cap = max(2 * buf.shape[0], n)
+    new = np.empty((cap,) + buf.shape[1:], dtype=buf.dtype)
+    new[: buf.shape[0]] = buf
+    return new
+
+
+@jit
+def lu_factor(a, piv):
+    """In-place LU with partial pivoting of a small square ``a`` (real or complex).
+
+    Returns False if a pivot is exactly zero.
+    """
+    n = a.shape[0]
+    for k in range(n):
+        m = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                m = i
+        piv[k] = m
+        if big == 0.0:
+            return False
+        if m != k:
+            for j in range(n):
+                tmp = a[k, j]
+                a[k, j] = a[m, j]
+                a[m, j] = tmp
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            a[i, k] *= inv
+            f = a[i, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+    return True
+
+
+@jit
+def lu_solve(lu, piv, b):
+    """Solve in place ``A x = b`` with the factors of :func:`lu_factor`."""
+    n = lu.shape[0]
+    for k in range(n):
+        m = piv[k]
+        if m != k:
+            tmp = b[k]
+            b[k] = b[m]
+            b[m] = tmp
+    for i in range(1, n):
+        acc = b[i]
+        for j in range(i):
+            acc -= lu[i, j] * b[j]
+        b[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, n):
+            acc -= lu[i, j] * b[j]
+        b[i] = acc / lu[i, i]
+
+
+@jit
+def all_finite(y):
+    for i in range(y.shape[0]):
+        if not np.isfinite(y[i]):
+            return False
+    return True

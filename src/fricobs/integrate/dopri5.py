@@ -1,0 +1,171 @@
+"""Explicit Dormand-Prince 5(4) with Hairer's 4th-order dense output,
+fixed-grid output and event location on the dense output.
+
+Coefficients: Dormand & Prince (1980); dense output: Hairer, Norsett &
+Wanner, *Solving ODEs I*, section II.6 (the DOPRI5 continuous extension).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import jit
+from ..system import rhs
+from . import common as C
+from .events import after_step
+
+# Butcher tableau
+C2, C3, C4, C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
+A21 = 1 / 5
+A31, A32 = 3 / 40, 9 / 40
+A41, A42, A43 = 44 / 45, -56 / 15, 32 / 9
+A51, A52, A53, A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
+A61, A62, A63, A64, A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656
+B1, B3, B4, B5, B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
+# error coefficients b - b_hat
+E1, E3, E4, E5, E6, E7 = 71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40
+# dense output
+D1 = -12715105075 / 11282082432
+D3 = 87487479700 / 32700410799
+D4 = -10690763975 / 1880347072
+D5 = 701980252875 / 199316789632
+D6 = -1453857185 / 822651844
+D7 = 69997945 / 29380423
+
+SAFETY, FAC_MIN, FAC_MAX = 0.9, 0.2, 10.0
+
+
+@jit
+def initial_step(y, f0, p, coords, mode, rtol, atol, order, hmax, stats):
+    """Hairer's starting step-size heuristic (Solving ODEs I, II.4)."""
+    n = y.shape[0]
+    scale = np.empty(n)
+    for i in range(n):
+        scale[i] = atol + rtol * abs(y[i])
+    d0 = C.rms_norm(y, scale)
+    d1 = C.rms_norm(f0, scale)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, hmax)
+    y1 = y + h0 * f0
+    f1 = np.empty(n)
+    rhs(y1, p, coords, mode, f1)
+    stats[C.RHS] += 1
+    d2 = C.rms_norm(f1 - f0, scale) / h0
+    if max(d1, d2) <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1))
+    return min(100.0 * h0, h1, hmax)
+
+
+@jit
+def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_grid0,
+              ev_kinds, ev_signs, ts, ys, nout, stats):
+    """Integrate from ``(t0, y0)`` to ``t1`` or to the first event.
+
+    Output: with ``dt_out > 0`` the grid points ``t_grid0 + k dt_out`` in
+    ``(t0, t_end]``, else every accepted step. Events: for each kind in
+    ``ev_kinds`` the event function must keep the sign ``ev_signs``; the first
+    zero crossing, located on the dense output, stops the run.
+
+    Returns ``(status, t, y, h, nout, ts, ys, event_index)``.
+    """
+    n = y0.shape[0]
+    y = y0.copy()
+    t = t0
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    k5 = np.empty(n)
+    k6 = np.empty(n)
+    k7 = np.empty(n)
+    yt = np.empty(n)
+    y_new = np.empty(n)
+    err = np.empty(n)
+    scale = np.empty(n)
+    coef = np.empty((5, n))
+    ybuf = np.empty(n)
+    nev = ev_kinds.shape[0]
+    g_new = np.empty(nev)
+    rhs(y, p, coords, mode, k1)
+    stats[C.RHS] += 1
+    span = t1 - t0
+    if h <= 0.0:
+        h = initial_step(y, k1, p, coords, mode, rtol, atol, 4, span, stats)
+    h = min(h, span)
+    facmax = FAC_MAX
+    steps = 0
+    while True:
+        if steps >= max_steps:
+            return C.TOO_MANY_STEPS, t, y, h, nout, ts, ys, -1
+        if h <= 8.0 * np.spacing(max(abs(t), 1e-300)):
+            return C.STEP_TOO_SMALL, t, y, h, nout, ts, ys, -1
+        last = t + h >= t1
+        if last:
+            h = t1 - t
+        for i in range(n):
+            yt[i] = y[i] + h * A21 * k1[i]
+        rhs(yt, p, coords, mode, k2)
+        for i in range(n):
+            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
+        rhs(yt, p, coords, mode, k3)
+        for i in range(n):
+            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+        rhs(yt, p, coords, mode, k4)
+        for i in range(n):
+            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+        rhs(yt, p, coords, mode, k5)
+        for i in range(n):
+            yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
+        rhs(yt, p, coords, mode, k6)
+        for i in range(n):
+            y_new[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
+        rhs(y_new, p, coords, mode, k7)
+        stats[C.RHS] += 6
+        steps += 1
+        for i in range(n):
+            err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
+        C.set_scale(y, y_new, rtol, atol, scale)
+        en = C.rms_norm(err, scale)
+        if not np.isfinite(en):
+            if not C.all_finite(y_new):
+                stats[C.REJECTED] += 1
+                h *= 0.25
+                facmax = 1.0
+                continue
+        if en > 1.0:
+            stats[C.REJECTED] += 1
+            h *= max(FAC_MIN, SAFETY * en**-0.2)
+            facmax = 1.0
+            continue
+        # accepted: dense output y(theta) = r0 + theta (r1 + (1-theta) (r2 + theta (r3 + (1-theta) r4)))
+        # as monomial coefficients
+        for i in range(n):
+            dy = y_new[i] - y[i]
+            r2 = h * k1[i] - dy
+            r3 = dy - h * k7[i] - r2
+            r4 = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
+            coef[0, i] = y[i]
+            coef[1, i] = dy + r2
+            coef[2, i] = -r2 + r3 + r4
+            coef[3, i] = -r3 - 2.0 * r4
+            coef[4, i] = r4
+        stats[C.STEPS] += 1
+        t_new = t1 if last else t + h
+        k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, coords, ev_kinds, ev_signs, g_new,
+                                                ybuf, dt_out, t_grid0, ts, ys, nout)
+        if k_ev >= 0:
+            stats[C.EVENTS] += 1
+            return C.EVENT, t_stop, ybuf.copy(), h, nout, ts, ys, k_ev
+        for i in range(n):
+            y[i] = y_new[i]
+            k1[i] = k7[i]
+        t = t_new
+        if not C.all_finite(y):
+            return C.NOT_FINITE, t, y, h, nout, ts, ys, -1
+        if last:
+            return C.DONE, t, y, h, nout, ts, ys, -1
+        fac = SAFETY * en**-0.2 if en > 0.0 else facmax
+        h *= min(facmax, max(FAC_MIN, fac))
+        facmax = FAC_MAX

@@ -1,0 +1,139 @@
+"""Event functions and their location on a step's dense output.
+
+Event kinds: zero crossings of ``x2`` (slip ends), ``xh`` (the compensation
+switches branch) and ``e`` (observer error, for the thesis's restart
+strategy in estimate coordinates, section 3.6).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import jit
+from ..system import split
+from .common import grow
+
+X2 = 0
+XH = 1
+ERR = 2
+
+
+@jit
+def event_value(y, p, coords, kind):
+    x1, x2, xh, e = split(y, coords)
+    if kind == X2:
+        return x2
+    if kind == XH:
+        return xh
+    return e
+
+
+@jit
+def event_values(y, p, coords, kinds, out):
+    for k in range(kinds.shape[0]):
+        out[k] = event_value(y, p, coords, kinds[k])
+
+
+@jit
+def poly_eval(theta, coef, out):
+    """Dense output ``y(theta) = sum_k coef[k] theta^k`` of one step (Horner)."""
+    deg = coef.shape[0] - 1
+    for i in range(out.shape[0]):
+        acc = coef[deg, i]
+        for k in range(deg - 1, -1, -1):
+            acc = acc * theta + coef[k, i]
+        out[i] = acc
+
+
+@jit
+def locate(coef, p, coords, kind, sign, ybuf):
+    """Bracket ``(lo, hi)`` of the first ``theta`` where the event function leaves ``sign``.
+
+    Illinois (modified regula falsi) on the dense output, started from the
+    step's ends, to the *relative* resolution of ``theta`` (crossings a
+    1e-100 fraction into a step are resolved): at ``lo`` the old sign still
+    holds, at ``hi`` the function is zero or of the new sign.
+    """
+    lo, hi = 0.0, 1.0
+    poly_eval(lo, coef, ybuf)
+    g_lo = sign * event_value(ybuf, p, coords, kind)
+    poly_eval(hi, coef, ybuf)
+    g_hi = sign * event_value(ybuf, p, coords, kind)
+    if g_lo < 0.0:
+        return 0.0, 0.0  # already past the surface at the step's start
+    # a phase that starts on its surface (g_lo == 0) leaves it first: bisect
+    # until the old sign is seen, then Illinois
+    bisect = g_lo == 0.0
+    side = 0
+    for _ in range(1200):
+        if hi - lo <= 2.0 * np.spacing(hi):
+            break
+        if bisect:
+            mid = 0.5 * (lo + hi)
+        else:
+            mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+            if not (lo < mid < hi):
+                mid = 0.5 * (lo + hi)
+        poly_eval(mid, coef, ybuf)
+        g = sign * event_value(ybuf, p, coords, kind)
+        if g > 0.0:
+            lo, g_lo = mid, g
+            bisect = False
+            if side == 1:
+                g_hi *= 0.5
+            side = 1
+        else:
+            hi, g_hi = mid, g
+            if g == 0.0 and not bisect:
+                break
+            if side == -1:
+                g_lo *= 0.5
+            side = -1
+    return lo, hi
+
+
+@jit
+def after_step(t, h, t_new, coef, y_new, p, coords, ev_kinds, ev_signs, g_new, ybuf,
+               dt_out, t_grid0, ts, ys, nout):
+    """Shared end of an accepted step: locate events, write output.
+
+    Returns ``(k_ev, t_stop, ts, ys, nout)``; ``k_ev >= 0`` names the first
+    event, whose state is then in ``ybuf``.
+    """
+    theta_ev = 2.0
+    k_ev = -1
+    nev = ev_kinds.shape[0]
+    if nev > 0:
+        event_values(y_new, p, coords, ev_kinds, g_new)
+        for k in range(nev):
+            if g_new[k] * ev_signs[k] <= 0.0:
+                lo, hi = locate(coef, p, coords, ev_kinds[k], ev_signs[k], ybuf)
+                # a switching surface is passed (hi); the e = 0 restart of
+                # section 3.6 restarts before the crossing (lo)
+                th = lo if ev_kinds[k] == ERR else hi
+                if th < theta_ev:
+                    theta_ev = th
+                    k_ev = k
+    t_stop = t_new if k_ev < 0 else t + theta_ev * h
+    if dt_out > 0.0:
+        kk = np.floor((t - t_grid0) / dt_out) + 1.0
+        while True:
+            tg = t_grid0 + kk * dt_out
+            if tg > t_stop or tg <= t:
+                break
+            ts = grow(ts, nout + 1)
+            ys = grow(ys, nout + 1)
+            poly_eval((tg - t) / h, coef, ybuf)
+            ts[nout] = tg
+            ys[nout, :] = ybuf
+            nout += 1
+            kk += 1.0
+    elif k_ev < 0:
+        ts = grow(ts, nout + 1)
+        ys = grow(ys, nout + 1)
+        ts[nout] = t_new
+        ys[nout, :] = y_new
+        nout += 1
+    if k_ev >= 0:
+        poly_eval(theta_ev, coef, ybuf)
+    return k_ev, t_stop, ts, ys, nout
