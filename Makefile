@@ -23,12 +23,16 @@ dev: $(VENV)/.installed-dev
 
 ## run: the main job on the packaged default config (thesis figure 4.13)
 run: $(VENV)/.installed
-	$(FRICOBS) validate
 	$(FRICOBS) critical-gain
+	$(FRICOBS) simulate -o results/default.h5
 
 ## test: install the dev extras and run the whole suite
 test: $(VENV)/.installed-dev
 	$(BIN)/python -m pytest -q
+
+## bench: fricobs against plain scipy.integrate.solve_ivp scripts, side by side
+bench: $(VENV)/.installed-dev
+	$(BIN)/python bench/run.py
 
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests

@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import make_params
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import make_params
 from fricobs import config
 from fricobs.analysis import critical_gain as cg
 

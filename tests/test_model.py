@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import AVERAGE, NEGATIVE, POSITIVE, make_params
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import AVERAGE, NEGATIVE, POSITIVE, make_params
 from fricobs import friction as fr
 from fricobs import params as P
 from fricobs import system

@@ -44,8 +44,8 @@ _configure_cache()
 
 
 def jit(func):
-    """Compile ``func`` in nopython mode with on-disk caching."""
-    return numba.njit(cache=True, error_model="numpy")(func)
+    """Compile ``func`` in nopython mode, cached on disk, releasing the GIL."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(func)
 
 
 JIT_ENABLED = not numba.config.DISABLE_JIT

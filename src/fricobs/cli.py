@@ -9,9 +9,8 @@ from typing import Annotated, Optional
 
 import typer
 
-from . import __version__
+from . import __version__, report
 from . import config as config_mod
-from . import report
 from .errors import RunError, UserError
 
 app = typer.Typer(
@@ -29,7 +28,8 @@ ConfigArg = Annotated[
 ]
 SetOpt = Annotated[
     Optional[list[str]],
-    typer.Option("--set", help="Override a config key: dotted.key=value (YAML scalar); repeatable.", show_default=False),
+    typer.Option("--set", help="Override a config key: dotted.key=value (YAML scalar); repeatable.",
+                 show_default=False),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of a table.")]
 
@@ -101,6 +101,59 @@ def critical_gain(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt 
         report.print_json(res.as_dict())
     else:
         report.critical_gain_table(res, conf)
+
+
+@app.command()
+@command
+def simulate(
+    cfg: ConfigArg = None,
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="HDF5 result file "
+                                                   "(default results/<config name>.h5).")] = None,
+    set_: SetOpt = None,
+    json_out: JsonOpt = False,
+):
+    """Simulate the closed loop; write HDF5 and print a summary."""
+    from . import engine, results
+    from .analysis.steady_state import classify
+
+    conf = _load(cfg, set_)
+    out_path = output or Path("results") / f"{conf.name}.h5"
+    if out_path.suffix not in (".h5", ".hdf5"):
+        raise UserError(f"-o {out_path}: expected an .h5 file name")
+    with report.progress_bar(conf.simulation.t_end, enabled=not json_out) as progress:
+        traj = engine.simulate(conf, progress=progress)
+    steady = classify(traj.t, traj.x, traj.e)
+    summary = {
+        **steady.as_dict(),
+        "final_state": traj.final_state.tolist(),
+        "final_error": traj.final_error,
+        "transitions": traj.transitions,
+    }
+    command_line = "fricobs " + " ".join(sys.argv[1:])
+    path = results.write_simulation(out_path, traj, conf, summary, command_line)
+    payload = {
+        "output": str(path),
+        "final_state": traj.final_state.tolist(),
+        "final_error": traj.final_error,
+        "t_end": float(traj.t[-1]),
+        "steps": traj.stats["steps"],
+        "rhs_evals": traj.stats["rhs_evals"],
+        "wall_s": traj.wall_s,
+        "compile_s": traj.compile_s,
+        "method": traj.method,
+        "classification": steady.classification,
+        "steady_state_error": steady.steady_state_error,
+        "period": steady.period,
+        "transitions": traj.transitions,
+        "coordinates": traj.coordinates,
+        "rtol": traj.rtol,
+        "atol": traj.atol,
+        "solver": traj.solver,
+    }
+    if json_out:
+        report.print_json(payload)
+    else:
+        report.simulation_table(payload, conf)
 
 
 def main():

@@ -9,7 +9,9 @@ return status codes; only this module raises.
 
 from __future__ import annotations
 
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -119,8 +121,34 @@ def _warm_up(kernel, p, coords, ev_kinds) -> float:
     stats = np.zeros(C.NSTATS, np.int64)
     y0 = np.array([1e-3, 1e-3, 1e-3])
     kernel(y0, 0.0, 1e-6, 0.0, p, coords, 0, 1e-6, 1e-9, 10, 0.0, 0.0,
-           ev_kinds, np.ones(ev_kinds.shape[0]), ts, ys, 0, stats)
+           ev_kinds, np.ones(ev_kinds.shape[0]), ts, ys, 0, stats, np.zeros(1), 0.0)
     return time.perf_counter() - t0
+
+
+def run_watched(work: Callable[[], object], prog: np.ndarray, progress: Callable[[float], None] | None):
+    """Run ``work`` (a compiled call that releases the GIL and writes the current
+    time to ``prog[0]``), reporting ``prog[0]`` to ``progress`` from this thread.
+
+    The result does not depend on whether progress is watched.
+    """
+    if progress is None:
+        return work()
+    box = {}
+
+    def target():
+        try:
+            box["result"] = work()
+        except BaseException as exc:  # re-raised in the caller's thread
+            box["error"] = exc
+
+    worker = threading.Thread(target=target, daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.1)
+        progress(float(prog[0]))
+    if "error" in box:
+        raise box["error"]
+    return box["result"]
 
 
 def _modes_continuous(x, u, p, treatment) -> np.ndarray:
@@ -166,20 +194,26 @@ def simulate(cfg, progress=None) -> Trajectory:
     ts[0], ys[0] = 0.0, y0
     nout = 1
     stats = np.zeros(C.NSTATS, np.int64)
-    t, y, h = 0.0, y0, 0.0
-    restarts = 0
+    prog = np.zeros(1)
+
+    def work():
+        nonlocal ts, ys, nout
+        t, y, h = 0.0, y0, 0.0
+        restarts = 0
+        while True:
+            status, t, y, h, nout, ts, ys, k_ev = kernel(
+                y, t, sim.t_end, h, p, coords, 0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
+                ev_kinds, ev_signs, ts, ys, nout, stats, prog, 0.0,
+            )
+            if status == C.EVENT and restart and restarts < MAX_RESTARTS:
+                # thesis section 3.6: stop at e = 0, restart one step back with a very small step
+                restarts += 1
+                h = 1e-6 * max(h, 1e-12)
+                continue
+            return status, t, y, restarts
+
     t_start = time.perf_counter()
-    while True:
-        status, t, y, h, nout, ts, ys, k_ev = kernel(
-            y, t, sim.t_end, h, p, coords, 0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
-            ev_kinds, ev_signs, ts, ys, nout, stats,
-        )
-        if status == C.EVENT and restart and restarts < MAX_RESTARTS:
-            # thesis section 3.6: stop at e = 0, restart one step back with a very small step
-            restarts += 1
-            h = 1e-6 * max(h, 1e-12)
-            continue
-        break
+    status, t, y, restarts = run_watched(work, prog, progress)
     wall = time.perf_counter() - t_start
     if status == C.EVENT:
         status = C.DONE if t >= sim.t_end else status
@@ -207,4 +241,4 @@ def simulate(cfg, progress=None) -> Trajectory:
 
 def hybrid_simulate(cfg, progress=None) -> Trajectory:
     """Event treatment: exact stick/slip via :mod:`fricobs.integrate.hybrid`."""
-    return hybrid.simulate(cfg, Trajectory)
+    return hybrid.simulate(cfg, Trajectory, progress)

@@ -5,11 +5,14 @@ Results go to stdout, messages to stderr, so ``--json | jq`` works.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sys
+import time
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 out = Console(highlight=False)
@@ -35,7 +38,7 @@ def print_json(obj: dict) -> None:
 
 def print_errors(lines: list[str]) -> None:
     for line in lines:
-        err.print(f"[bold red]error:[/] {line}", markup=True, soft_wrap=True)
+        err.print(f"[bold red]error:[/] {escape(line)}", markup=True, soft_wrap=True)
 
 
 def fmt(x, digits: int = 6) -> str:
@@ -70,3 +73,59 @@ def critical_gain_table(res, cfg) -> None:
               + (f",  L - L_c_exact = {res.exact_margin:+.4f} 1/s" if exact else ""))
     colour = "green" if res.observer_error_stable else "yellow"
     out.print(f"[{colour}]{res.verdict}[/]")
+
+
+@contextlib.contextmanager
+def progress_bar(t_end: float, enabled: bool = True, delay: float = 1.0):
+    """Yield a callback ``progress(t)``; a bar appears on stderr after ``delay`` s."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    if not enabled:
+        yield None
+        return
+    start = time.perf_counter()
+    state = {}
+
+    def update(t: float) -> None:
+        if "bar" not in state:
+            if time.perf_counter() - start < delay:
+                return
+            bar = Progress(TextColumn("simulating"), BarColumn(), TextColumn("t = {task.completed:.3g} s"),
+                           TimeElapsedColumn(), console=err, transient=True)
+            bar.start()
+            state["bar"] = bar
+            state["task"] = bar.add_task("sim", total=t_end)
+        state["bar"].update(state["task"], completed=min(t, t_end))
+
+    try:
+        yield update
+    finally:
+        if "bar" in state:
+            state["bar"].stop()
+
+
+def simulation_table(res: dict, cfg) -> None:
+    fr = cfg.friction
+    title = (f"fricobs simulate: {cfg.name} ({fr.label}; n1={fmt(cfg.controller.n1)}, n2={fmt(cfg.controller.n2)}, "
+             f"L={fmt(cfg.observer.L)}, r={fmt(cfg.compensation.r)})")
+    table = Table(title=title, show_header=False)
+    table.add_column("", style="bold")
+    table.add_column("")
+    x = res["final_state"]
+    rows = [
+        ("final state [x1, x2, xh]", f"[{x[0]:.6g} rad, {x[1]:.6g} rad/s, {x[2]:.6g} rad/s] at t = {res['t_end']:g} s"),
+        ("final |e|", f"{abs(res['final_error']):.3e} rad/s"),
+        ("classification", res["classification"]),
+        ("steady-state position error", "-" if res["steady_state_error"] is None
+         else f"{res['steady_state_error']:.6g} rad"),
+        ("period", "-" if res["period"] is None else f"{res['period']:.6g} s"),
+        ("stick/slip transitions", str(res["transitions"])),
+        ("method", f"{res['method']} in {res['coordinates']} coordinates, rtol={res['rtol']:g}, atol={res['atol']:g}"),
+        ("steps (rejected)", f"{res['steps']} ({res['solver'].get('rejected_steps', 0)})"),
+        ("rhs evaluations", str(res["rhs_evals"])),
+        ("wall time", f"{res['wall_s'] * 1e3:.3g} ms (compile/cache load {res['compile_s']:.3g} s)"),
+        ("output", res["output"]),
+    ]
+    for k, v in rows:
+        table.add_row(k, v)
+    out.print(table)

@@ -29,7 +29,7 @@ import numpy as np
 
 from . import friction as fr
 from ._jit import jit
-from .params import B, B_OBS, ETA, J, L, MODEL, N1, N2, R, SMOOTH
+from .params import B_OBS, ETA, MODEL, N1, N2, SMOOTH, B, J, L, R
 
 ERROR = 0
 ESTIMATE = 1

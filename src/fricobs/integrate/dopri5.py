@@ -60,13 +60,16 @@ def initial_step(y, f0, p, coords, mode, rtol, atol, order, hmax, stats):
 
 @jit
 def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_grid0,
-              ev_kinds, ev_signs, ts, ys, nout, stats):
+              ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
     """Integrate from ``(t0, y0)`` to ``t1`` or to the first event.
 
     Output: with ``dt_out > 0`` the grid points ``t_grid0 + k dt_out`` in
     ``(t0, t_end]``, else every accepted step. Events: for each kind in
     ``ev_kinds`` the event function must keep the sign ``ev_signs``; the first
     zero crossing, located on the dense output, stops the run.
+
+    ``prog[0]`` is set to ``t_offset + t`` after every accepted step, so that
+    another thread can show progress.
 
     Returns ``(status, t, y, h, nout, ts, ys, event_index)``.
     """
@@ -162,6 +165,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
             y[i] = y_new[i]
             k1[i] = k7[i]
         t = t_new
+        prog[0] = t_offset + t
         if not C.all_finite(y):
             return C.NOT_FINITE, t, y, h, nout, ts, ys, -1
         if last:

@@ -142,7 +142,7 @@ def _state(x1, x2, xh, e, coords, y):
 
 
 @jit
-def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts):
+def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts, prog):
     """Integrate the event treatment from ``(0, y0)`` to ``t_end``.
 
     Output rows go to ``ts, ys`` with the kernel mode (``-1`` stick, ``1..4``
@@ -195,6 +195,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
                 t = t_end
                 break
             t += tau
+            prog[0] = t
             _state(x1, 0.0, xh_exit, -xh_exit, coords, y)
             u = _u_stick(x1, xh_exit, p)
             sx = 1.0 if u > 0.0 else -1.0
@@ -212,7 +213,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
         n_before = nout
         status, tl, y_new, h, nout, ts, ys, k_ev = dopri5.integrate(
             y, 0.0, t_end - t, h, p, coords, mode, rtol, atol, max_steps, dt_out, -t,
-            ev_kinds, ev_signs, ts, ys, nout, stats)
+            ev_kinds, ev_signs, ts, ys, nout, stats, prog, t)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n_before, nout):
             ts[i] += t
@@ -262,9 +263,9 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
     return C.DONE, t, y, nout, ts, ys, ks
 
 
-def simulate(cfg, trajectory_cls):
+def simulate(cfg, trajectory_cls, progress=None):
     """Run the event treatment of a config; returns ``trajectory_cls(...)``."""
-    from ..engine import MODE_SLIP_NEG, MODE_SLIP_POS, MODE_STICK  # noqa: PLC0415
+    from ..engine import MODE_SLIP_NEG, MODE_SLIP_POS, MODE_STICK, run_watched  # noqa: PLC0415
 
     sim = cfg.simulation
     p = P.from_config(cfg)
@@ -273,6 +274,8 @@ def simulate(cfg, trajectory_cls):
     y0 = system.to_error(xb0) if coords == system.ERROR else xb0.copy()
     dt_out = sim.output_dt or 0.0
 
+    prog = np.zeros(1)
+
     def call(y_start, t_end, max_steps):
         ts, ys, ks = np.empty(256), np.empty((256, 3)), np.empty(256, np.int64)
         x1, x2, xh, e = system.split(y_start, coords)
@@ -280,14 +283,16 @@ def simulate(cfg, trajectory_cls):
         ks[0] = STICK if x2 == 0.0 else system.slip_mode(1.0 if x2 > 0 else -1.0, 1.0 if xh >= 0 else -1.0)
         stats = np.zeros(C.NSTATS, np.int64)
         counts = np.zeros(NCOUNT, np.int64)
-        out = run(y_start, t_end, p, coords, sim.rtol, sim.atol, max_steps, dt_out, ts, ys, ks, 1, stats, counts)
+        out = run(y_start, t_end, p, coords, sim.rtol, sim.atol, max_steps, dt_out, ts, ys, ks, 1, stats, counts,
+                  prog)
         return out, stats, counts
 
     t0 = time.perf_counter()
     call(np.array([1e-3, 1e-3, 1e-3]), 1e-6, 10)
     compile_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    (status, t, y, nout, ts, ys, ks), stats, counts = call(y0, sim.t_end, sim.max_steps)
+    (status, t, y, nout, ts, ys, ks), stats, counts = run_watched(
+        lambda: call(y0, sim.t_end, sim.max_steps), prog, progress)
     wall = time.perf_counter() - t0
     if status < 0:
         raise RunError(f"{cfg.source}: event treatment failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")

@@ -141,7 +141,7 @@ def _newton(t, y, h, Z, p, coords, mode, lu_r, piv_r, lu_c, piv_c, scale, tol, s
 
 @jit
 def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_grid0,
-              ev_kinds, ev_signs, ts, ys, nout, stats):
+              ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
     """Integrate from ``(t0, y0)`` to ``t1`` or the first event; same contract as
     :func:`fricobs.integrate.dopri5.integrate`."""
     n = y0.shape[0]
@@ -275,6 +275,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
         for i in range(n):
             y[i] = y_new[i]
         t = t_new
+        prog[0] = t_offset + t
         if not C.all_finite(y):
             return C.NOT_FINITE, t, y, h, nout, ts, ys, -1
         if last:

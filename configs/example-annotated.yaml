@@ -1,0 +1,128 @@
+# fricobs experiment config, annotated.
+#
+# One YAML file describes one closed-loop experiment: the one-link robot (2.3) with dry friction,
+# the reduced-order velocity observer (2.8), the PD controller (2.12) and model-based friction
+# compensation scaled by r (5.1)/(5.7). Numbers in parentheses are equation numbers of the thesis
+# (../shared/thesis.txt). States are x_b = [x1, x2, xh]: position (rad), true velocity (rad/s) and
+# estimated velocity xh (x-hat-2 in the thesis, rad/s).
+#
+# This file, as written, is the case of thesis figure 4.13 (same physics as configs/default.yaml):
+# the symmetric "average" friction of Table 2.1, the non-smooth model with the thin-band switch
+# treatment (eta = 1e-9), n1 = 0.4, n2 = 0.02, L = 74 > L_c = 73.0, x_b(0) = [1, 0, 0], t_end = 20 s.
+#
+# Rules: unknown keys are errors (check the spelling); every number must be finite (no .nan/.inf);
+# booleans and quoted strings are not numbers. Any key can be overridden on the command line with
+# --set dotted.key=value, e.g. --set observer.L=80 --set simulation.x0=[0.5,0,0]; values are read
+# as YAML scalars (1e-9 is a float), and an empty value (--set observer.b=) removes an optional key.
+# Try it: fricobs validate configs/example-annotated.yaml   (prints the fully resolved config)
+
+plant:
+  # J: total inertia of driveline and arm seen by the link, kg m^2/rad; > 0. Enters (2.3) and
+  # every coefficient b1..b4 of the closed loop (3.2)/(4.4).
+  J: 0.026
+
+friction:
+  # model: which dry-friction law acts on the plant (required):
+  #   nonsmooth  slip g(v) sgn(v), stick (v = 0) saturated at the static level Fs (4.1), with the
+  #              compensation rule (4.2); needs `treatment`.
+  #   smooth     f(v) = (2/pi) g(v) atan(eps v) (3.1), compensation f(xh); needs `eps`
+  #              (see the commented-out smooth alternative below).
+  model: nonsmooth
+  # treatment (model: nonsmooth only, required there): how stick/slip is integrated:
+  #   switch  the thesis's switch model (4.50)/(4.52): a thin band |v| <= eta is treated as stick;
+  #           needs `eta`.
+  #   event   exact event-driven stick/slip (stick solved exactly with x2 = 0); no `eta`.
+  treatment: switch
+  # eta (treatment: switch only, required there): half width of the stick band of (4.50), rad/s; > 0.
+  # Figures 4.13 and 5.7 use 1e-9.
+  eta: 1.0e-9
+  # eps (model: smooth only, required there, not allowed otherwise): atan steepness of (3.1), s/rad;
+  # > 0, eps >> 1 (the thesis uses 1e3 and 1e6).
+  #
+  # Symmetric friction: one Stribeck curve (2.2) g(v) = Fc + (Fs - Fc) exp(-(|v|/vs)^beta) for both
+  # directions, plus viscous friction b v. Values: the "average" column of Table 2.1.
+  # Fs: static (break-away) level, Nm; > 0 and Fs >= Fc.
+  Fs: 0.5429
+  # Fc: Coulomb level, Nm; > 0.
+  Fc: 0.3939
+  # vs: Stribeck velocity, rad/s; > 0.
+  vs: 0.0753
+  # b: viscous coefficient, Nms/rad; >= 0. It is the b of (2.3), and by default also the observer's.
+  b: 0.0809
+  # beta: Stribeck shape parameter of (2.2), dimensionless; >= 1 (for beta < 1 the slope g' is
+  # unbounded at v = 0, section 2.1). Optional, default 1. For beta > 1 the factor eta_beta in the
+  # critical gain (3.13) is the maximum of beta s^(beta-1) exp(-s^beta) over s > 0.
+  beta: 1
+  # Asymmetric friction instead replaces Fs, Fc, vs, b, beta by two complete sets, `positive:` (for
+  # v > 0) and `negative:` (for v < 0), each with the keys Fs, Fc, vs, b and optional beta; give both
+  # sets and none of the symmetric keys. See the commented-out asymmetric alternative below.
+
+controller:
+  # PD control on measured position and estimated velocity (2.12): uc = -n1 x1 - n2 xh.
+  # n1: proportional gain, Nm/rad; > 0.
+  n1: 0.4
+  # n2: derivative gain, Nms/rad; > 0.
+  n2: 0.02
+
+observer:
+  # Reduced-order observer (2.6)-(2.9).
+  # L: observer gain, 1/s; > 0. With L > L_c of (3.13) the observer error e = x2 - xh tends to zero
+  # (sections 3.2, 4.3-4.4); `fricobs critical-gain` computes L_c (73.0 for these values).
+  L: 74
+  # b: optional, the observer model's viscous coefficient, Nms/rad; >= 0. It enters b4 = (L J + b +
+  # n2)/J of (3.2), the error dynamics (3.6) and L_c (3.13). Default: friction.b, or the mean of the
+  # positive and negative b for asymmetric friction. Written out here with its default value.
+  b: 0.0809
+
+compensation:
+  # r: scale of the model-based friction compensation (5.1)/(5.7), dimensionless; >= 0. Optional,
+  # default 1. r = 1 exact compensation, r < 1 under-compensation (an equilibrium set appears,
+  # (5.8)-(5.10)), r > 1 over-compensation, r = 0 no compensation.
+  r: 1.0
+
+simulation:
+  # t_end: end time of the simulation, s; > 0 and finite. Optional, default 20.
+  t_end: 20
+  # x0: initial state x_b(0) = [x1, x2, xh] (rad, rad/s, rad/s): exactly three finite numbers.
+  # Optional, default [0, 0, 0]. Figure 4.13: [1, 0, 0].
+  x0: [1.0, 0.0, 0.0]
+  # rtol, atol: relative and absolute integration tolerances, each strictly between 0 and 1.
+  # Optional, defaults 1e-10 and 1e-12 (the thesis integrates with TOL = 1e-12, section 3.6).
+  rtol: 1.0e-10
+  atol: 1.0e-12
+  # method: integrator. auto (default) picks by stiffness: dopri5 (explicit Dormand-Prince 5(4))
+  # or radau5 (implicit Radau IIA order 5, for the stiff smooth model with large eps).
+  method: auto
+  # coordinates: state in which the equations are integrated. error (default) uses [x1, x2, e]
+  # with e = x2 - xh (3.6), which keeps e = 0 exactly invariant and follows tiny |e| without
+  # cancellation; estimate uses the thesis's [x1, x2, xh] of (3.2)/(4.4). x0 is always [x1, x2, xh].
+  coordinates: error
+  # output_dt: optional output sampling interval, s; > 0. Omitted or null: every accepted step.
+  output_dt: null
+  # max_steps: step budget of the integrator, a positive integer; a run that needs more steps
+  # fails (exit code 1). Optional, default 5000000.
+  max_steps: 5000000
+
+# >>> asymmetric alternative: Table 2.1's positive and negative columns (thesis figure 5.10 and
+# chapter 6). Replace the whole friction: section above with this block; observer.b = 0.0809 above
+# is the mean of the two sides' b, its default for asymmetric friction. L_c+ = 94.4 and
+# L_c- = 55.1, so L_c = 94.4: use L = 95, e.g. --set observer.L=95.
+# friction:
+#   model: nonsmooth
+#   treatment: event
+#   positive: {Fs: 0.5735, Fc: 0.3990, vs: 0.0688, b: 0.0828, beta: 1}
+#   negative: {Fs: 0.5123, Fc: 0.3887, vs: 0.0817, b: 0.0790, beta: 1}
+# <<<
+
+# >>> smooth alternative: the smooth model (3.1) of chapter 3 with the average friction of Table
+# 2.1 (symmetric only). Replace the whole friction: section above with this block; figure 3.10
+# uses eps = 1e6, L = 73.5 and x0 = [0.092, 0.073, 0.030].
+# friction:
+#   model: smooth
+#   eps: 1.0e6
+#   Fs: 0.5429
+#   Fc: 0.3939
+#   vs: 0.0753
+#   b: 0.0809
+#   beta: 1
+# <<<
