@@ -138,7 +138,7 @@ def test_jacobian_matches_finite_differences(coords, model, rng):
     p = make_params(model, eps=1e2, r=0.9, eta=1e-6, asymmetric=True)
     checked = 0
     for y in random_states(rng, 100, (0.3, 0.3, 0.3)):
-        x1, x2, xh, _ = system.split(y, system.COORDINATES[coords])
+        x1, x2, xh, _ = system.split(y, system.COORDINATES[coords], p)
         if min(abs(x2), abs(xh)) < 1e-3:
             continue  # keep clear of the switching surfaces
         jac = system.jacobian_matrix(y, p, coords)

@@ -38,6 +38,7 @@ class Trajectory:
     t: np.ndarray
     x: np.ndarray  # (N, 3): x1, x2, xh
     e: np.ndarray  # observer error x2 - xh as integrated
+    log10_abs_e: np.ndarray  # log10|e|, finite below the float range in log-error coordinates
     u: np.ndarray
     uc: np.ndarray
     friction: np.ndarray
@@ -75,6 +76,7 @@ class Trajectory:
         return {
             "method": self.method,
             "coordinates": self.coordinates,
+            "internal_coordinates": self.extra.get("internal_coordinates", self.coordinates),
             "treatment": self.treatment,
             "rtol": self.rtol,
             "atol": self.atol,
@@ -88,12 +90,54 @@ class Trajectory:
         }
 
 
+def internal_coordinates(cfg, p) -> int:
+    """Coordinates the kernels integrate in.
+
+    ``simulation.coordinates: error`` integrates ``w = log|e|`` where the sign of
+    ``e`` cannot change (smooth model, ``r = 1``, observer ``b`` equal to the
+    plant's on both sides, ``e(0) != 0``): then ``e = 0`` cannot be crossed by
+    rounding or by the integrator, and ``e`` is followed below 1e-308.
+    """
+    if cfg.simulation.coordinates == "estimate":
+        return system.ESTIMATE
+    x0 = cfg.simulation.x0
+    one_b = p[P.POS + P.B] == p[P.B_OBS] == p[P.NEG + P.B]
+    if cfg.friction.model == "smooth" and p[P.R] == 1.0 and one_b and x0[1] != x0[2]:
+        return system.LOGERR
+    return system.ERROR
+
+
+def to_states(ys, coords, p):
+    """``(x, e, log10|e|)`` from kernel states: x = [x1, x2, xh]."""
+    if coords == system.LOGERR:
+        w = ys[:, 2]
+        e = p[P.ESIGN] * np.exp(w)
+        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - e])
+        return x, e, w / np.log(10.0)
+    if coords == system.ERROR:
+        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - ys[:, 2]])
+        e = ys[:, 2].copy()
+    else:
+        x = ys.copy()
+        e = ys[:, 1] - ys[:, 2]
+    with np.errstate(divide="ignore"):
+        return x, e, np.log10(np.abs(e))
+
+
 def choose_method(cfg) -> str:
-    """``simulation.method``, with ``auto`` resolved by model (stiff smooth -> Radau IIA)."""
+    """``simulation.method``, with ``auto`` resolved by model and coordinates.
+
+    Smooth model: Radau IIA (stiff atan layer), except in log-error
+    coordinates, where the layer drops out of the equations once ``|e|`` is
+    small and Dormand-Prince needs several times fewer right-hand sides.
+    Non-smooth model: Dormand-Prince.
+    """
     method = cfg.simulation.method
     if method != "auto":
         return method
-    return "radau5" if cfg.friction.model == "smooth" else "dopri5"
+    if cfg.friction.model != "smooth":
+        return "dopri5"
+    return "dopri5" if internal_coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
 
 
 def check(cfg) -> None:
@@ -177,10 +221,17 @@ def simulate(cfg, progress=None) -> Trajectory:
     if treatment == "event":
         return hybrid_simulate(cfg, progress)
     p = P.from_config(cfg)
-    coords = system.COORDINATES[sim.coordinates]
+    coords = internal_coordinates(cfg, p)
     kernel = KERNELS[method]
     xb0 = np.asarray(sim.x0, dtype=float)
-    y0 = system.to_error(xb0) if coords == system.ERROR else xb0.copy()
+    if coords == system.LOGERR:
+        e0 = xb0[1] - xb0[2]
+        p[P.ESIGN] = np.sign(e0)
+        y0 = np.array([xb0[0], xb0[1], np.log(abs(e0))])
+    elif coords == system.ERROR:
+        y0 = system.to_error(xb0)
+    else:
+        y0 = xb0.copy()
     dt_out = sim.output_dt or 0.0
     restart = coords == system.ESTIMATE and treatment == "smooth" and p[P.R] == 1.0
     e0 = xb0[1] - xb0[2]
@@ -197,18 +248,24 @@ def simulate(cfg, progress=None) -> Trajectory:
     prog = np.zeros(1)
 
     def work():
-        nonlocal ts, ys, nout
+        nonlocal ts, ys, nout, ev_kinds, ev_signs
         t, y, h = 0.0, y0, 0.0
         restarts = 0
+        t_last = -1.0
         while True:
             status, t, y, h, nout, ts, ys, k_ev = kernel(
                 y, t, sim.t_end, h, p, coords, 0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, 0.0,
             )
             if status == C.EVENT and restart and restarts < MAX_RESTARTS:
-                # thesis section 3.6: stop at e = 0, restart one step back with a very small step
+                # thesis section 3.6: stop at e = 0, restart from the last point before it
+                # with a fresh (very small) starting step; if that makes no progress the
+                # crossing is by rounding and the e = 0 events are switched off
                 restarts += 1
-                h = 1e-6 * max(h, 1e-12)
+                if t == t_last:
+                    ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)
+                t_last = t
+                h = 0.0
                 continue
             return status, t, y, restarts
 
@@ -224,18 +281,14 @@ def simulate(cfg, progress=None) -> Trajectory:
         ts = np.append(ts, t)
         ys = np.vstack([ys, y])
     tq = _torques(ys, p, coords, np.zeros(len(ts), np.int64))
-    if coords == system.ERROR:
-        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - ys[:, 2]])
-        e = ys[:, 2].copy()
-    else:
-        x = ys.copy()
-        e = ys[:, 1] - ys[:, 2]
+    x, e, log10_e = to_states(ys, coords, p)
     return Trajectory(
-        t=ts, x=x, e=e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
+        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
         mode=_modes_continuous(x, tq[:, 1], p, treatment), method=method, coordinates=sim.coordinates,
         treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt,
         stats=dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True)), status=int(status),
         message=C.STATUS_MESSAGES.get(int(status), ""), wall_s=wall, compile_s=compile_s, restarts=restarts,
+        extra={"internal_coordinates": {v: k for k, v in system.COORDINATES.items()}[coords]},
     )
 
 

@@ -67,7 +67,10 @@ def _pow_ratio(t, beta):
 def stribeck(v, p, off):
     """Stribeck curve (2.2), ``g(v) = Fc + (Fs - Fc) exp(-(|v|/vs)^beta)``, Nm."""
     s = abs(v) / p[off + VS]
-    return p[off + FC] + (p[off + FS] - p[off + FC]) * math.exp(-(s ** p[off + BETA]))
+    beta = p[off + BETA]
+    if beta != 1.0:
+        s = s**beta
+    return p[off + FC] + (p[off + FS] - p[off + FC]) * math.exp(-s)
 
 
 @jit
@@ -81,7 +84,10 @@ def stribeck_slope(v, p, off):
     beta = p[off + BETA]
     s = abs(v) / p[off + VS]
     dF = p[off + FS] - p[off + FC]
-    mag = beta / p[off + VS] * s ** (beta - 1.0) * dF * math.exp(-(s**beta))
+    if beta == 1.0:
+        mag = dF / p[off + VS] * math.exp(-s)
+    else:
+        mag = beta / p[off + VS] * s ** (beta - 1.0) * dF * math.exp(-(s**beta))
     return -mag if v > 0.0 else mag
 
 
@@ -96,10 +102,11 @@ def stribeck_mean_slope(c, e, p, off):
     vs = p[off + VS]
     sig = 1.0 if c > 0.0 else -1.0
     ac = abs(c)
-    sc = (ac / vs) ** beta
     if beta == 1.0:
+        sc = ac / vs
         ds_de = -sig / vs
     else:
+        sc = (ac / vs) ** beta
         t = -sig * e / ac  # |c - e| = |c| (1 + t)
         ds_de = sc * _pow_ratio(t, beta) * (-sig / ac)
     ds = ds_de * e  # (|c-e|/vs)^beta - (|c|/vs)^beta

@@ -30,7 +30,8 @@ BETA = 4  # Stribeck shape, -
 EPS = 16  # atan steepness (3.1), s/rad
 ETA = 17  # switch-band half width (4.50), rad/s
 MODEL = 18  # one of the model codes below
-NPAR = 19
+ESIGN = 19  # sign of e in log-error coordinates (set by the engine)
+NPAR = 20
 
 SMOOTH = 0
 SWITCH = 1

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import __version__
 
-TRAJECTORY_DATASETS = ("t", "x", "e", "u", "uc", "friction", "compensation", "mode")
+TRAJECTORY_DATASETS = ("t", "x", "e", "log10_abs_e", "u", "uc", "friction", "compensation", "mode")
 
 
 def _root_attrs(f, cfg, command: str, kind: str) -> None:

@@ -9,6 +9,11 @@ Two coordinate systems (DESIGN.md section 2):
   ``-r e S(x2, e) + (r - 1) f(x2)`` with the cancellation-free mean slope ``S``,
   so ``e = 0`` is exactly invariant for ``r = 1`` and ``e`` is followed far
   below machine precision.
+* ``LOGERR``: ``[x1, x2, w]`` with ``e = sigma exp(w)``, valid where the sign of
+  ``e`` cannot change (``r = 1``, one viscous coefficient): ``w' = e'/e`` stays
+  bounded, ``e`` can be followed to ``exp(-1e4)`` and beyond, and an implicit
+  method cannot flip the sign of ``e`` (Radau IIA's stability function is
+  negative for very stiff decay).
 
 The closed loop, with the observer fed the controller torque ``uc``::
 
@@ -29,11 +34,12 @@ import numpy as np
 
 from . import friction as fr
 from ._jit import jit
-from .params import B_OBS, ETA, MODEL, N1, N2, SMOOTH, B, J, L, R
+from .params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, B, J, L, R
 
 ERROR = 0
 ESTIMATE = 1
-COORDINATES = {"error": ERROR, "estimate": ESTIMATE}
+LOGERR = 2  # [x1, x2, w] with e = p[ESIGN] exp(w); for r = 1 with one viscous coefficient
+COORDINATES = {"error": ERROR, "estimate": ESTIMATE, "log-error": LOGERR}
 
 
 @jit
@@ -49,10 +55,13 @@ def observer_pole(p):
 
 
 @jit
-def split(y, coords):
-    """``(x1, x2, xh, e)`` of a state in either coordinate system."""
+def split(y, coords, p):
+    """``(x1, x2, xh, e)`` of a state in any coordinate system."""
     if coords == ERROR:
         return y[0], y[1], y[1] - y[2], y[2]
+    if coords == LOGERR:
+        e = p[ESIGN] * np.exp(y[2])
+        return y[0], y[1], y[1] - e, e
     return y[0], y[1], y[2], y[1] - y[2]
 
 
@@ -68,7 +77,7 @@ def torques(x1, x2, xh, e, p, coords):
     if p[MODEL] == SMOOTH:
         f = fr.smooth(x2, p)
         fc = fr.smooth(xh, p)
-        if coords == ERROR:
+        if coords != ESTIMATE:
             d = -r * e * fr.smooth_mean_slope(x2, e, p) + (r - 1.0) * f
         else:
             d = r * fc - f
@@ -77,7 +86,7 @@ def torques(x1, x2, xh, e, p, coords):
         u = uc + r * fc
         f = fr.switch(u, x2, p)
         eta = p[ETA]
-        if coords == ERROR and abs(x2) > eta and abs(xh) > eta and fr.same_side(x2, xh):
+        if coords != ESTIMATE and abs(x2) > eta and abs(xh) > eta and fr.same_side(x2, xh):
             # both in slip on one side: r fc - f = -r e sgn(x2) g-mean-slope + (r-1) f
             S = fr.stribeck_mean_slope(x2, e, p, fr.side(x2)) * fr.sgn(x2)
             d = -r * e * S + (r - 1.0) * f
@@ -89,7 +98,7 @@ def torques(x1, x2, xh, e, p, coords):
 @jit
 def field(y, p, coords, out):
     """Write the closed-loop vector field at ``y`` into ``out``."""
-    x1, x2, xh, e = split(y, coords)
+    x1, x2, xh, e = split(y, coords, p)
     uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords)
     Jm = p[J]
     bp = plant_b(x2, p)
@@ -100,8 +109,27 @@ def field(y, p, coords, out):
         # e' = x2' - xh' with the b1 x1 terms cancelled analytically
         bo = p[B_OBS]
         out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
+    elif coords == LOGERR:
+        out[2] = log_error_rate(x2, e, p)
     else:
         out[2] = -p[N1] / Jm * x1 + p[L] * x2 - observer_pole(p) * xh
+
+
+@jit
+def log_error_rate(x2, e, p):
+    """``w' = e'/e`` for ``r = 1`` and ``b_obs`` equal to the plant's ``b``, 1/s.
+
+    ``e' = -((L J + b) e + e S)/J`` with ``S`` the mean slope of the friction
+    on ``[xh, x2]`` (smooth (3.1) or, both in slip on one side, the switch
+    model's Stribeck branch); ``e`` may have underflowed to 0 (then ``S`` is
+    the slope at ``x2``).
+    """
+    Jm = p[J]
+    if p[MODEL] == SMOOTH:
+        S = fr.smooth_mean_slope(x2, e, p)
+    else:
+        S = fr.stribeck_mean_slope(x2, e, p, fr.side(x2)) * fr.sgn(x2)
+    return -(p[L] * Jm + p[B_OBS] + S) / Jm
 
 
 @jit
@@ -127,27 +155,36 @@ def _friction_partials(x1, x2, xh, p):
 @jit
 def jacobian(y, p, coords, out):
     """Write the analytic Jacobian of :func:`field` at ``y`` into ``out`` (3x3)."""
-    x1, x2, xh, e = split(y, coords)
+    x1, x2, xh, e = split(y, coords, p)
     Jm = p[J]
     g1, g2, g3 = _friction_partials(x1, x2, xh, p)
     # Jacobian in xb = [x1, x2, xh]
     a10 = g1 / Jm
     a11 = (g2 - plant_b(x2, p)) / Jm
     a12 = g3 / Jm
-    a20 = -p[N1] / Jm
-    a21 = p[L]
-    a22 = -observer_pole(p)
     if coords == ESTIMATE:
         out[0, 0], out[0, 1], out[0, 2] = 0.0, 1.0, 0.0
         out[1, 0], out[1, 1], out[1, 2] = a10, a11, a12
-        out[2, 0], out[2, 1], out[2, 2] = a20, a21, a22
+        out[2, 0], out[2, 1], out[2, 2] = -p[N1] / Jm, p[L], -observer_pole(p)
         return
-    # xc = T xb with T = [[1,0,0],[0,1,0],[0,1,-1]] = T^-1: Jc = T Jb T
+    # xc = [x1, x2, e], xh = x2 - e: d/dx2|c = d/dx2|b + d/dxh|b, d/de|c = -d/dxh|b.
+    # The e' row is formed from e' = ((bo - bp) x2 - (L J + bo) e + d)/J itself, not
+    # as a difference of rows, so its zeros are exact and Newton keeps e = 0 at 0.
     out[0, 0], out[0, 1], out[0, 2] = 0.0, 1.0, 0.0
     out[1, 0], out[1, 1], out[1, 2] = a10, a11 + a12, -a12
-    out[2, 0] = a10 - a20
-    out[2, 1] = (a11 + a12) - (a21 + a22)
-    out[2, 2] = -a12 + a22
+    bo = p[B_OBS]
+    dd_dxh = g3 + p[N2]  # partials of d = r fc - f
+    out[2, 0] = (g1 + p[N1]) / Jm
+    out[2, 1] = (bo - plant_b(x2, p) + g2 + dd_dxh) / Jm
+    out[2, 2] = (-(p[L] * Jm + bo) - dd_dxh) / Jm
+    if coords == LOGERR:
+        # w = log|e|: d/dw = e d/de; w' = e'/e. The x2-derivative of w' is formed
+        # by a difference quotient of w' itself (no division by a tiny e)
+        out[1, 2] *= e
+        out[2, 0] = 0.0
+        h = 1e-7 * (abs(x2) + 1e-9)
+        out[2, 1] = (log_error_rate(x2 + h, e, p) - log_error_rate(x2 - h, e, p)) / (2.0 * h)
+        out[2, 2] = out[2, 2] - log_error_rate(x2, e, p) if e != 0.0 else 0.0
 
 
 def vector_field(y, p, coords: str = "error") -> np.ndarray:
@@ -238,7 +275,7 @@ def slip_torques(x1, x2, xh, e, p, coords, sx, sh):
 def slip_field(y, p, coords, mode, out):
     """Vector field of a slip phase (mode 1..4) of the event treatment."""
     sx, sh = mode_signs(mode)
-    x1, x2, xh, e = split(y, coords)
+    x1, x2, xh, e = split(y, coords, p)
     uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
     Jm = p[J]
     bp = p[(fr.POS if sx > 0.0 else fr.NEG) + B]
@@ -263,7 +300,7 @@ def rhs(y, p, coords, mode, out):
 @jit
 def loop_torques(y, p, coords, mode):
     """``(uc, u, f, fc)`` of a state in a given mode (mode -1: stick, see hybrid)."""
-    x1, x2, xh, e = split(y, coords)
+    x1, x2, xh, e = split(y, coords, p)
     if mode == 0:
         uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords)
     elif mode > 0:

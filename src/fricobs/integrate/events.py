@@ -20,7 +20,7 @@ ERR = 2
 
 @jit
 def event_value(y, p, coords, kind):
-    x1, x2, xh, e = split(y, coords)
+    x1, x2, xh, e = split(y, coords, p)
     if kind == X2:
         return x2
     if kind == XH:

@@ -153,7 +153,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
     ev_kinds = np.array([X2, XH], dtype=np.int64)
     ev_signs = np.empty(2)
     ybuf = np.empty(3)
-    x1, x2, xh, e = system.split(y, coords)
+    x1, x2, xh, e = system.split(y, coords, p)
     # initial mode
     if x2 == 0.0:
         if _breaks_away(x1, xh, p):
@@ -170,7 +170,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
         counts[N_PHASES] += 1
         if counts[N_PHASES] > max_steps:
             return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
-        x1, x2, xh, e = system.split(y, coords)
+        x1, x2, xh, e = system.split(y, coords, p)
         if mode == STICK:
             tau_max = t_end - t
             tau, xh_exit = stick_exit(x1, xh, tau_max, p)
@@ -225,7 +225,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
             y = y_new
             t = t_end
             break
-        x1, x2, xh, e = system.split(y_new, coords)
+        x1, x2, xh, e = system.split(y_new, coords, p)
         # both surfaces passed within the time resolution (|e| tiny): the one
         # reached first follows from e, since xh = x2 - e (the other is then
         # reached in a phase of its own, in local time)
@@ -265,7 +265,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
 
 def simulate(cfg, trajectory_cls, progress=None):
     """Run the event treatment of a config; returns ``trajectory_cls(...)``."""
-    from ..engine import MODE_SLIP_NEG, MODE_SLIP_POS, MODE_STICK, run_watched  # noqa: PLC0415
+    from ..engine import MODE_SLIP_NEG, MODE_SLIP_POS, MODE_STICK, run_watched, to_states  # noqa: PLC0415
 
     sim = cfg.simulation
     p = P.from_config(cfg)
@@ -278,7 +278,7 @@ def simulate(cfg, trajectory_cls, progress=None):
 
     def call(y_start, t_end, max_steps):
         ts, ys, ks = np.empty(256), np.empty((256, 3)), np.empty(256, np.int64)
-        x1, x2, xh, e = system.split(y_start, coords)
+        x1, x2, xh, e = system.split(y_start, coords, p)
         ts[0], ys[0] = 0.0, y_start
         ks[0] = STICK if x2 == 0.0 else system.slip_mode(1.0 if x2 > 0 else -1.0, 1.0 if xh >= 0 else -1.0)
         stats = np.zeros(C.NSTATS, np.int64)
@@ -302,19 +302,14 @@ def simulate(cfg, trajectory_cls, progress=None):
         ys = np.vstack([ys, y])
         ks = np.append(ks, ks[-1])
     tq = np.array([system.loop_torques(ys[i], p, coords, int(ks[i])) for i in range(len(ts))])
-    if coords == system.ERROR:
-        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - ys[:, 2]])
-        e = ys[:, 2].copy()
-    else:
-        x = ys.copy()
-        e = ys[:, 1] - ys[:, 2]
+    x, e, log10_e = to_states(ys, coords, p)
     slip_pos = (ks >= 1) & (ks <= 2)
     mode = np.where(ks == STICK, MODE_STICK, np.where(slip_pos, MODE_SLIP_POS, MODE_SLIP_NEG)).astype(np.int8)
     statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
     statd.update(stick_entries=int(counts[N_STICK]), reversals=int(counts[N_REVERSAL]),
                  compensation_switches=int(counts[N_COMP]), phases=int(counts[N_PHASES]))
     return trajectory_cls(
-        t=ts, x=x, e=e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3], mode=mode,
+        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3], mode=mode,
         method="dopri5+stick", coordinates=sim.coordinates, treatment="event", rtol=sim.rtol, atol=sim.atol,
         output_dt=sim.output_dt, stats=statd, status=C.DONE, message=C.STATUS_MESSAGES[C.DONE],
         wall_s=wall, compile_s=compile_s,
