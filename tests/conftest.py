@@ -1,5 +1,10 @@
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# the first call of a kernel compiles it (or loads it from the cache): no per-example deadline
+settings.register_profile("fricobs", deadline=None, derandomize=False)
+settings.load_profile("fricobs")
 
 from fricobs import params
 

@@ -69,7 +69,10 @@ def test_steps_and_dense_output_match_closed_form(kernel, dt_out):
 def test_event_located_on_dense_output(kernel, kind, weights):
     A = system.jacobian_matrix([0, 0, 0], LINEAR, "error")
     y0 = np.array([0.1, 0.2, 0.05])
-    comp = (lambda s: float(np.dot(weights, expm(A * s) @ y0)))
+
+    def comp(s):
+        return float(np.dot(weights, expm(A * s) @ y0))
+
     # first sign change of the component on a fine grid, then brentq on the closed form
     grid = np.linspace(0, 10, 20001)
     vals = np.array([comp(s) for s in grid])

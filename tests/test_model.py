@@ -22,10 +22,10 @@ velocities = st.floats(-2.0, 2.0, allow_nan=False).filter(lambda v: abs(v) > 1e-
 def test_stribeck_slope_matches_finite_difference(v, beta):
     p = make_params(positive=AVERAGE[:4] + (beta,))
     off = fr.side(v)
-    h = 1e-4 * abs(v)
+    h = 1e-6 * abs(v)
     fd = (fr.stribeck(v + h, p, off) - fr.stribeck(v - h, p, off)) / (2 * h)
-    # truncation O(h^2) relative; rounding ~ 1e-16 g / h
-    assert fr.stribeck_slope(v, p, off) == pytest.approx(fd, rel=1e-6, abs=1e-15 / h)
+    # truncation O((h/scale)^2) relative, scale >= vs/(beta s^(beta-1)); rounding ~ 1e-16 g / h
+    assert fr.stribeck_slope(v, p, off) == pytest.approx(fd, rel=1e-6, abs=2e-15 / h)
 
 
 def test_stribeck_endpoints():

@@ -309,7 +309,8 @@ def simulate(cfg, trajectory_cls, progress=None):
     statd.update(stick_entries=int(counts[N_STICK]), reversals=int(counts[N_REVERSAL]),
                  compensation_switches=int(counts[N_COMP]), phases=int(counts[N_PHASES]))
     return trajectory_cls(
-        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3], mode=mode,
+        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
+        mode=mode,
         method="dopri5+stick", coordinates=sim.coordinates, treatment="event", rtol=sim.rtol, atol=sim.atol,
         output_dt=sim.output_dt, stats=statd, status=C.DONE, message=C.STATUS_MESSAGES[C.DONE],
         wall_s=wall, compile_s=compile_s,
