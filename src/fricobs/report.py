@@ -129,3 +129,57 @@ def simulation_table(res: dict, cfg) -> None:
     for k, v in rows:
         table.add_row(k, v)
     out.print(table)
+
+
+def equilibrium_table(res, cfg) -> None:
+    table = Table(title=f"Equilibrium set (5.8)-(5.10): {cfg.name} ({res.model}, L={fmt(res.L)}, r={fmt(res.r)})")
+    table.add_column("interval of xh [rad/s]")
+    table.add_column("x1 = -(b + L J + n2)/n1 xh [rad]")
+    for lo, hi in res.intervals:
+        table.add_row(f"[{lo:.6g}, {hi:.6g}]", f"[{-res.x1_per_xh * hi:.6g}, {-res.x1_per_xh * lo:.6g}]")
+    out.print(table)
+    if res.empty:
+        out.print("[green]The set reduces to the origin: zero steady-state error.[/]")
+    else:
+        out.print(f"xh in [{res.xh_min:.6g}, {res.xh_max:.6g}] rad/s, x1 in [{res.x1_min:.6g}, {res.x1_max:.6g}] rad")
+        out.print(f"[yellow]{res.note}[/]")
+
+
+def stability_table(res, cfg) -> None:
+    table = Table(title=f"Local stability of the origin (5.2): {cfg.name} (eps={fmt(cfg.friction.eps)}, "
+                        f"L={fmt(cfg.observer.L)}, r={fmt(res.r)})")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    for i, (re, im) in enumerate(res.eigenvalues, 1):
+        table.add_row(f"lambda_{i}", f"{re:.6g} {im:+.6g}i")
+    for k in ("a", "b", "c"):
+        table.add_row(f"Routh {k}", f"{res.routh[k]:.8g}")
+    table.add_row("a b - c", f"{res.routh['a'] * res.routh['b'] - res.routh['c']:.6g}")
+    table.add_row("r_b (5.6)", f"{res.r_hopf:.7f}")
+    table.add_row("r_b (root of max Re lambda)", f"{res.r_hopf_numeric:.7f}")
+    table.add_row("b4 / L (eps -> inf limit)", f"{res.b4_over_L:.7f}")
+    table.add_row("lambda_1,2 at r_b", f"0 +/- {res.omega_hopf:.6g}i")
+    table.add_row("lambda_3 at r_b", f"{res.lambda3_hopf:.6g}")
+    out.print(table)
+    verdict = "locally asymptotically stable" if res.stable else "unstable"
+    out.print(f"[{'green' if res.stable else 'red'}]origin {verdict} at r = {fmt(res.r)}; Hopf bifurcation at "
+              f"r_b = {res.r_hopf:.6f}[/]")
+
+
+def gain_map_summary(payload: dict) -> None:
+    (k0, v0), (k1, v1) = payload["axes"].items()
+    out.print(f"gain map max |x1*| over {k0} in [{v0[0]:g}, {v0[-1]:g}] ({len(v0)}) x {k1} in "
+              f"[{v1[0]:g}, {v1[-1]:g}] ({len(v1)}): {payload['x1_max_min']:.4g} .. {payload['x1_max_max']:.4g} rad")
+    out.print(f"written {payload['output']}" + (f" and {payload['figure']}" if payload.get("figure") else ""))
+
+
+def lyapunov_summary(payload: dict, cfg) -> None:
+    table = Table(title=f"Observer-error Lyapunov regions dV/dt > 0: {cfg.name} ({cfg.friction.label})")
+    table.add_column("L [1/s]", justify="right")
+    table.add_column("grid points with dV/dt > 0", justify="right")
+    for L, frac in zip(payload["L"], payload["positive_fraction"], strict=True):
+        table.add_row(fmt(L), f"{100 * frac:.3g} %")
+    out.print(table)
+    out.print(f"bound (L_c, or exact from inf f' for smooth) = {payload['bound']:.4f} 1/s; smallest listed L with "
+              f"no region: grid {fmt(payload['L_empty_grid'])}, analytic {fmt(payload['L_empty_analytic'])}")
+    out.print(f"written {payload['output']}" + (f" and {payload['figure']}" if payload.get("figure") else ""))

@@ -96,3 +96,57 @@ def read(path: str | Path) -> dict:
                 data["groups"][name] = {"attrs": read_attrs(item),
                                         "data": {k: v[()] for k, v in item.items() if isinstance(v, h5py.Dataset)}}
         return data
+
+
+def write_gain_map(path, cfg, axes: list[tuple[str, np.ndarray]], x1_max: np.ndarray, extra: dict,
+                   command: str) -> Path:
+    """Equilibrium-set gain map (figure 5.6): max |x1*| over a 2-D grid of config keys.
+
+    Group ``map``: dataset ``x1_max`` (rad, shape ``(len(axis0), len(axis1))``) with the
+    axes ``axis0``, ``axis1`` attached as dimension scales (attribute ``key``: dotted name).
+    """
+
+    def fill(f):
+        _root_attrs(f, cfg, command, "gain_map")
+        g = f.create_group("map")
+        data = g.create_dataset("x1_max", data=x1_max)
+        data.attrs["units"] = "rad"
+        for i, (key, values) in enumerate(axes):
+            ax = g.create_dataset(f"axis{i}", data=np.asarray(values, float))
+            ax.attrs["key"] = key
+            ax.make_scale(key)
+            data.dims[i].attach_scale(ax)
+            data.dims[i].label = key
+        _set_attrs(g, extra)
+
+    return atomic_write(path, fill)
+
+
+def write_lyapunov_regions(path, cfg, x2: np.ndarray, xh: np.ndarray, L: np.ndarray, vdot: np.ndarray,
+                           extra: dict, command: str) -> Path:
+    """Observer-error Lyapunov regions (figures 3.2, 4.5): dV/dt of V = e^2/2 on a grid.
+
+    Group ``regions``: ``x2`` (nx), ``xh`` (ny), ``L`` (nL), ``vdot`` (nL, ny, nx) in
+    (rad/s)^2/s, ``positive`` (bool, same shape), attrs e.g. ``L_empty``.
+    """
+
+    def fill(f):
+        _root_attrs(f, cfg, command, "lyapunov_regions")
+        g = f.create_group("regions")
+        g.create_dataset("x2", data=x2).attrs["units"] = "rad/s"
+        g.create_dataset("xh", data=xh).attrs["units"] = "rad/s"
+        g.create_dataset("L", data=L).attrs["units"] = "1/s"
+        g.create_dataset("vdot", data=vdot, compression="gzip").attrs["units"] = "(rad/s)^2/s"
+        g.create_dataset("positive", data=vdot > 0, compression="gzip")
+        _set_attrs(g, extra)
+
+    return atomic_write(path, fill)
+
+
+def read_dataset_attrs(path: str | Path, group: str) -> dict[str, dict]:
+    """Attributes of each dataset in ``group`` by dataset name (units, axis keys); {} without the group."""
+    with h5py.File(path, "r") as f:
+        item = f.get(group)
+        if not isinstance(item, h5py.Group):
+            return {}
+        return {k: read_attrs(v) for k, v in item.items() if isinstance(v, h5py.Dataset)}

@@ -1,0 +1,154 @@
+"""Analysis commands of the ``fricobs`` CLI: parse, call, print (no numerics here)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from . import report
+from .cli import ConfigArg, JsonOpt, SetOpt, _load, app, command
+from .errors import UserError
+
+MapOpt = Annotated[
+    list[str] | None,
+    typer.Option("--map", help="Gain-map axis: dotted.key=start:stop:num (give two), e.g. observer.L=10:200:96.",
+                 show_default=False),
+]
+OutOpt = Annotated[Path | None, typer.Option("-o", "--output", help="HDF5 result file.")]
+
+
+def _parse_axis(text: str):
+    key, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or len(parts) != 3:
+        raise UserError(f"--map {text!r}: expected dotted.key=start:stop:num, e.g. observer.L=10:200:96")
+    try:
+        start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise UserError(f"--map {text!r}: start and stop must be numbers and num an integer") from None
+    if num < 2:
+        raise UserError(f"--map {text!r}: num must be at least 2")
+    return key.strip(), (start, stop, num)
+
+
+@app.command("equilibrium-set")
+@command
+def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = None, output: OutOpt = None,
+                    json_out: JsonOpt = False):
+    """Equilibria of the non-smooth loop (5.8)-(5.10): every xh interval, x1 from (5.9); or a gain map."""
+    from .analysis import equilibria
+
+    conf = _load(cfg, set_)
+    if map_:
+        if len(map_) != 2:
+            raise UserError("--map: give exactly two axes, e.g. --map observer.L=10:200:96 --map controller.n1=0.05:1:96")
+        from . import results
+        from .analysis import gain_map
+
+        axes = [_parse_axis(m) for m in map_]
+        grid = gain_map.compute(conf, axes, set_ or [])
+        out_path = output or Path("results") / f"{conf.name}-gain-map.h5"
+        path = results.write_gain_map(out_path, conf, grid.axes, grid.x1_max, grid.extra,
+                                      "fricobs " + " ".join(sys.argv[1:]))
+        figure = _figure(path, "gain_map")
+        payload = {"output": str(path), "figure": figure, "axes": {k: list(map(float, v)) for k, v in grid.axes},
+                   "x1_max_max": float(grid.x1_max.max()), "x1_max_min": float(grid.x1_max.min()),
+                   "wall_s": grid.wall_s}
+        if json_out:
+            report.print_json(payload)
+        else:
+            report.gain_map_summary(payload)
+        return
+    res = equilibria.equilibrium_set(conf)
+    if json_out:
+        report.print_json(res.as_dict())
+    else:
+        report.equilibrium_table(res, conf)
+
+
+def _figure(path, kind):
+    try:
+        from . import plots
+    except ImportError:  # plotting not available
+        return None
+    render = getattr(plots, "plot_file", None)
+    if render is None:
+        return None
+    return str(render(path, kind=kind))
+
+
+@app.command()
+@command
+def stability(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
+    """Smooth model: Jacobian at the origin (5.2), eigenvalues, Routh test (5.3)-(5.5), Hopf value r_b (5.6)."""
+    conf = _load(cfg, set_)
+    if conf.friction.model != "smooth":
+        from .analysis import equilibria
+
+        res = equilibria.equilibrium_set(conf)
+        payload = {
+            "linearizable": False,
+            "message": "non-smooth friction: the origin cannot be linearized (the vector field is discontinuous at "
+                       "x2 = 0); the equilibrium set (5.8)-(5.10) is reported instead",
+            "eigenvalues": [], "stable": None, "routh": None, "r_hopf": None, "omega_hopf": None,
+            "lambda3_hopf": None, "equilibrium_set": res.as_dict(),
+        }
+        if json_out:
+            report.print_json(payload)
+        else:
+            report.err.print(payload["message"])
+            report.equilibrium_table(res, conf)
+        return
+    from .analysis.stability import stability as compute
+
+    try:
+        res = compute(conf)
+    except ValueError as exc:
+        raise UserError(f"{conf.source}: friction: {exc}") from None
+    if json_out:
+        report.print_json({"linearizable": True, **res.as_dict()})
+    else:
+        report.stability_table(res, conf)
+
+
+@app.command("lyapunov-regions")
+@command
+def lyapunov_regions(
+    cfg: ConfigArg = None,
+    set_: SetOpt = None,
+    gains: Annotated[str, typer.Option("--L", help="Comma-separated observer gains L [1/s].")] = "5,20,35,50,65,73,80",
+    half_width: Annotated[float, typer.Option("--range", help="Half width of the (x2, xh) grid, rad/s.")] = 0.3,
+    points: Annotated[int, typer.Option("--points", help="Grid points per axis.")] = 301,
+    output: OutOpt = None,
+    json_out: JsonOpt = False,
+):
+    """Where dV/dt > 0 for V = e^2/2 (3.8)/(4.21) over (x2, xh), per L; the smallest L with no region."""
+    from . import results
+    from .analysis.lyapunov import regions
+
+    conf = _load(cfg, set_)
+    try:
+        L_values = [float(x) for x in gains.split(",") if x.strip()]
+    except ValueError:
+        raise UserError(f"--L {gains!r}: expected comma-separated numbers, e.g. --L 35,73.5") from None
+    if not L_values or any(v <= 0 for v in L_values):
+        raise UserError(f"--L {gains!r}: expected positive observer gains")
+    if half_width <= 0 or points < 11:
+        raise UserError("--range must be > 0 and --points at least 11")
+    res = regions(conf, L_values, half_width, points)
+    extra = {"L_empty_grid": res.L_empty_grid, "L_empty_analytic": res.L_empty_analytic, "bound": res.bound,
+             "positive_fraction": res.positive_area.tolist(), "model": conf.friction.label}
+    out_path = output or Path("results") / f"{conf.name}-lyapunov.h5"
+    path = results.write_lyapunov_regions(out_path, conf, res.x2, res.xh, res.L, res.vdot, extra,
+                                          "fricobs " + " ".join(sys.argv[1:]))
+    figure = _figure(path, "lyapunov")
+    payload = {"output": str(path), "figure": figure, "L": res.L.tolist(),
+               "positive_fraction": res.positive_area.tolist(), "L_empty_grid": res.L_empty_grid,
+               "L_empty_analytic": res.L_empty_analytic, "bound": res.bound}
+    if json_out:
+        report.print_json(payload)
+    else:
+        report.lyapunov_summary(payload, conf)
