@@ -44,7 +44,8 @@ def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = N
     conf = _load(cfg, set_)
     if map_:
         if len(map_) != 2:
-            raise UserError("--map: give exactly two axes, e.g. --map observer.L=10:200:96 --map controller.n1=0.05:1:96")
+            raise UserError("--map: give exactly two axes, e.g. "
+                            "--map observer.L=10:200:96 --map controller.n1=0.05:1:96")
         from . import results
         from .analysis import gain_map
 

@@ -114,7 +114,8 @@ def equilibrium_set(cfg) -> EquilibriumSet:
     xh_max = max((hi for _, hi in plus), default=0.0)
     empty = not plus and not minus
     x1_a, x1_b = -slope * xh_min, -slope * xh_max
-    note = "the set is only the origin" if empty else f"steady-state position error up to {max(abs(x1_a), abs(x1_b)):.6g} rad"
+    worst = max(abs(x1_a), abs(x1_b))
+    note = "the set is only the origin" if empty else f"steady-state position error up to {worst:.6g} rad"
     return EquilibriumSet(empty, merged, xh_min, xh_max, min(x1_a, x1_b), max(x1_a, x1_b), slope, r, L,
                           cfg.friction.label, note=note)
 

@@ -35,7 +35,8 @@ def compute(cfg, axes, overrides) -> GainMap:
         x1 = np.zeros((n0, n1))
     elif {k0, k1} <= FAST_KEYS:
         vals = {"plant.J": cfg.plant.J, "observer.L": cfg.observer.L, "controller.n1": cfg.controller.n1,
-                "controller.n2": cfg.controller.n2, "observer.b": cfg.observer_b(), "compensation.r": cfg.compensation.r}
+                "controller.n2": cfg.controller.n2, "observer.b": cfg.observer_b(),
+                "compensation.r": cfg.compensation.r}
         G0, G1 = np.meshgrid(v0, v1, indexing="ij")
         vals[k0], vals[k1] = G0, G1
         pos, neg = (s.as_tuple() for s in cfg.friction.sides())
