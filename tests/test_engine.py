@@ -252,3 +252,15 @@ def test_engine_runs_with_the_jit_off():
     for name, sets in cases.items():
         tr = engine.simulate(config.loads(BASE, "t.yaml", sets))
         assert np.allclose(uncompiled[name], tr.x[-1].tolist() + [tr.e[-1]], rtol=1e-12, atol=1e-15), name
+
+
+@pytest.mark.parametrize("L", [35.0, 73.5])
+def test_stiff_eps_1e6_two_methods_two_coordinate_systems_agree(L):
+    """Figs. 3.6/3.10 (eps = 1e6, fast eigenvalue near -1.3e7) at rtol = atol = 1e-12, over the transient."""
+    sets = SMOOTH + ["friction.eps=1e6", f"observer.L={L}", "simulation.x0=[0.092, 0.073, 0.030]",
+                     "simulation.t_end=1.0", "simulation.rtol=1e-12", "simulation.atol=1e-12"]
+    a = run(*sets)  # dopri5 in log-error coordinates
+    b = run(*sets, "simulation.method=radau5")  # radau5 in log-error coordinates
+    assert a.method == "dopri5" and b.method == "radau5"
+    assert np.allclose(a.x[-1], b.x[-1], rtol=0, atol=1e-9)
+    assert a.log10_abs_e[-1] == pytest.approx(b.log10_abs_e[-1], rel=1e-8)

@@ -111,6 +111,8 @@ def simulate(
                                                    "(default results/<config name>.h5).")] = None,
     set_: SetOpt = None,
     json_out: JsonOpt = False,
+    plot_: Annotated[bool, typer.Option("--plot", help="Also write the states figure beside the result "
+                                        "(same stem, .png).")] = False,
 ):
     """Simulate the closed loop; write HDF5 and print a summary."""
     from . import engine, results
@@ -150,11 +152,56 @@ def simulate(
         "atol": traj.atol,
         "solver": traj.solver,
     }
+    if plot_:
+        from . import plots
+
+        payload["figure"] = str(plots.plot(path, "states", path.with_suffix(".png")).output)
     if json_out:
         report.print_json(payload)
     else:
         report.simulation_table(payload, conf)
+        if plot_:
+            report.out.print(f"figure: {payload['figure']}", markup=False, soft_wrap=True)
+
+
+@app.command()
+@command
+def plot(
+    result: Annotated[Optional[Path], typer.Argument(help="HDF5 result file (from simulate or an analysis "
+                                                     "command).", show_default=False)] = None,
+    kind: Annotated[Optional[str], typer.Option("--kind", "-k", help="Figure kind (see --list-kinds); default: "
+                                                "the file's main figure.", show_default=False)] = None,
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Figure file: .png, .pdf or .svg "
+                                                   "(default: beside the result, same stem, .png).",
+                                                   show_default=False)] = None,
+    list_kinds: Annotated[bool, typer.Option("--list-kinds", help="List the figure kinds valid for RESULT "
+                                             "(all kinds without RESULT) and exit.")] = False,
+    json_out: JsonOpt = False,
+):
+    """Draw a figure of a result file (matplotlib, no display needed)."""
+    from . import plots
+
+    if list_kinds:
+        kinds = plots.describe(plots.kinds_for(result))
+        if json_out:
+            report.print_json({"input": str(result) if result else None, "kinds": [k for k, _ in kinds],
+                               "default": kinds[0][0] if result else None})
+        else:
+            for name, text in kinds:
+                report.out.print(f"{name:10s} {text}", markup=False, soft_wrap=True)
+        return
+    if result is None:
+        raise UserError("plot: expected a result file (RESULT.h5), or --list-kinds")
+    res = plots.plot(result, kind, output)
+    if json_out:
+        report.print_json({"input": str(result), "kind": res.kind, "figure": str(res.output)})
+    else:
+        report.out.print(f"{res.kind} figure of {result}: {res.output}", markup=False, soft_wrap=True)
 
 
 def main():
     app()
+
+
+# the analysis commands register themselves on `app`
+from . import cli_analysis  # noqa: E402, F401

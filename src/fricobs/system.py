@@ -99,9 +99,25 @@ def torques(x1, x2, xh, e, p, coords):
 def field(y, p, coords, out):
     """Write the closed-loop vector field at ``y`` into ``out``."""
     x1, x2, xh, e = split(y, coords, p)
-    uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords)
     Jm = p[J]
     bp = plant_b(x2, p)
+    if p[MODEL] == SMOOTH and coords != ESTIMATE:
+        # the hot path of the smooth model: one mean slope, friction only where r != 1
+        r = p[R]
+        S = fr.smooth_mean_slope(x2, e, p)
+        d = -r * e * S
+        if r != 1.0:
+            d += (r - 1.0) * fr.smooth(x2, p)
+        uc = -p[N1] * x1 - p[N2] * xh
+        out[0] = x2
+        out[1] = (uc - bp * x2 + d) / Jm
+        bo = p[B_OBS]
+        if coords == ERROR:
+            out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
+        else:  # LOGERR (r = 1, bo = bp): w' = e'/e
+            out[2] = -(p[L] * Jm + bo + S) / Jm
+        return
+    uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords)
     x2dot = (uc - bp * x2 + d) / Jm
     out[0] = x2
     out[1] = x2dot
