@@ -24,7 +24,7 @@ dev: $(VENV)/.installed-dev
 ## run: the main job on the packaged default config (thesis figure 4.13)
 run: $(VENV)/.installed
 	$(FRICOBS) critical-gain
-	$(FRICOBS) simulate -o results/default.h5
+	$(FRICOBS) simulate -o results/default.h5 --plot
 
 ## test: install the dev extras and run the whole suite
 test: $(VENV)/.installed-dev

@@ -255,7 +255,7 @@ def test_engine_runs_with_the_jit_off():
 
 
 @pytest.mark.parametrize("L", [35.0, 73.5])
-def test_stiff_eps_1e6_two_methods_two_coordinate_systems_agree(L):
+def test_stiff_eps_1e6_two_methods_agree(L):
     """Figs. 3.6/3.10 (eps = 1e6, fast eigenvalue near -1.3e7) at rtol = atol = 1e-12, over the transient."""
     sets = SMOOTH + ["friction.eps=1e6", f"observer.L={L}", "simulation.x0=[0.092, 0.073, 0.030]",
                      "simulation.t_end=1.0", "simulation.rtol=1e-12", "simulation.atol=1e-12"]
