@@ -264,3 +264,16 @@ def test_stiff_eps_1e6_two_methods_agree(L):
     assert a.method == "dopri5" and b.method == "radau5"
     assert np.allclose(a.x[-1], b.x[-1], rtol=0, atol=1e-9)
     assert a.log10_abs_e[-1] == pytest.approx(b.log10_abs_e[-1], rel=1e-8)
+
+
+@pytest.mark.parametrize("treatment", [[], EVENT], ids=["switch", "event"])
+def test_overcompensation_limit_cycle_is_classified_periodic(treatment):
+    """Fig. 5.8: r > 1 from x0 = 2 eta [0, 1, 1] ends on a stable limit cycle; both treatments agree."""
+    from fricobs.analysis.steady_state import classify
+
+    sets = ["compensation.r=1.05", "observer.L=73.5", "simulation.x0=[0, 2e-9, 2e-9]", "simulation.t_end=80"]
+    tr = run(*treatment, *sets)
+    st = classify(tr.t, tr.x, tr.e)
+    assert st.classification == "periodic"
+    assert st.period == pytest.approx(6.933, abs=2e-3)
+    assert st.x1_max_abs == pytest.approx(0.237474, abs=1e-5)

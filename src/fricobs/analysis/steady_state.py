@@ -35,9 +35,9 @@ def _section(t, x1, x2):
 
 
 def classify(t, x, e, tail: float | None = None) -> SteadyState:
-    """Classify the last ``tail`` seconds (default: the last quarter) of a run."""
+    """Classify the last ``tail`` seconds (default: the second half) of a run."""
     t_end = float(t[-1])
-    tail = 0.25 * (t_end - float(t[0])) if tail is None else min(float(tail), t_end - float(t[0]))
+    tail = 0.5 * (t_end - float(t[0])) if tail is None else min(float(tail), t_end - float(t[0]))
     sel = t >= t_end - tail
     x1, x2 = x[sel, 0], x[sel, 1]
     x1_max = float(np.max(np.abs(x1))) if x1.size else float(abs(x[-1, 0]))
