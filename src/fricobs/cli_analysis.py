@@ -71,14 +71,10 @@ def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = N
 
 
 def _figure(path, kind):
-    try:
-        from . import plots
-    except ImportError:  # plotting not available
-        return None
-    render = getattr(plots, "plot_file", None)
-    if render is None:
-        return None
-    return str(render(path, kind=kind))
+    """Draw the command's figure beside its HDF5 file."""
+    from . import plots
+
+    return str(plots.plot(path, kind=kind).output)
 
 
 @app.command()

@@ -336,7 +336,8 @@ def plot_phase(data: dict) -> Figure:
     for ax, sel, title in ((left, slice(None), "whole run"),
                            (right, tail, f"last quarter, t ≥ {t[tail][0]:.3g} s")):
         ax.plot(x[sel, 0], x[sel, 2], color="C0", label="trajectory")
-        ax.plot(x[sel, 0][:1], x[sel, 2][:1], "o", color="C2", ms=6, label="start" if ax is left else "start of the last quarter")
+        first = "start" if ax is left else "start of the last quarter"
+        ax.plot(x[sel, 0][:1], x[sel, 2][:1], "o", color="C2", ms=6, label=first)
         ax.plot(x[-1:, 0], x[-1:, 2], "x", color="C3", ms=8, mew=2, label="end")
         ax.set_xlabel(X1)
         ax.set_ylabel(XH)
@@ -455,7 +456,7 @@ def plot_lyapunov(data: dict) -> Figure:
         has = bool(positive[i].any())
         if has and np.nanmax(vdot[i]) > 0 > np.nanmin(vdot[i]):
             ax.contour(x2, xh, vdot[i], levels=[0.0], colors=[colour], linewidths=1.4)
-        label = f"L = {L:g}" + ("" if has else " (no region)")
+        label = f"L = {L:g}" + ("" if has else " (no region)") + (" (whole grid)" if positive[i].all() else "")
         handles.append(Line2D([], [], color=colour, lw=1.4, ls="-" if has else ":", label=label))
     lo, hi = max(x2.min(), xh.min()), min(x2.max(), xh.max())
     ax.plot([lo, hi], [lo, hi], "k--", lw=1.0)
@@ -467,7 +468,8 @@ def plot_lyapunov(data: dict) -> Figure:
     ax.ticklabel_format(axis="both", style="sci", scilimits=(-3, 4), useMathText=True)
     ax.legend(handles=handles, loc="best", title=r"$\dot V > 0$ inside")
     ax.set_title(r"regions where $\dot V > 0$, $V = e^2/2$")
-    extra = ", ".join(f"{k} = {_num(v)}" for k, v in sorted(g["attrs"].items()) if isinstance(v, (int, float)))
+    bound = g["attrs"].get("bound")
+    extra = f"bound $L$ = {bound:.2f} 1/s" if isinstance(bound, (int, float)) else ""
     _title(fig, data, "observer-error Lyapunov regions", skip=("observer.L",), extra=extra)
     return fig
 
