@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+from fricobs import params
+
 # the first call of a kernel compiles it (or loads it from the cache): no per-example deadline
 settings.register_profile("fricobs", deadline=None, derandomize=False)
 settings.load_profile("fricobs")
-
-from fricobs import params
 
 AVERAGE = (0.5429, 0.3939, 0.0753, 0.0809, 1.0)  # Table 2.1, average (Fs, Fc, vs, b, beta)
 POSITIVE = (0.5735, 0.3990, 0.0688, 0.0828, 1.0)
