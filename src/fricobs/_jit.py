@@ -48,4 +48,11 @@ def jit(func):
     return numba.njit(cache=True, nogil=True, error_model="numpy")(func)
 
 
+def kernel(func):
+    """Like :func:`jit`, for small model functions on the hot path: inlined into
+    their callers at numba's IR level, which removes the call and the
+    reference counting of the parameter array on every call."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(func)
+
+
 JIT_ENABLED = not numba.config.DISABLE_JIT

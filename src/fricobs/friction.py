@@ -14,19 +14,19 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit
+from ._jit import kernel
 from .params import BETA, EPS, ETA, FC, FS, NEG, POS, VS
 
 TWO_OVER_PI = 2.0 / math.pi
 
 
-@jit
+@kernel
 def side(v):
     """Offset of the parameter set for velocity ``v`` (``v = 0``: positive)."""
     return NEG if v < 0.0 else POS
 
 
-@jit
+@kernel
 def sgn(x):
     if x > 0.0:
         return 1.0
@@ -35,15 +35,7 @@ def sgn(x):
     return 0.0
 
 
-@jit
-def _expm1_ratio(x):
-    """``expm1(x) / x``, equal to 1 at ``x = 0``."""
-    if abs(x) < 1e-5:
-        return 1.0 + x * (0.5 + x / 6.0)
-    return math.expm1(x) / x
-
-
-@jit
+@kernel
 def _atan_ratio(z):
     """``atan(z) / z``, equal to 1 at ``z = 0``."""
     if abs(z) < 1e-4:
@@ -52,7 +44,7 @@ def _atan_ratio(z):
     return math.atan(z) / z
 
 
-@jit
+@kernel
 def _pow_ratio(t, beta):
     """``((1 + t)^beta - 1) / t``, equal to ``beta`` at ``t = 0``."""
     if abs(t) < 1e-8:
@@ -63,7 +55,7 @@ def _pow_ratio(t, beta):
 # ---------------------------------------------------------------- Stribeck (2.2)
 
 
-@jit
+@kernel
 def stribeck(v, p, off):
     """Stribeck curve (2.2), ``g(v) = Fc + (Fs - Fc) exp(-(|v|/vs)^beta)``, Nm."""
     s = abs(v) / p[off + VS]
@@ -73,7 +65,7 @@ def stribeck(v, p, off):
     return p[off + FC] + (p[off + FS] - p[off + FC]) * math.exp(-s)
 
 
-@jit
+@kernel
 def stribeck_slope(v, p, off):
     """``dg/dv`` of (2.2) as printed in (A.1), Nms/rad; 0 at ``v = 0``.
 
@@ -91,12 +83,12 @@ def stribeck_slope(v, p, off):
     return -mag if v > 0.0 else mag
 
 
-@jit
-def stribeck_mean_slope(c, e, p, off):
-    """``(g(c) - g(c - e)) / e`` for ``c`` and ``c - e`` on one side, no cancellation.
+@kernel
+def stribeck_pair(c, e, p, off):
+    """``(g(c), g(c - e), (g(c) - g(c - e)) / e)`` on one side, sharing the exponentials.
 
-    Requires ``c != 0`` and ``c - e`` of the sign of ``c``; ``e = 0`` gives
-    ``g'(c)``.
+    Requires ``c != 0`` and ``c - e`` of the sign of ``c``; the mean slope is
+    formed without cancellation and is ``g'(c)`` for ``e = 0``.
     """
     beta = p[off + BETA]
     vs = p[off + VS]
@@ -111,11 +103,30 @@ def stribeck_mean_slope(c, e, p, off):
         ds_de = sc * _pow_ratio(t, beta) * (-sig / ac)
     ds = ds_de * e  # (|c-e|/vs)^beta - (|c|/vs)^beta
     dF = p[off + FS] - p[off + FC]
-    # g(c) - g(c-e) = dF exp(-sc) (1 - exp(-ds)) = dF exp(-sc) ds * (-expm1(-ds)/ds)
-    return dF * math.exp(-sc) * _expm1_ratio(-ds) * ds_de
+    ec = math.exp(-sc)
+    # exp(-ds) - 1, and its ratio to -ds, from one expm1 (series for tiny ds)
+    if abs(ds) < 1e-5:
+        ratio = 1.0 - ds * (0.5 - ds / 6.0)  # expm1(-ds)/(-ds)
+        em = -ds * ratio
+    else:
+        em = math.expm1(-ds)
+        ratio = em / -ds
+    Fc = p[off + FC]
+    # g(c) - g(c-e) = dF exp(-sc) (1 - exp(-ds)) = dF exp(-sc) ds ratio
+    return Fc + dF * ec, Fc + dF * ec * (1.0 + em), dF * ec * ratio * ds_de
 
 
-@jit
+@kernel
+def stribeck_mean_slope(c, e, p, off):
+    """``(g(c) - g(c - e)) / e`` for ``c`` and ``c - e`` on one side, no cancellation.
+
+    Requires ``c != 0`` and ``c - e`` of the sign of ``c``; ``e = 0`` gives
+    ``g'(c)``.
+    """
+    return stribeck_pair(c, e, p, off)[2]
+
+
+@kernel
 def same_side(c, a):
     """True if ``c`` and ``a`` are both nonzero and of one sign."""
     return (c > 0.0 and a > 0.0) or (c < 0.0 and a < 0.0)
@@ -124,13 +135,13 @@ def same_side(c, a):
 # ------------------------------------------------------------ smooth model (3.1)
 
 
-@jit
+@kernel
 def smooth(v, p):
     """Smooth friction (3.1), ``f(v) = (2/pi) g(v) atan(eps v)``, Nm."""
     return TWO_OVER_PI * stribeck(v, p, side(v)) * math.atan(p[EPS] * v)
 
 
-@jit
+@kernel
 def smooth_slope(v, p):
     """``f'(v)`` of (3.1), see (3.11), Nms/rad."""
     off = side(v)
@@ -141,48 +152,59 @@ def smooth_slope(v, p):
     )
 
 
-@jit
-def smooth_mean_slope(c, e, p):
-    """``(f(c) - f(c - e)) / e`` of (3.1) without cancellation, Nms/rad.
+@kernel
+def smooth_mean_slope_and_value(c, e, p):
+    """``((f(c) - f(c - e)) / e, f(c))`` of (3.1) without cancellation.
 
     ``e = 0`` gives ``f'(c)``; the limit is continuous, so ``e`` may underflow.
     """
     if e == 0.0:
-        return smooth_slope(c, p)
+        return smooth_slope(c, p), smooth(c, p)
     a = c - e
     if not same_side(c, a):
-        return (smooth(c, p) - smooth(a, p)) / e  # no cancellation across zero
+        fc_ = smooth(c, p)
+        return (fc_ - smooth(a, p)) / e, fc_  # no cancellation across zero
     off = side(c)
     eps = p[EPS]
     den = 1.0 + eps * eps * a * c  # > 0 on one side
     # atan(eps c) - atan(eps a) = atan(eps e / den)
     datan_de = _atan_ratio(eps * e / den) * eps / den
-    dg_de = stribeck_mean_slope(c, e, p, off)
-    return TWO_OVER_PI * (dg_de * math.atan(eps * c) + stribeck(a, p, off) * datan_de)
+    g_c, g_a, dg_de = stribeck_pair(c, e, p, off)
+    at = math.atan(eps * c)
+    return TWO_OVER_PI * (dg_de * at + g_a * datan_de), TWO_OVER_PI * g_c * at
+
+
+@kernel
+def smooth_mean_slope(c, e, p):
+    """``(f(c) - f(c - e)) / e`` of (3.1) without cancellation, Nms/rad.
+
+    ``e = 0`` gives ``f'(c)``; the limit is continuous, so ``e`` may underflow.
+    """
+    return smooth_mean_slope_and_value(c, e, p)[0]
 
 
 # ------------------------------------------------- non-smooth model (4.1)/(4.2)
 
 
-@jit
+@kernel
 def slip(v, p):
     """Slip friction ``g(v) sgn(v)`` of (4.1) for ``v != 0``, Nm."""
     return stribeck(v, p, side(v)) * sgn(v)
 
 
-@jit
+@kernel
 def slip_slope(v, p):
     """``d/dv [g(v) sgn(v)]`` for ``v != 0``, Nms/rad (negative: Stribeck)."""
     return stribeck_slope(v, p, side(v)) * sgn(v)
 
 
-@jit
+@kernel
 def static_level(direction, p):
     """Static level ``Fs`` in the direction ``sgn(direction)``, Nm."""
     return p[side(direction) + FS]
 
 
-@jit
+@kernel
 def nonsmooth(u, v, p):
     """Actual friction (4.1): ``sat(u)`` at ``Fs`` in stick, ``g(v) sgn(v)`` in slip."""
     if v == 0.0:
@@ -191,7 +213,7 @@ def nonsmooth(u, v, p):
     return slip(v, p)
 
 
-@jit
+@kernel
 def compensation(uc, v, p):
     """Compensation rule (4.2): ``Fs sgn(uc)`` at ``v = 0``, else ``g(v) sgn(v)``."""
     if v == 0.0:
@@ -199,7 +221,7 @@ def compensation(uc, v, p):
     return slip(v, p)
 
 
-@jit
+@kernel
 def switch(u, v, p):
     """Switch model (4.50) with band half-width ``eta``; stick means ``|u| <= Fs``."""
     if abs(v) > p[ETA]:
@@ -210,7 +232,7 @@ def switch(u, v, p):
     return level * sgn(u)
 
 
-@jit
+@kernel
 def switch_compensation(uc, v, p):
     """Compensation for the switch model (4.52)."""
     if abs(v) > p[ETA]:

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import friction as fr
-from ._jit import jit
+from ._jit import jit, kernel
 from .params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, B, J, L, R
 
 ERROR = 0
@@ -42,19 +42,19 @@ LOGERR = 2  # [x1, x2, w] with e = p[ESIGN] exp(w); for r = 1 with one viscous c
 COORDINATES = {"error": ERROR, "estimate": ESTIMATE, "log-error": LOGERR}
 
 
-@jit
+@kernel
 def plant_b(x2, p):
     """Plant viscous coefficient of the side ``x2`` is on, Nms/rad."""
     return p[fr.side(x2) + B]
 
 
-@jit
+@kernel
 def observer_pole(p):
     """``b4 = (L J + b_obs + n2) / J`` of (3.2), 1/s."""
     return (p[L] * p[J] + p[B_OBS] + p[N2]) / p[J]
 
 
-@jit
+@kernel
 def split(y, coords, p):
     """``(x1, x2, xh, e)`` of a state in any coordinate system."""
     if coords == ERROR:
@@ -65,7 +65,7 @@ def split(y, coords, p):
     return y[0], y[1], y[2], y[1] - y[2]
 
 
-@jit
+@kernel
 def torques(x1, x2, xh, e, p, coords):
     """Torques of the loop: ``(uc, u, f, fc, d)`` with ``d = r fc - f``, Nm.
 
@@ -95,7 +95,7 @@ def torques(x1, x2, xh, e, p, coords):
     return uc, uc + r * fc, f, fc, d
 
 
-@jit
+@kernel
 def field(y, p, coords, out):
     """Write the closed-loop vector field at ``y`` into ``out``."""
     x1, x2, xh, e = split(y, coords, p)
@@ -104,10 +104,10 @@ def field(y, p, coords, out):
     if p[MODEL] == SMOOTH and coords != ESTIMATE:
         # the hot path of the smooth model: one mean slope, friction only where r != 1
         r = p[R]
-        S = fr.smooth_mean_slope(x2, e, p)
+        S, f = fr.smooth_mean_slope_and_value(x2, e, p)
         d = -r * e * S
         if r != 1.0:
-            d += (r - 1.0) * fr.smooth(x2, p)
+            d += (r - 1.0) * f
         uc = -p[N1] * x1 - p[N2] * xh
         out[0] = x2
         out[1] = (uc - bp * x2 + d) / Jm
@@ -116,6 +116,19 @@ def field(y, p, coords, out):
             out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
         else:  # LOGERR (r = 1, bo = bp): w' = e'/e
             out[2] = -(p[L] * Jm + bo + S) / Jm
+        return
+    if p[MODEL] != SMOOTH and coords == ERROR and abs(x2) > p[ETA] and abs(xh) > p[ETA] \
+            and fr.same_side(x2, xh):
+        # the hot path of the switch model: both in slip on one side
+        r = p[R]
+        sg = fr.sgn(x2)
+        g_c, g_a, dg_de = fr.stribeck_pair(x2, e, p, fr.side(x2))
+        d = -r * e * dg_de * sg + (r - 1.0) * g_c * sg
+        uc = -p[N1] * x1 - p[N2] * xh
+        bo = p[B_OBS]
+        out[0] = x2
+        out[1] = (uc - bp * x2 + d) / Jm
+        out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
         return
     uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords)
     x2dot = (uc - bp * x2 + d) / Jm
@@ -131,7 +144,7 @@ def field(y, p, coords, out):
         out[2] = -p[N1] / Jm * x1 + p[L] * x2 - observer_pole(p) * xh
 
 
-@jit
+@kernel
 def log_error_rate(x2, e, p):
     """``w' = e'/e`` for ``r = 1`` and ``b_obs`` equal to the plant's ``b``, 1/s.
 
@@ -148,7 +161,7 @@ def log_error_rate(x2, e, p):
     return -(p[L] * Jm + p[B_OBS] + S) / Jm
 
 
-@jit
+@kernel
 def _friction_partials(x1, x2, xh, p):
     """Partials of ``g2 = uc + r fc - f`` w.r.t. ``(x1, x2, xh)``."""
     n1 = p[N1]
@@ -234,20 +247,20 @@ def to_estimate(xc) -> np.ndarray:
 SLIP_MODES = 4  # modes 1..4: (sgn x2, sgn xh) = (+,+), (+,-), (-,+), (-,-)
 
 
-@jit
+@kernel
 def slip_mode(sx, sh):
     """Mode code of a slip phase with ``x2`` on side ``sx`` and ``xh`` on side ``sh``."""
     return 1 + (2 if sx < 0.0 else 0) + (1 if sh < 0.0 else 0)
 
 
-@jit
+@kernel
 def mode_signs(mode):
     """``(sx, sh)`` of a slip mode code."""
     m = mode - 1
     return (-1.0 if m >= 2 else 1.0), (-1.0 if m % 2 == 1 else 1.0)
 
 
-@jit
+@kernel
 def _stribeck_branch(v, p, off, sign):
     """Stribeck curve of the branch ``sign`` continued smoothly across ``v = 0``.
 
@@ -262,7 +275,7 @@ def _stribeck_branch(v, p, off, sign):
     return p[off + fr.FC] + (p[off + fr.FS] - p[off + fr.FC]) * np.exp(ex)
 
 
-@jit
+@kernel
 def slip_torques(x1, x2, xh, e, p, coords, sx, sh):
     """``(uc, u, f, fc, d)`` in a slip phase of the event treatment (4.1)/(4.2)."""
     r = p[R]
@@ -287,7 +300,7 @@ def slip_torques(x1, x2, xh, e, p, coords, sx, sh):
     return uc, uc + r * fc, f, fc, d
 
 
-@jit
+@kernel
 def slip_field(y, p, coords, mode, out):
     """Vector field of a slip phase (mode 1..4) of the event treatment."""
     sx, sh = mode_signs(mode)
