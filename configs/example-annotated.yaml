@@ -102,6 +102,12 @@ simulation:
   # max_steps: step budget of the integrator, a positive integer; a run that needs more steps
   # fails (exit code 1). Optional, default 5000000.
   max_steps: 5000000
+  # error_accuracy: relative | absolute (default relative). Only matters where the engine
+  # integrates w = log|e| (smooth model, r = 1, one viscous coefficient, e(0) != 0):
+  # relative gives log|e| the tolerances, so e keeps a relative accuracy of about atol however
+  # small it gets (it reaches 1e-35000 in figure 3.3's case); absolute gives e the tolerances
+  # atol + rtol |e| like every other state (2-5x fewer steps; e below atol is not tracked).
+  error_accuracy: relative
 
 # >>> asymmetric alternative: Table 2.1's positive and negative columns (thesis figure 5.10 and
 # chapter 6). Replace the whole friction: section above with this block; observer.b = 0.0809 above

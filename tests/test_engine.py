@@ -277,3 +277,20 @@ def test_overcompensation_limit_cycle_is_classified_periodic(treatment):
     assert st.classification == "periodic"
     assert st.period == pytest.approx(6.933, abs=2e-3)
     assert st.x1_max_abs == pytest.approx(0.237474, abs=1e-5)
+
+
+def test_error_accuracy_absolute_matches_relative_on_the_physical_state():
+    """error_accuracy: absolute controls e like every other state: same physical state to the
+    tolerance, fewer steps, sign of e still never changes; relative follows log|e| more closely."""
+    sets = SMOOTH + ["friction.eps=1e6", "observer.L=73.5", "simulation.x0=[0.092, 0.073, 0.030]",
+                     "simulation.t_end=2.0", "simulation.rtol=1e-12", "simulation.atol=1e-12"]
+    rel = run(*sets)
+    ab = run(*sets, "simulation.error_accuracy=absolute")
+    assert rel.solver["error_accuracy"] == "relative" and ab.solver["error_accuracy"] == "absolute"
+    assert np.allclose(ab.x[-1], rel.x[-1], rtol=0, atol=1e-10)
+    assert ab.stats["steps"] < rel.stats["steps"]
+    assert np.all(np.sign(ab.e) == np.sign(rel.e[0]))
+    # while |e| is above atol both follow it closely
+    big = np.abs(rel.e) > 1e-9
+    t_big = rel.t[big]
+    assert np.allclose(np.interp(t_big, ab.t, ab.log10_abs_e), rel.log10_abs_e[big], atol=1e-3)

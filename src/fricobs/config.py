@@ -233,6 +233,11 @@ class Simulation(_Section):
     coordinates: Literal["error", "estimate"] = "error"
     output_dt: PosFloat | None = Field(None, description="output sampling, s; none: every accepted step")
     max_steps: int = Field(5_000_000, gt=0, description="step budget; the run fails beyond it")
+    error_accuracy: Literal["relative", "absolute"] = Field(
+        "relative",
+        description="where e is integrated as log|e|: 'relative' keeps e's relative accuracy far below atol; "
+        "'absolute' gives e atol + rtol |e| like every other state (faster)",
+    )
 
     @field_validator("x0")
     @classmethod

@@ -81,6 +81,7 @@ class Trajectory:
             "rtol": self.rtol,
             "atol": self.atol,
             "output_dt": self.output_dt if self.output_dt is not None else 0.0,
+            "error_accuracy": self.extra.get("error_accuracy", ""),
             "status": self.status,
             "message": self.message,
             "wall_s": self.wall_s,
@@ -227,6 +228,7 @@ def simulate(cfg, progress=None) -> Trajectory:
     if coords == system.LOGERR:
         e0 = xb0[1] - xb0[2]
         p[P.ESIGN] = np.sign(e0)
+        p[P.E_ABSOLUTE] = 1.0 if sim.error_accuracy == "absolute" else 0.0
         y0 = np.array([xb0[0], xb0[1], np.log(abs(e0))])
     elif coords == system.ERROR:
         y0 = system.to_error(xb0)
@@ -288,7 +290,8 @@ def simulate(cfg, progress=None) -> Trajectory:
         treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt,
         stats=dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True)), status=int(status),
         message=C.STATUS_MESSAGES.get(int(status), ""), wall_s=wall, compile_s=compile_s, restarts=restarts,
-        extra={"internal_coordinates": {v: k for k, v in system.COORDINATES.items()}[coords]},
+        extra={"internal_coordinates": {v: k for k, v in system.COORDINATES.items()}[coords],
+               "error_accuracy": sim.error_accuracy if coords == system.LOGERR else "n/a"},
     )
 
 

@@ -31,7 +31,8 @@ EPS = 16  # atan steepness (3.1), s/rad
 ETA = 17  # switch-band half width (4.50), rad/s
 MODEL = 18  # one of the model codes below
 ESIGN = 19  # sign of e in log-error coordinates (set by the engine)
-NPAR = 20
+E_ABSOLUTE = 20  # 1.0: tolerances on the physical e in log-error coordinates (simulation.error_accuracy)
+NPAR = 21
 
 SMOOTH = 0
 SWITCH = 1

@@ -38,7 +38,7 @@ from .params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, B, J, L, R
 
 ERROR = 0
 ESTIMATE = 1
-LOGERR = 2  # [x1, x2, w] with e = p[ESIGN] exp(w); for r = 1 with one viscous coefficient
+LOGERR = 2  # [x1, x2, w] with e = p[ESIGN] exp(w); for r = 1 with one viscous coefficient (= common.LOGERR)
 COORDINATES = {"error": ERROR, "estimate": ESTIMATE, "log-error": LOGERR}
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import jit
+from .._jit import kernel
+from ..params import E_ABSOLUTE
 
 # counters, one int64 array per run
 STEPS = 0  # accepted steps
@@ -36,7 +37,7 @@ STATUS_MESSAGES = {
 }
 
 
-@jit
+@kernel
 def rms_norm(err, scale):
     acc = 0.0
     n = err.shape[0]
@@ -46,13 +47,27 @@ def rms_norm(err, scale):
     return np.sqrt(acc / n)
 
 
-@jit
-def set_scale(y, y_new, rtol, atol, scale):
+LOGERR = 2  # system.LOGERR: the third state is w = log|e|
+
+
+@kernel
+def set_scale(y, y_new, rtol, atol, scale, coords, p):
+    """Error weights ``atol + rtol |y|``.
+
+    In log-error coordinates with ``simulation.error_accuracy: absolute`` the
+    tolerances apply to the physical ``e = sigma exp(w)`` instead, as in error
+    coordinates: ``|de| = |e| |dw|`` gives the weight ``atol/|e| + rtol`` for
+    ``w``. With ``relative`` (default) ``w`` itself gets them, so ``e`` keeps a
+    relative accuracy of about ``atol`` however small it gets.
+    """
     for i in range(y.shape[0]):
         scale[i] = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+    if coords == LOGERR and p[E_ABSOLUTE] == 1.0:
+        ew = np.exp(max(y[2], y_new[2]))
+        scale[2] = atol / ew + rtol if ew > 0.0 else 1e300
 
 
-@jit
+@kernel
 def grow(buf, n):
     """Return ``buf`` with room for at least ``n`` rows (doubling)."""
     if n <= buf.shape[0]:
@@ -63,7 +78,7 @@ def grow(buf, n):
     return new
 
 
-@jit
+@kernel
 def lu_factor(a, piv):
     """In-place LU with partial pivoting of a small square ``a`` (real or complex).
 
@@ -95,7 +110,7 @@ def lu_factor(a, piv):
     return True
 
 
-@jit
+@kernel
 def lu_solve(lu, piv, b):
     """Solve in place ``A x = b`` with the factors of :func:`lu_factor`."""
     n = lu.shape[0]
@@ -117,7 +132,7 @@ def lu_solve(lu, piv, b):
         b[i] = acc / lu[i, i]
 
 
-@jit
+@kernel
 def all_finite(y):
     for i in range(y.shape[0]):
         if not np.isfinite(y[i]):

@@ -40,8 +40,7 @@ def initial_step(y, f0, p, coords, mode, rtol, atol, order, hmax, stats):
     """Hairer's starting step-size heuristic (Solving ODEs I, II.4)."""
     n = y.shape[0]
     scale = np.empty(n)
-    for i in range(n):
-        scale[i] = atol + rtol * abs(y[i])
+    C.set_scale(y, y, rtol, atol, scale, coords, p)
     d0 = C.rms_norm(y, scale)
     d1 = C.rms_norm(f0, scale)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
@@ -129,7 +128,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
         steps += 1
         for i in range(n):
             err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-        C.set_scale(y, y_new, rtol, atol, scale)
+        C.set_scale(y, y_new, rtol, atol, scale, coords, p)
         en = C.rms_norm(err, scale)
         if not np.isfinite(en):
             if not C.all_finite(y_new):

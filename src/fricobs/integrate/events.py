@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import jit
+from .._jit import jit, kernel
 from ..system import split
 from .common import grow
 
@@ -18,7 +18,7 @@ XH = 1
 ERR = 2
 
 
-@jit
+@kernel
 def event_value(y, p, coords, kind):
     x1, x2, xh, e = split(y, coords, p)
     if kind == X2:
@@ -28,13 +28,13 @@ def event_value(y, p, coords, kind):
     return e
 
 
-@jit
+@kernel
 def event_values(y, p, coords, kinds, out):
     for k in range(kinds.shape[0]):
         out[k] = event_value(y, p, coords, kinds[k])
 
 
-@jit
+@kernel
 def poly_eval(theta, coef, out):
     """Dense output ``y(theta) = sum_k coef[k] theta^k`` of one step (Horner)."""
     deg = coef.shape[0] - 1
@@ -92,7 +92,7 @@ def locate(coef, p, coords, kind, sign, ybuf):
     return lo, hi
 
 
-@jit
+@kernel
 def after_step(t, h, t_new, coef, y_new, p, coords, ev_kinds, ev_signs, g_new, ybuf,
                dt_out, t_grid0, ts, ys, nout):
     """Shared end of an accepted step: locate events, write output.

@@ -245,11 +245,9 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
                 xh = -e
             _state(x1, 0.0, xh, -xh, coords, y)
             if _breaks_away(x1, xh, p):
+                # slip on in the direction of u: a reversal, or (tangency) back to the side it came from
                 u = _u_stick(x1, xh, p)
                 sx_new = 1.0 if u > 0.0 else -1.0
-                if sx_new == sx:
-                    # cannot continue in the direction it was decelerating from; tangency
-                    sx_new = -sx
                 counts[N_REVERSAL] += 1
                 sh_new = sh if xh != 0.0 else (1.0 if x1 < 0.0 else -1.0)
                 mode = system.slip_mode(sx_new, sh_new)

@@ -170,8 +170,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
     span = t1 - t0
     if h <= 0.0:
         # Hairer's heuristic with the order of the method
-        for i in range(n):
-            scale[i] = atol + rtol * abs(y[i])
+        C.set_scale(y, y, rtol, atol, scale, coords, p)
         d0 = C.rms_norm(y, scale)
         d1 = C.rms_norm(f0, scale)
         h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
@@ -210,8 +209,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
                     Z[k, i] = acc * th - (coef_prev[1, i] + coef_prev[2, i] + coef_prev[3, i])
         else:
             Z[:, :] = 0.0
-        for i in range(n):
-            scale[i] = atol + rtol * abs(y[i])
+        C.set_scale(y, y, rtol, atol, scale, coords, p)
         steps += 1
         ok, n_iter, rate = _newton(t, y, h, Z, p, coords, mode, lu_r, piv_r, lu_c, piv_c, scale, tol, stats)
         if not ok:
@@ -232,7 +230,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
             ze = (E[0] * Z[0, i] + E[1] * Z[1, i] + E[2] * Z[2, i]) / h
             err[i] = f0[i] + ze
         C.lu_solve(lu_r, piv_r, err)
-        C.set_scale(y, y_new, rtol, atol, scale)
+        C.set_scale(y, y_new, rtol, atol, scale, coords, p)
         en = C.rms_norm(err, scale)
         if en > 1.0 and (rejected or not have_prev):
             for i in range(n):
