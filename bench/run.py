@@ -475,6 +475,14 @@ def verdict(f: Run, s: Run | None, target: float, refs: dict, atol: float, ladde
 # ------------------------------------------------------------------ main
 
 
+def _repo_relative(path: Path) -> str:
+    """``path`` relative to the repository (no machine paths in the report)."""
+    try:
+        return str(path.relative_to(HERE.parent))
+    except ValueError:
+        return path.name
+
+
 def machine() -> dict:
     cpu = platform.processor() or platform.machine()
     try:
@@ -504,7 +512,7 @@ def machine() -> dict:
         "scipy": scipy.__version__,
         "numba": numba.__version__,
         "fricobs": getattr(fricobs, "__version__", "?"),
-        "fricobs_path": str(Path(fricobs.__file__).resolve().parent),
+        "fricobs_path": _repo_relative(Path(fricobs.__file__).resolve().parent),
         **git,
     }
 
