@@ -300,6 +300,7 @@ def compiled_rhs_ns(case: Case, traj, coords: int = system.ERROR) -> float:
         states = np.column_stack([traj.x[:, 0], traj.x[:, 1], traj.log10_abs_e * np.log(10.0)])
     idx = np.linspace(0, states.shape[0] - 1, min(states.shape[0], 1000)).astype(np.int64)
     states = np.ascontiguousarray(states[idx])
+    p = params.frozen(p)  # the record as the engine passes it
     out = np.empty(3)
     nrep = max(1, 2_000_000 // states.shape[0])
     _rhs_loop(states, p, coords, 0, 1, out)

@@ -242,7 +242,8 @@ def simulate(cfg, progress=None) -> Trajectory:
     else:
         ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)
         restart = False
-    compile_s = _warm_up(kernel, p, coords, ev_kinds)
+    pk = P.frozen(p)
+    compile_s = _warm_up(kernel, pk, coords, ev_kinds)
     ts, ys = _empty_buffers()
     ts[0], ys[0] = 0.0, y0
     nout = 1
@@ -256,7 +257,7 @@ def simulate(cfg, progress=None) -> Trajectory:
         t_last = -1.0
         while True:
             status, t, y, h, nout, ts, ys, k_ev = kernel(
-                y, t, sim.t_end, h, p, coords, 0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
+                y, t, sim.t_end, h, pk, coords, 0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, 0.0,
             )
             if status == C.EVENT and restart and restarts < MAX_RESTARTS:
@@ -282,7 +283,7 @@ def simulate(cfg, progress=None) -> Trajectory:
     if ts[-1] < sim.t_end:  # grid output: close with the end point
         ts = np.append(ts, t)
         ys = np.vstack([ys, y])
-    tq = _torques(ys, p, coords, np.zeros(len(ts), np.int64))
+    tq = _torques(ys, pk, coords, np.zeros(len(ts), np.int64))
     x, e, log10_e = to_states(ys, coords, p)
     return Trajectory(
         t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],

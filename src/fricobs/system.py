@@ -216,17 +216,21 @@ def jacobian(y, p, coords, out):
         out[2, 2] = out[2, 2] - log_error_rate(x2, e, p) if e != 0.0 else 0.0
 
 
+def _record(p):
+    return p if isinstance(p, tuple) else tuple(float(v) for v in p)
+
+
 def vector_field(y, p, coords: str = "error") -> np.ndarray:
     """Convenience wrapper: the vector field as a new array."""
     out = np.empty(3)
-    field(np.asarray(y, dtype=float), p, COORDINATES[coords], out)
+    field(np.asarray(y, dtype=float), _record(p), COORDINATES[coords], out)
     return out
 
 
 def jacobian_matrix(y, p, coords: str = "error") -> np.ndarray:
     """Convenience wrapper: the analytic Jacobian as a new 3x3 array."""
     out = np.empty((3, 3))
-    jacobian(np.asarray(y, dtype=float), p, COORDINATES[coords], out)
+    jacobian(np.asarray(y, dtype=float), _record(p), COORDINATES[coords], out)
     return out
 
 

@@ -266,7 +266,7 @@ def simulate(cfg, trajectory_cls, progress=None):
     from ..engine import MODE_SLIP_NEG, MODE_SLIP_POS, MODE_STICK, run_watched, to_states  # noqa: PLC0415
 
     sim = cfg.simulation
-    p = P.from_config(cfg)
+    p = P.frozen(P.from_config(cfg))
     coords = system.COORDINATES[sim.coordinates]
     xb0 = np.asarray(sim.x0, dtype=float)
     y0 = system.to_error(xb0) if coords == system.ERROR else xb0.copy()
