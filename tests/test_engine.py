@@ -294,3 +294,16 @@ def test_error_accuracy_absolute_matches_relative_on_the_physical_state():
     big = np.abs(rel.e) > 1e-9
     t_big = rel.t[big]
     assert np.allclose(np.interp(t_big, ab.t, ab.log10_abs_e), rel.log10_abs_e[big], atol=1e-3)
+
+
+@pytest.mark.parametrize("treatment", [[], EVENT], ids=["switch", "event"])
+def test_watching_progress_does_not_change_the_result(treatment):
+    """With a progress callback the kernel runs in a worker thread; the numbers must be identical."""
+    cfg = config.loads(BASE, "t.yaml", [*treatment, "observer.L=35", "simulation.x0=[0.001, 0.001, 0.002]",
+                                        "simulation.t_end=60"])
+    seen = []
+    watched = engine.simulate(cfg, progress=seen.append)
+    plain = engine.simulate(cfg)
+    assert np.array_equal(watched.t, plain.t) and np.array_equal(watched.x, plain.x)
+    assert np.array_equal(watched.e, plain.e)
+    assert seen and all(0.0 <= s <= 60.0 for s in seen)

@@ -191,6 +191,7 @@ def run_watched(work: Callable[[], object], prog: np.ndarray, progress: Callable
     while worker.is_alive():
         worker.join(0.1)
         progress(float(prog[0]))
+    progress(float(prog[0]))  # the final time, also for runs shorter than one poll
     if "error" in box:
         raise box["error"]
     return box["result"]
