@@ -8,6 +8,30 @@ from fricobs import params
 settings.register_profile("fricobs", deadline=None, derandomize=False)
 settings.load_profile("fricobs")
 
+# the two configs of the foundation issue, verbatim: figure 4.13 (the packaged default) and the
+# asymmetric friction of Table 2.1
+FIG413_YAML = """\
+plant: {J: 0.026}
+friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,
+           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
+controller: {n1: 0.4, n2: 0.02}
+observer: {L: 74}
+compensation: {r: 1.0}
+simulation: {t_end: 20, x0: [1.0, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
+"""
+ASYM_YAML = """\
+plant: {J: 0.026}
+friction:
+  model: nonsmooth
+  treatment: event
+  positive: {Fs: 0.5735, Fc: 0.3990, vs: 0.0688, b: 0.0828, beta: 1}
+  negative: {Fs: 0.5123, Fc: 0.3887, vs: 0.0817, b: 0.0790, beta: 1}
+controller: {n1: 0.4, n2: 0.02}
+observer: {L: 95}
+compensation: {r: 0.8}
+simulation: {t_end: 30, x0: [0.3, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
+"""
+
 AVERAGE = (0.5429, 0.3939, 0.0753, 0.0809, 1.0)  # Table 2.1, average (Fs, Fc, vs, b, beta)
 POSITIVE = (0.5735, 0.3990, 0.0688, 0.0828, 1.0)
 NEGATIVE = (0.5123, 0.3887, 0.0817, 0.0790, 1.0)

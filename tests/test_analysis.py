@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from conftest import ASYM_YAML, FIG413_YAML
 from fricobs import config
 from fricobs import friction as fr
 from fricobs import params as P
@@ -14,28 +15,15 @@ from fricobs.analysis import equilibria, gain_map, lyapunov
 from fricobs.analysis.stability import hopf_value, routh, stability
 from fricobs.cli import app
 
-BASE = """plant: {J: 0.026}
-friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,
-           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 73.5}
-compensation: {r: 0.9}
-"""
-ASYM = """plant: {J: 0.026}
-friction:
-  model: nonsmooth
-  treatment: event
-  positive: {Fs: 0.5735, Fc: 0.3990, vs: 0.0688, b: 0.0828, beta: 1}
-  negative: {Fs: 0.5123, Fc: 0.3887, vs: 0.0817, b: 0.0790, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 73.5}
-compensation: {r: 0.9}
-"""
+# section 5.2's case: L = 73.5, r = 0.9 (figures 5.5-5.7)
+CASE_52 = ["observer.L=73.5", "compensation.r=0.9"]
+BASE = FIG413_YAML
+ASYM = ASYM_YAML
 SMOOTH = ["friction.model=smooth", "friction.treatment=null", "friction.eta=null"]
 
 
 def cfg(*sets, text=BASE):
-    return config.loads(text, "t.yaml", list(sets))
+    return config.loads(text, "t.yaml", CASE_52 + list(sets))
 
 
 def eq(*sets, text=BASE):

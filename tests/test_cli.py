@@ -16,32 +16,12 @@ import yaml
 from typer.testing import CliRunner
 
 import fricobs
+from conftest import ASYM_YAML, FIG413_YAML
 from fricobs import config
 from fricobs.cli import app
 
-DEFAULT = """\
-plant: {J: 0.026}
-friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,
-           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 74}
-compensation: {r: 1.0}
-simulation: {t_end: 20, x0: [1.0, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
-"""
-
-ASYMMETRIC = """\
-plant: {J: 0.026}
-friction:
-  model: nonsmooth
-  treatment: event
-  positive: {Fs: 0.5735, Fc: 0.3990, vs: 0.0688, b: 0.0828, beta: 1}
-  negative: {Fs: 0.5123, Fc: 0.3887, vs: 0.0817, b: 0.0790, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 95}
-compensation: {r: 0.8}
-simulation: {t_end: 30, x0: [0.3, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
-"""
-
+DEFAULT = FIG413_YAML
+ASYMMETRIC = ASYM_YAML
 CONTRACT_KEYS = {"L_c", "L_c_positive", "L_c_negative", "eta_beta", "L", "margin", "observer_error_stable"}
 
 runner = CliRunner()

@@ -15,6 +15,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import ASYM_YAML, FIG413_YAML
 from fricobs import config
 from fricobs.errors import UserError
 
@@ -22,30 +23,11 @@ REPO = Path(__file__).resolve().parents[1]
 SRC = "bad.yaml"  # the source name used in messages throughout
 
 # The two configs of the brief, verbatim.
-SYMMETRIC = """\
-plant: {J: 0.026}
-friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,
-           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 74}
-compensation: {r: 1.0}
-simulation: {t_end: 20, x0: [1.0, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
-"""
 
-ASYMMETRIC = """\
-plant: {J: 0.026}
-friction:
-  model: nonsmooth
-  treatment: event
-  positive: {Fs: 0.5735, Fc: 0.3990, vs: 0.0688, b: 0.0828, beta: 1}
-  negative: {Fs: 0.5123, Fc: 0.3887, vs: 0.0817, b: 0.0790, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 95}
-compensation: {r: 0.8}
-simulation: {t_end: 30, x0: [0.3, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
-"""
 
 # The symmetric config in block style: one key per line, so line numbers are unambiguous.
+SYMMETRIC = FIG413_YAML
+ASYMMETRIC = ASYM_YAML
 BLOCK = """\
 plant:
   J: 0.026

@@ -7,26 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import make_params
+from conftest import ASYM_YAML, FIG413_YAML, make_params
 from fricobs import config
 from fricobs.analysis import critical_gain as cg
 
-SYM = """plant: {J: 0.026}
-friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,
-           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 74}
-"""
-ASYM = """plant: {J: 0.026}
-friction:
-  model: nonsmooth
-  treatment: event
-  positive: {Fs: 0.5735, Fc: 0.3990, vs: 0.0688, b: 0.0828, beta: 1}
-  negative: {Fs: 0.5123, Fc: 0.3887, vs: 0.0817, b: 0.0790, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 95}
-"""
-
+SYM = FIG413_YAML
+ASYM = ASYM_YAML
 
 def test_thesis_average_parameters():
     res = cg.critical_gain(config.loads(SYM))

@@ -11,6 +11,7 @@ import pytest
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
+from conftest import FIG413_YAML
 from fricobs import config, engine, system
 from fricobs import friction as fr
 from fricobs import params as P
@@ -18,14 +19,7 @@ from fricobs.errors import UserError
 from fricobs.integrate import common as C
 from fricobs.integrate import dopri5, events, radau5
 
-BASE = """plant: {J: 0.026}
-friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,
-           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 74}
-compensation: {r: 1.0}
-simulation: {t_end: 20, x0: [1.0, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
-"""
+BASE = FIG413_YAML
 EVENT = ["friction.treatment=event", "friction.eta=null"]
 SMOOTH = ["friction.model=smooth", "friction.treatment=null", "friction.eta=null"]
 
