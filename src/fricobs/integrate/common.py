@@ -79,6 +79,23 @@ def grow(buf, n):
 
 
 @kernel
+def step_guard(steps, max_steps, t, h, t1):
+    """Checks at the top of a step: ``(status, h, last)``; status RUNNING to go on.
+
+    Fails on the step budget or a step below the resolution of ``t``, and clips
+    the last step to end exactly at ``t1``.
+    """
+    if steps >= max_steps:
+        return TOO_MANY_STEPS, h, False
+    if h <= 8.0 * np.spacing(max(abs(t), 1e-300)):
+        return STEP_TOO_SMALL, h, False
+    last = t + h >= t1
+    if last:
+        h = t1 - t
+    return RUNNING, h, last
+
+
+@kernel
 def lu_factor(a, piv):
     """In-place LU with partial pivoting of a small square ``a`` (real or complex).
 

@@ -186,13 +186,9 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
     rejected = False
     steps = 0
     while True:
-        if steps >= max_steps:
-            return C.TOO_MANY_STEPS, t, y, h, nout, ts, ys, -1
-        if h <= 8.0 * np.spacing(max(abs(t), 1e-300)):
-            return C.STEP_TOO_SMALL, t, y, h, nout, ts, ys, -1
-        last = t + h >= t1
-        if last:
-            h = t1 - t
+        status, h, last = C.step_guard(steps, max_steps, t, h, t1)
+        if status != C.RUNNING:
+            return status, t, y, h, nout, ts, ys, -1
         if not lu_valid or h != h_lu:
             if not _factor(jac, h, lu_r, piv_r, lu_c, piv_c, stats):
                 return C.SINGULAR, t, y, h, nout, ts, ys, -1
