@@ -10,18 +10,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from conftest import FIG413_YAML
 from fricobs import config, engine, plots, results
 from fricobs.cli import app
 
-NONSMOOTH = """\
-plant: {J: 0.026}
-friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,
-           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 74}
-compensation: {r: 1.0}
-simulation: {t_end: 3, x0: [1.0, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
-"""
+NONSMOOTH = FIG413_YAML.replace("t_end: 20", "t_end: 3")  # figure 4.13, shortened
 # figure 3.3's case (log-error coordinates: |e| far below the float range), shortened
 SMOOTH = """\
 plant: {J: 0.026}
