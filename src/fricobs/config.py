@@ -102,6 +102,11 @@ class Plant(_Section):
     J: PosFloat = Field(description="total inertia of driveline and arm, kg m^2/rad")
 
 
+def _check_levels(Fs, Fc) -> None:
+    if Fs is not None and Fc is not None and Fs < Fc:
+        raise ValueError(f"@Fc: expected Fs >= Fc > 0, got Fs = {Fs} < Fc = {Fc}")
+
+
 class FrictionSide(_Section):
     """One parameter set of the Stribeck curve (2.2) plus viscous friction."""
 
@@ -113,8 +118,7 @@ class FrictionSide(_Section):
 
     @model_validator(mode="after")
     def _levels(self):
-        if self.Fs < self.Fc:
-            raise ValueError(f"@Fc: expected Fs >= Fc > 0, got Fs = {self.Fs} < Fc = {self.Fc}")
+        _check_levels(self.Fs, self.Fc)
         return self
 
     def as_tuple(self) -> tuple[float, float, float, float, float]:
@@ -178,8 +182,8 @@ class Friction(_Section):
 
     @model_validator(mode="after")
     def _levels(self):
-        if self.positive is None and self.Fs is not None and self.Fc is not None and self.Fs < self.Fc:
-            raise ValueError(f"@Fc: expected Fs >= Fc > 0, got Fs = {self.Fs} < Fc = {self.Fc}")
+        if self.positive is None:
+            _check_levels(self.Fs, self.Fc)
         if self.positive is None and self.beta is None:
             self.beta = 1.0
         return self

@@ -206,11 +206,10 @@ def _modes_continuous(x, u, p, treatment) -> np.ndarray:
     return mode
 
 
-def _torques(ys, p, coords, modes_kernel):
-    n = ys.shape[0]
-    out = np.empty((n, 4))
-    for i in range(n):
-        out[i] = system.loop_torques(ys[i], p, coords, int(modes_kernel[i]))
+def torques_along(ys, p, coords, modes) -> np.ndarray:
+    """``(uc, u, f, fc)`` for every output row (columns), computed in one compiled call."""
+    out = np.empty((ys.shape[0], 4))
+    system.trajectory_torques(np.ascontiguousarray(ys), p, coords, np.asarray(modes, np.int64), out)
     return out
 
 
@@ -284,7 +283,7 @@ def simulate(cfg, progress=None) -> Trajectory:
     if ts[-1] < sim.t_end:  # grid output: close with the end point
         ts = np.append(ts, t)
         ys = np.vstack([ys, y])
-    tq = _torques(ys, pk, coords, np.zeros(len(ts), np.int64))
+    tq = torques_along(ys, pk, coords, np.zeros(len(ts), np.int64))
     x, e, log10_e = to_states(ys, coords, p)
     return Trajectory(
         t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],

@@ -345,3 +345,15 @@ def loop_torques(y, p, coords, mode):
         u = uc + p[R] * fc
         f = fr.nonsmooth(u, 0.0, p)
     return uc, u, f, fc
+
+
+@jit
+def trajectory_torques(ys, p, coords, modes, out):
+    """:func:`loop_torques` for every row of ``ys`` (with its mode) into ``out`` (N x 4)."""
+    for i in range(ys.shape[0]):
+        uc, u, f, fc = loop_torques(ys[i], p, coords, modes[i])
+        out[i, 0] = uc
+        out[i, 1] = u
+        out[i, 2] = f
+        out[i, 3] = fc
+

@@ -263,7 +263,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
 
 def simulate(cfg, trajectory_cls, progress=None):
     """Run the event treatment of a config; returns ``trajectory_cls(...)``."""
-    from ..engine import MODE_SLIP_NEG, MODE_SLIP_POS, MODE_STICK, run_watched, to_states  # noqa: PLC0415
+    from ..engine import MODE_SLIP_NEG, MODE_SLIP_POS, MODE_STICK, run_watched, to_states, torques_along  # noqa: PLC0415
 
     sim = cfg.simulation
     p = P.frozen(P.from_config(cfg))
@@ -299,7 +299,7 @@ def simulate(cfg, trajectory_cls, progress=None):
         ts = np.append(ts, sim.t_end)
         ys = np.vstack([ys, y])
         ks = np.append(ks, ks[-1])
-    tq = np.array([system.loop_torques(ys[i], p, coords, int(ks[i])) for i in range(len(ts))])
+    tq = torques_along(ys, p, coords, ks)
     x, e, log10_e = to_states(ys, coords, p)
     slip_pos = (ks >= 1) & (ks <= 2)
     mode = np.where(ks == STICK, MODE_STICK, np.where(slip_pos, MODE_SLIP_POS, MODE_SLIP_NEG)).astype(np.int8)
