@@ -179,7 +179,7 @@ def test_smooth_model_has_only_the_origin():
 def test_gain_map_vectorised_equals_point_by_point():
     c = cfg()
     axes = [("observer.L", (10.0, 200.0, 7)), ("controller.n1", (0.05, 1.0, 5))]
-    grid = gain_map.compute(c, axes, [])
+    grid = gain_map.compute(c, axes)
     for i, L in enumerate(grid.axes[0][1]):
         for j, n1 in enumerate(grid.axes[1][1]):
             ref = eq(f"observer.L={L}", f"controller.n1={n1}").x1_max_abs
@@ -188,7 +188,7 @@ def test_gain_map_vectorised_equals_point_by_point():
 
 def test_gain_map_slow_path_for_friction_keys():
     c = cfg()
-    grid = gain_map.compute(c, [("friction.Fs", (0.5, 0.6, 3)), ("observer.L", (50.0, 80.0, 2))], [])
+    grid = gain_map.compute(c, [("friction.Fs", (0.5, 0.6, 3)), ("observer.L", (50.0, 80.0, 2))])
     assert np.all(np.diff(grid.x1_max[:, 0]) > 0)  # larger static level, larger set
 
 

@@ -10,6 +10,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -920,3 +921,35 @@ def test_random_valid_configs_accepted_exactly(data, flow):
 def test_random_valid_set_values_applied(L, x0):
     cfg = config.loads(BLOCK, SRC, [f"observer.L={L!r}", f"simulation.x0=[{', '.join(map(repr, x0))}]"])
     assert cfg.observer.L == L and cfg.simulation.x0 == x0
+
+
+# ------------------------------------------- unknown keys and overrides without YAML
+
+def test_misspelt_key_is_named_with_a_suggestion_beside_the_missing_one():
+    text = FIG413_YAML.replace("Fs: 0.5429", "Fss: 0.5429")
+    with pytest.raises(UserError) as info:
+        config.loads(text, "cfg.yaml")
+    lines = info.value.lines
+    assert any("friction.Fss: unknown key (did you mean friction.Fs?)" in line for line in lines)
+    assert any("missing friction parameter(s) Fs" in line for line in lines)
+    assert lines[0].startswith("cfg.yaml:3: friction.Fss")
+
+
+def test_unknown_key_without_a_close_name_lists_the_known_ones():
+    with pytest.raises(UserError) as info:
+        config.loads(FIG413_YAML.replace("n2: 0.02", "n2: 0.02, zz: 1"), "cfg.yaml")
+    assert info.value.lines == ["cfg.yaml:4: controller.zz: unknown key (check the spelling); known keys here: n1, n2"]
+
+
+def test_override_matches_set_and_validates():
+    base = config.loads(FIG413_YAML, "cfg.yaml")
+    via_yaml = config.loads(FIG413_YAML, "cfg.yaml", ["observer.L=35", "compensation.r=1.05"])
+    direct = config.override(base, {"observer.L": 35.0, "compensation.r": np.float64(1.05)})
+    assert direct.resolved() == via_yaml.resolved()
+    assert direct.source == base.source
+    assert base.observer.L == 74  # the original is untouched
+    with pytest.raises(UserError) as info:
+        config.override(base, {"observer.L": -1.0})
+    assert info.value.lines[0].startswith("cfg.yaml (from --set): observer.L: Input should be greater than 0")
+    with pytest.raises(UserError):
+        config.override(base, {"observer.LL": 3.0})

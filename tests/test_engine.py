@@ -12,7 +12,7 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from conftest import FIG413_YAML
-from fricobs import config, engine, system
+from fricobs import config, engine, modes, system
 from fricobs import friction as fr
 from fricobs import params as P
 from fricobs.errors import UserError
@@ -168,10 +168,10 @@ def test_fig47_exact_treatment_lands_on_zero_error_at_stick_exit():
     """Exact stick/slip: leaving stick as xh crosses 0 puts e at exactly 0 (rule (4.2)),
     after which e = 0 is invariant and the motion decays (documented difference to the band model)."""
     tr = run(*EVENT, "observer.L=35", "simulation.x0=[0.001, 0.001, 0.002]", "simulation.t_end=20")
-    stick = np.nonzero(tr.mode == engine.MODE_STICK)[0]
+    stick = np.nonzero(tr.mode == modes.STICK)[0]
     assert stick.size
     after = stick[-1] + 1 if stick[-1] + 1 < len(tr.t) else stick[-1]
-    first_exit = np.nonzero(np.diff((tr.mode == engine.MODE_STICK).astype(int)) == -1)[0][0] + 1
+    first_exit = np.nonzero(np.diff((tr.mode == modes.STICK).astype(int)) == -1)[0][0] + 1
     assert np.all(tr.e[first_exit:] == 0.0) or np.max(np.abs(tr.e[after:])) < 1e-12
     assert np.max(np.abs(tr.x[-1])) < 1e-9
 
@@ -179,7 +179,7 @@ def test_fig47_exact_treatment_lands_on_zero_error_at_stick_exit():
 def test_event_treatment_records_modes_and_transitions():
     tr = run(*EVENT, "compensation.r=0.9", "observer.L=73.5")
     assert set(np.unique(tr.mode)) <= {0, 1, 2}
-    assert tr.mode[-1] == engine.MODE_STICK
+    assert tr.mode[-1] == modes.STICK
     assert tr.stats["stick_entries"] >= 1
     assert tr.transitions >= 1
 

@@ -8,6 +8,7 @@ line where there is one, the dotted field path and what was expected.
 
 from __future__ import annotations
 
+import difflib
 import re
 from importlib import resources
 from pathlib import Path
@@ -17,6 +18,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import UserError
+from .names import MethodName
 
 # --------------------------------------------------------------------- YAML
 
@@ -233,7 +235,7 @@ class Simulation(_Section):
     x0: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[x1, x2, xh] at t = 0")
     rtol: Tolerance = 1e-10
     atol: Tolerance = 1e-12
-    method: Literal["auto", "dopri5", "radau5"] = "auto"
+    method: MethodName = "auto"
     coordinates: Literal["error", "estimate"] = "error"
     output_dt: PosFloat | None = Field(None, description="output sampling, s; none: every accepted step")
     max_steps: int = Field(5_000_000, gt=0, description="step budget; the run fails beyond it")
@@ -310,9 +312,59 @@ def _dotted(loc: tuple) -> str:
     return text or "(top level)"
 
 
-def _format_errors(err: ValidationError, source: str, lines: dict, overridden: set) -> UserError:
+def _section_model(loc: tuple):
+    """The pydantic model of the section at ``loc`` (a tuple of keys), or None."""
+    model = Config
+    for part in loc:
+        field = model.model_fields.get(part) if isinstance(part, str) else None
+        if field is None:
+            return None
+        inner = [a for a in getattr(field.annotation, "__args__", (field.annotation,)) if isinstance(a, type)]
+        sections = [a for a in inner if issubclass(a, BaseModel)]
+        if not sections:
+            return None
+        model = sections[0]
+    return model
+
+
+def _unknown_key_message(loc: tuple) -> str:
+    model = _section_model(loc[:-1])
+    names = list(model.model_fields) if model is not None else []
+    close = difflib.get_close_matches(str(loc[-1]), names, n=1, cutoff=0.6)
+    hint = f"did you mean {_dotted(loc[:-1] + (close[0],))}?" if close else "check the spelling"
+    known = f"; known keys here: {', '.join(names)}" if names else ""
+    return f"unknown key ({hint}){known}"
+
+
+def _unknown_keys(data, loc=()) -> list[dict]:
+    """Pydantic-style errors for every unknown key in ``data``.
+
+    Reported before validation because a section's own checks (such as the
+    friction parameters being complete) stop pydantic before it looks at the
+    keys: a misspelt ``Fss`` would otherwise show up only as a missing ``Fs``.
+    """
+    model = _section_model(loc)
+    if model is None or not isinstance(data, dict):
+        return []
+    found = []
+    for key, value in data.items():
+        if key not in model.model_fields:
+            found.append({"type": "extra_forbidden", "loc": loc + (key,), "msg": "", "input": value})
+        else:
+            found.extend(_unknown_keys(value, loc + (key,)))
+    return found
+
+
+def _format_errors(err: ValidationError | None, source: str, lines: dict, overridden: set,
+                   unknown: list[dict] = ()) -> UserError:
     messages, details = [], []
-    for item in err.errors():
+    items = list(unknown)
+    seen = {tuple(i["loc"]) for i in items}
+    for item in err.errors() if err is not None else []:
+        if item["type"] == "extra_forbidden" and tuple(item["loc"]) in seen:
+            continue
+        items.append(item)
+    for item in items:
         loc = tuple(x for x in item["loc"] if not (isinstance(x, str) and "[" in x))
         msg = item["msg"]
         if msg.startswith("Value error, "):
@@ -323,7 +375,7 @@ def _format_errors(err: ValidationError, source: str, lines: dict, overridden: s
             loc = loc + (key,)
         dotted = _dotted(loc)
         if item["type"] == "extra_forbidden":
-            msg = "unknown key (check the spelling; see configs/example-annotated.yaml)"
+            msg = _unknown_key_message(loc)
         elif item["type"] == "missing":
             msg = "required key is missing"
         elif item["type"] != "value_error" and "input" in item:
@@ -410,9 +462,44 @@ def loads(text: str, source: str = "<config>", overrides: list[str] | tuple = ()
         raise UserError(f"{source}:1: expected a YAML mapping of sections (plant, friction, ...), got a {kind}")
     lines = _line_map(node)
     overridden = {_apply_set(data, item, source) for item in overrides}
+    return _validate(data, source, lines, overridden)
+
+
+def _validate(data: dict, source: str, lines: dict, overridden: set) -> Config:
+    unknown = _unknown_keys(data)
     try:
         cfg = Config.model_validate(data)
     except ValidationError as err:
-        raise _format_errors(err, source, lines, overridden) from None
+        raise _format_errors(err, source, lines, overridden, unknown) from None
+    if unknown:
+        raise _format_errors(None, source, lines, overridden, unknown)
     cfg._source = source
     return cfg
+
+
+def override(cfg: Config, values: dict[str, Any]) -> Config:
+    """A copy of ``cfg`` with dotted keys set to ``values``, validated, without YAML.
+
+    ``override(cfg, {"observer.L": 35.0, "compensation.r": 1.05})`` is the
+    programmatic ``--set`` (values are Python objects, not YAML text); a bad
+    value raises :class:`UserError` naming the key. About 30 times cheaper than
+    a YAML round trip, which matters for sweeps.
+    """
+    data = cfg.resolved()
+    paths = set()
+    for key, value in values.items():
+        path = tuple(key.split("."))
+        node = data
+        for part in path[:-1]:
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise UserError(f"{cfg.source}: {key}: {part} is not a section")
+            node = child
+        if value is None:
+            node.pop(path[-1], None)
+        else:
+            node[path[-1]] = value.tolist() if hasattr(value, "tolist") else value
+        paths.add(path)
+    return _validate(data, cfg.source, {}, paths)

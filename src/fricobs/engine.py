@@ -16,17 +16,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import modes, system
 from . import params as P
-from . import system
 from .errors import RunError, UserError
 from .integrate import common as C
 from .integrate import dopri5, events, hybrid, radau5
+from .names import METHODS
 
 KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate}
-
-# stick/slip mode recorded along a trajectory
-MODE_STICK, MODE_SLIP_POS, MODE_SLIP_NEG = 0, 1, 2
-MODE_NAMES = {MODE_STICK: "stick", MODE_SLIP_POS: "slip+", MODE_SLIP_NEG: "slip-"}
+assert tuple(KERNELS) == METHODS
 
 MAX_RESTARTS = 100_000  # e = 0 restarts of the estimate-coordinate strategy (section 3.6)
 
@@ -43,7 +41,7 @@ class Trajectory:
     uc: np.ndarray
     friction: np.ndarray
     compensation: np.ndarray
-    mode: np.ndarray  # int8, MODE_* codes
+    mode: np.ndarray  # int8, recorded codes of fricobs.modes
     method: str
     coordinates: str
     treatment: str
@@ -198,11 +196,11 @@ def run_watched(work: Callable[[], object], prog: np.ndarray, progress: Callable
 
 
 def _modes_continuous(x, u, p, treatment) -> np.ndarray:
-    mode = np.where(x[:, 1] > 0, MODE_SLIP_POS, np.where(x[:, 1] < 0, MODE_SLIP_NEG, MODE_STICK)).astype(np.int8)
+    mode = np.where(x[:, 1] > 0, modes.SLIP_POS, np.where(x[:, 1] < 0, modes.SLIP_NEG, modes.STICK)).astype(np.int8)
     if treatment == "switch":
         eta = p[P.ETA]
         level = np.where(u >= 0, p[P.POS + P.FS], p[P.NEG + P.FS])
-        mode[(np.abs(x[:, 1]) <= eta) & (np.abs(u) <= level)] = MODE_STICK
+        mode[(np.abs(x[:, 1]) <= eta) & (np.abs(u) <= level)] = modes.STICK
     return mode
 
 
@@ -220,7 +218,7 @@ def simulate(cfg, progress=None) -> Trajectory:
     method = choose_method(cfg)
     treatment = "smooth" if cfg.friction.model == "smooth" else cfg.friction.treatment
     if treatment == "event":
-        return hybrid_simulate(cfg, progress)
+        return _simulate_event(cfg, progress)
     p = P.from_config(cfg)
     coords = internal_coordinates(cfg, p)
     kernel = KERNELS[method]
@@ -296,6 +294,50 @@ def simulate(cfg, progress=None) -> Trajectory:
     )
 
 
-def hybrid_simulate(cfg, progress=None) -> Trajectory:
-    """Event treatment: exact stick/slip via :mod:`fricobs.integrate.hybrid`."""
-    return hybrid.simulate(cfg, Trajectory, progress)
+def _simulate_event(cfg, progress=None) -> Trajectory:
+    """Event treatment: exact stick/slip, the mode machine of :mod:`fricobs.integrate.hybrid`."""
+    sim = cfg.simulation
+    p = P.frozen(P.from_config(cfg))
+    coords = system.COORDINATES[sim.coordinates]
+    xb0 = np.asarray(sim.x0, dtype=float)
+    y0 = system.to_error(xb0) if coords == system.ERROR else xb0.copy()
+    dt_out = sim.output_dt or 0.0
+    prog = np.zeros(1)
+
+    def call(y_start, t_end, max_steps):
+        ts, ys, ks = np.empty(256), np.empty((256, 3)), np.empty(256, np.int64)
+        x1, x2, xh, e = system.split(y_start, coords, p)
+        ts[0], ys[0] = 0.0, y_start
+        ks[0] = modes.KERNEL_STICK if x2 == 0.0 else system.slip_mode(1.0 if x2 > 0 else -1.0,
+                                                                      1.0 if xh >= 0 else -1.0)
+        stats = np.zeros(C.NSTATS, np.int64)
+        counts = np.zeros(hybrid.NCOUNT, np.int64)
+        out = hybrid.run(y_start, t_end, p, coords, sim.rtol, sim.atol, max_steps, dt_out, ts, ys, ks, 1, stats,
+                         counts, prog)
+        return out, stats, counts
+
+    t0 = time.perf_counter()
+    call(np.array([1e-3, 1e-3, 1e-3]), 1e-6, 10)
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    (status, t, y, nout, ts, ys, ks), stats, counts = run_watched(
+        lambda: call(y0, sim.t_end, sim.max_steps), prog, progress)
+    wall = time.perf_counter() - t0
+    if status < 0:
+        raise RunError(f"{cfg.source}: event treatment failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
+    ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
+    if ts[-1] < sim.t_end:
+        ts = np.append(ts, sim.t_end)
+        ys = np.vstack([ys, y])
+        ks = np.append(ks, ks[-1])
+    tq = torques_along(ys, p, coords, ks)
+    x, e, log10_e = to_states(ys, coords, p)
+    statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
+    statd.update(stick_entries=int(counts[hybrid.N_STICK]), reversals=int(counts[hybrid.N_REVERSAL]),
+                 compensation_switches=int(counts[hybrid.N_COMP]), phases=int(counts[hybrid.N_PHASES]))
+    return Trajectory(
+        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
+        mode=modes.recorded(ks), method="dopri5+stick", coordinates=sim.coordinates, treatment="event",
+        rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt, stats=statd, status=C.DONE,
+        message=C.STATUS_MESSAGES[C.DONE], wall_s=wall, compile_s=compile_s,
+    )

@@ -21,7 +21,6 @@ reproducibly: fixed dpi, no date or software stamps, a fixed SVG hash salt.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +32,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from . import results
+from ._files import atomic_path
 from .errors import UserError
 
 # kinds per result-file kind; the first one is the default
@@ -535,15 +535,8 @@ def save(fig: Figure, output: str | Path) -> Path:
     """Write ``fig`` reproducibly (same figure, same bytes), via a temporary file and a rename."""
     output = Path(output)
     fmt = output_format(output)
-    output.parent.mkdir(parents=True, exist_ok=True)
-    tmp = output.parent / f".{output.name}.tmp-{os.getpid()}"
-    try:
-        with mpl.rc_context(STYLE):
-            fig.savefig(tmp, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
-        os.replace(tmp, output)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_path(output) as tmp, mpl.rc_context(STYLE):
+        fig.savefig(tmp, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
     return output
 
 

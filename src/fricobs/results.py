@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from datetime import UTC, datetime
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from . import __version__
+from . import __version__, modes
+from ._files import atomic_path
 
 TRAJECTORY_DATASETS = ("t", "x", "e", "log10_abs_e", "u", "uc", "friction", "compensation", "mode")
 
@@ -42,17 +42,9 @@ def _set_attrs(group, values: dict) -> None:
 
 def atomic_write(path: str | Path, fill) -> Path:
     """Create ``path`` via a temporary file; ``fill(h5file)`` writes the content."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".{path.name}.tmp-{os.getpid()}"
-    try:
-        with h5py.File(tmp, "w") as f:
-            fill(f)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        fill(f)
+    return Path(path)
 
 
 def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
@@ -65,7 +57,7 @@ def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
             data = getattr(traj, name)
             g.create_dataset(name, data=data, compression="gzip", compression_opts=4, shuffle=True)
         g["x"].attrs["columns"] = json.dumps(["x1", "x2", "xh"])
-        g["mode"].attrs["names"] = json.dumps({"0": "stick", "1": "slip+", "2": "slip-"})
+        g["mode"].attrs["names"] = json.dumps({str(k): v for k, v in modes.NAMES.items()})
         units = {"t": "s", "x": "rad, rad/s, rad/s", "e": "rad/s", "u": "Nm", "uc": "Nm", "friction": "Nm",
                  "compensation": "Nm"}
         for name, unit in units.items():

@@ -248,7 +248,7 @@ def to_estimate(xc) -> np.ndarray:
 
 # --------------------------------------------- event treatment: slip phases
 
-SLIP_MODES = 4  # modes 1..4: (sgn x2, sgn xh) = (+,+), (+,-), (-,+), (-,-)
+# slip modes 1..4 (fricobs.modes): (sgn x2, sgn xh) = (+,+), (+,-), (-,+), (-,-)
 
 
 @kernel

@@ -22,15 +22,15 @@ class GainMap:
     wall_s: float
 
 
-def compute(cfg, axes, overrides) -> GainMap:
-    """``axes``: two ``(key, (start, stop, num))``; ``overrides``: the ``--set`` list of ``cfg``."""
+def compute(cfg, axes) -> GainMap:
+    """``axes``: two ``(key, (start, stop, num))`` over dotted config keys."""
     t0 = time.perf_counter()
     (k0, (a0, b0, n0)), (k1, (a1, b1, n1)) = axes
     v0, v1 = np.linspace(a0, b0, n0), np.linspace(a1, b1, n1)
     # validate every corner through the config models (clear errors for bad ranges)
     for x in (a0, b0):
         for y in (a1, b1):
-            config_mod.loads(cfg.to_yaml(), cfg.source, [f"{k0}={x}", f"{k1}={y}"])
+            config_mod.override(cfg, {k0: float(x), k1: float(y)})
     if cfg.friction.model == "smooth":
         x1 = np.zeros((n0, n1))
     elif {k0, k1} <= FAST_KEYS:
@@ -45,10 +45,9 @@ def compute(cfg, axes, overrides) -> GainMap:
         x1 = np.broadcast_to(x1, (n0, n1)).copy()
     else:
         x1 = np.empty((n0, n1))
-        text = cfg.to_yaml()
         for i, x in enumerate(v0):
             for j, y in enumerate(v1):
-                point = config_mod.loads(text, cfg.source, [f"{k0}={x}", f"{k1}={y}"])
+                point = config_mod.override(cfg, {k0: float(x), k1: float(y)})
                 x1[i, j] = equilibrium_set(point).x1_max_abs
     extra = {"key0": k0, "key1": k1, "r": cfg.compensation.r, "model": cfg.friction.label}
     return GainMap([(k0, v0), (k1, v1)], x1, extra, time.perf_counter() - t0)

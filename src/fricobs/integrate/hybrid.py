@@ -23,7 +23,6 @@ integrated. At an ``xh = 0`` event the state is set on the surface exactly
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
@@ -31,12 +30,11 @@ from .. import friction as fr
 from .. import params as P
 from .. import system
 from .._jit import jit
-from ..errors import RunError
+from ..modes import KERNEL_STICK as STICK
 from . import common as C
 from . import dopri5
 from .events import X2, XH
 
-STICK = -1
 # counters of the mode machine
 N_STICK = 0  # entries into stick
 N_REVERSAL = 1  # direction reversals through x2 = 0 without sticking
@@ -259,57 +257,3 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
             ts, ys, ks, nout = _put(ts, ys, ks, nout, t, y, mode)
         h = 0.0 if k_ev == 0 else h
     return C.DONE, t, y, nout, ts, ys, ks
-
-
-def simulate(cfg, trajectory_cls, progress=None):
-    """Run the event treatment of a config; returns ``trajectory_cls(...)``."""
-    from ..engine import MODE_SLIP_NEG, MODE_SLIP_POS, MODE_STICK, run_watched, to_states, torques_along  # noqa: PLC0415
-
-    sim = cfg.simulation
-    p = P.frozen(P.from_config(cfg))
-    coords = system.COORDINATES[sim.coordinates]
-    xb0 = np.asarray(sim.x0, dtype=float)
-    y0 = system.to_error(xb0) if coords == system.ERROR else xb0.copy()
-    dt_out = sim.output_dt or 0.0
-
-    prog = np.zeros(1)
-
-    def call(y_start, t_end, max_steps):
-        ts, ys, ks = np.empty(256), np.empty((256, 3)), np.empty(256, np.int64)
-        x1, x2, xh, e = system.split(y_start, coords, p)
-        ts[0], ys[0] = 0.0, y_start
-        ks[0] = STICK if x2 == 0.0 else system.slip_mode(1.0 if x2 > 0 else -1.0, 1.0 if xh >= 0 else -1.0)
-        stats = np.zeros(C.NSTATS, np.int64)
-        counts = np.zeros(NCOUNT, np.int64)
-        out = run(y_start, t_end, p, coords, sim.rtol, sim.atol, max_steps, dt_out, ts, ys, ks, 1, stats, counts,
-                  prog)
-        return out, stats, counts
-
-    t0 = time.perf_counter()
-    call(np.array([1e-3, 1e-3, 1e-3]), 1e-6, 10)
-    compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    (status, t, y, nout, ts, ys, ks), stats, counts = run_watched(
-        lambda: call(y0, sim.t_end, sim.max_steps), prog, progress)
-    wall = time.perf_counter() - t0
-    if status < 0:
-        raise RunError(f"{cfg.source}: event treatment failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
-    ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
-    if ts[-1] < sim.t_end:
-        ts = np.append(ts, sim.t_end)
-        ys = np.vstack([ys, y])
-        ks = np.append(ks, ks[-1])
-    tq = torques_along(ys, p, coords, ks)
-    x, e, log10_e = to_states(ys, coords, p)
-    slip_pos = (ks >= 1) & (ks <= 2)
-    mode = np.where(ks == STICK, MODE_STICK, np.where(slip_pos, MODE_SLIP_POS, MODE_SLIP_NEG)).astype(np.int8)
-    statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
-    statd.update(stick_entries=int(counts[N_STICK]), reversals=int(counts[N_REVERSAL]),
-                 compensation_switches=int(counts[N_COMP]), phases=int(counts[N_PHASES]))
-    return trajectory_cls(
-        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
-        mode=mode,
-        method="dopri5+stick", coordinates=sim.coordinates, treatment="event", rtol=sim.rtol, atol=sim.atol,
-        output_dt=sim.output_dt, stats=statd, status=C.DONE, message=C.STATUS_MESSAGES[C.DONE],
-        wall_s=wall, compile_s=compile_s,
-    )

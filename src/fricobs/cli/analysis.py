@@ -8,16 +8,15 @@ from typing import Annotated
 
 import typer
 
-from . import report
-from .cli import ConfigArg, JsonOpt, SetOpt, _load, app, command
-from .errors import UserError
+from .. import report
+from ..errors import UserError
+from .options import ConfigArg, JsonOpt, OutOpt, SetOpt, app, command, load_config
 
 MapOpt = Annotated[
     list[str] | None,
     typer.Option("--map", help="Gain-map axis: dotted.key=start:stop:num (give two), e.g. observer.L=10:200:96.",
                  show_default=False),
 ]
-OutOpt = Annotated[Path | None, typer.Option("-o", "--output", help="HDF5 result file.")]
 
 
 def _parse_axis(text: str):
@@ -39,18 +38,18 @@ def _parse_axis(text: str):
 def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = None, output: OutOpt = None,
                     json_out: JsonOpt = False):
     """Equilibria of the non-smooth loop (5.8)-(5.10): every xh interval, x1 from (5.9); or a gain map."""
-    from .analysis import equilibria
+    from ..analysis import equilibria
 
-    conf = _load(cfg, set_)
+    conf = load_config(cfg, set_)
     if map_:
         if len(map_) != 2:
             raise UserError("--map: give exactly two axes, e.g. "
                             "--map observer.L=10:200:96 --map controller.n1=0.05:1:96")
-        from . import results
-        from .analysis import gain_map
+        from .. import results
+        from ..analysis import gain_map
 
         axes = [_parse_axis(m) for m in map_]
-        grid = gain_map.compute(conf, axes, set_ or [])
+        grid = gain_map.compute(conf, axes)
         out_path = output or Path("results") / f"{conf.name}-gain-map.h5"
         path = results.write_gain_map(out_path, conf, grid.axes, grid.x1_max, grid.extra,
                                       "fricobs " + " ".join(sys.argv[1:]))
@@ -72,7 +71,7 @@ def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = N
 
 def _figure(path, kind):
     """Draw the command's figure beside its HDF5 file."""
-    from . import plots
+    from .. import plots
 
     return str(plots.plot(path, kind=kind).output)
 
@@ -81,9 +80,9 @@ def _figure(path, kind):
 @command
 def stability(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
     """Smooth model: Jacobian at the origin (5.2), eigenvalues, Routh test (5.3)-(5.5), Hopf value r_b (5.6)."""
-    conf = _load(cfg, set_)
+    conf = load_config(cfg, set_)
     if conf.friction.model != "smooth":
-        from .analysis import equilibria
+        from ..analysis import equilibria
 
         res = equilibria.equilibrium_set(conf)
         payload = {
@@ -99,7 +98,7 @@ def stability(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = Fa
             report.err.print(payload["message"])
             report.equilibrium_table(res, conf)
         return
-    from .analysis.stability import stability as compute
+    from ..analysis.stability import stability as compute
 
     try:
         res = compute(conf)
@@ -123,10 +122,10 @@ def lyapunov_regions(
     json_out: JsonOpt = False,
 ):
     """Where dV/dt > 0 for V = e^2/2 (3.8)/(4.21) over (x2, xh), per L; the smallest L with no region."""
-    from . import results
-    from .analysis.lyapunov import regions
+    from .. import results
+    from ..analysis.lyapunov import regions
 
-    conf = _load(cfg, set_)
+    conf = load_config(cfg, set_)
     try:
         L_values = [float(x) for x in gains.split(",") if x.strip()]
     except ValueError:

@@ -1,0 +1,14 @@
+"""The ``fricobs`` command line: parse, call, print. No numerics here.
+
+:mod:`.options` holds the app and what every command shares; each module
+below registers its commands on it.
+"""
+
+from . import analysis, commands  # noqa: F401  (register the commands)
+from .options import app
+
+__all__ = ["app", "main"]
+
+
+def main():
+    app()

@@ -1,0 +1,65 @@
+"""One experiment, start to finish: config -> engine -> steady state -> summary.
+
+Every caller that runs a config (``simulate``, gain maps, sweep workers) goes
+through :func:`run`, so they all classify and summarise a run the same way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from . import engine
+from .analysis.steady_state import SteadyState, classify
+
+
+@dataclass
+class Experiment:
+    """A finished run: the config, its trajectory and its steady state."""
+
+    config: object
+    trajectory: engine.Trajectory
+    steady: SteadyState
+
+    @property
+    def summary(self) -> dict:
+        """What the result file's ``summary`` group holds."""
+        traj = self.trajectory
+        return {
+            **self.steady.as_dict(),
+            "final_state": traj.final_state.tolist(),
+            "final_error": traj.final_error,
+            "transitions": traj.transitions,
+        }
+
+    def as_json(self, output: str | None = None) -> dict:
+        """The ``simulate --json`` object (DESIGN.md section 4, contract keys first)."""
+        traj, steady = self.trajectory, self.steady
+        return {
+            "output": output,
+            "final_state": traj.final_state.tolist(),
+            "final_error": traj.final_error,
+            "t_end": float(traj.t[-1]),
+            "steps": traj.stats["steps"],
+            "rhs_evals": traj.stats["rhs_evals"],
+            "wall_s": traj.wall_s,
+            "compile_s": traj.compile_s,
+            "method": traj.method,
+            "classification": steady.classification,
+            "steady_state_error": steady.steady_state_error,
+            "period": steady.period,
+            "transitions": traj.transitions,
+            "coordinates": traj.coordinates,
+            "rtol": traj.rtol,
+            "atol": traj.atol,
+            "solver": traj.solver,
+        }
+
+
+def run(cfg, progress=None, tail: float | None = None) -> Experiment:
+    """Simulate ``cfg`` and classify its last ``tail`` seconds (default: the second half).
+
+    Raises :class:`fricobs.errors.RunError` when the solver fails and
+    :class:`fricobs.errors.UserError` for settings the engine refuses.
+    """
+    traj = engine.simulate(cfg, progress=progress)
+    return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail))
