@@ -49,7 +49,8 @@ import cases as cases_mod  # noqa: E402
 from cases import BY_KEY, CASES, Case, make_scipy_problem  # noqa: E402
 
 import fricobs  # noqa: E402
-from fricobs import config, engine, params, system  # noqa: E402
+from fricobs import config, engine, params  # noqa: E402
+from fricobs.model import loop as system  # noqa: E402
 
 SCIPY_METHODS = ("RK45", "DOP853", "Radau", "BDF", "LSODA")
 ALL_CASES = ",".join(c.key for c in CASES)
@@ -715,7 +716,7 @@ def render(info, date, args, budget, total, comp, sum_lines, sections, cost_line
         "",
         "## Per-step cost of fricobs",
         "",
-        "Compiled rhs: `fricobs.system.rhs(y, p, coords, 0, out)` (mode 0) in a `numba.njit` loop over up to "
+        "Compiled rhs: `fricobs.model.loop.rhs(y, p, coords, 0, out)` (mode 0) in a `numba.njit` loop over up to "
         "1000 states of the fricobs trajectory, 2e6 calls, best of 5: coords 0 (error), 1 (estimate) and the "
         "coordinates the kernel actually integrates (`method: auto` with `coordinates: error` switches to "
         "log-error coordinates `[x1, x2, log|e|]` for the smooth r = 1 cases). Pure-Python rhs: the scipy "

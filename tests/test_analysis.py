@@ -9,11 +9,11 @@ from typer.testing import CliRunner
 
 from conftest import ASYM_YAML, FIG413_YAML
 from fricobs import config
-from fricobs import friction as fr
 from fricobs import params as P
 from fricobs.analysis import equilibria, gain_map, lyapunov
 from fricobs.analysis.stability import hopf_value, routh, stability
 from fricobs.cli import app
+from fricobs.model import friction as fr
 
 # section 5.2's case: L = 73.5, r = 0.9 (figures 5.5-5.7)
 CASE_52 = ["observer.L=73.5", "compensation.r=0.9"]

@@ -12,12 +12,14 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from conftest import FIG413_YAML
-from fricobs import config, engine, modes, system
-from fricobs import friction as fr
+from fricobs import config, engine, modes
 from fricobs import params as P
 from fricobs.errors import UserError
 from fricobs.integrate import common as C
 from fricobs.integrate import dopri5, events, radau5
+from fricobs.model import friction as fr
+from fricobs.model import kernels
+from fricobs.model import loop as system
 
 BASE = FIG413_YAML
 EVENT = ["friction.treatment=event", "friction.eta=null"]
@@ -37,8 +39,9 @@ def kernel_run(kernel, y0, t_end, dt_out=0.0, ev=(), signs=()):
     stats = np.zeros(C.NSTATS, np.int64)
     ts, ys = np.empty(8), np.empty((8, 3))
     ts[0], ys[0] = 0.0, y0
-    out = kernel(np.asarray(y0, float), 0.0, t_end, 0.0, P.frozen(LINEAR), system.ERROR, 0, 1e-10, 1e-12, 10**6,
-                 dt_out, 0.0, np.array(ev, np.int64), np.array(signs, float), ts, ys, 1, stats, np.zeros(1), 0.0)
+    out = kernel(np.asarray(y0, float), 0.0, t_end, 0.0, P.frozen(LINEAR), kernels.loop_model(system.ERROR), 0.0,
+                 1e-10, 1e-12, 10**6, dt_out, 0.0, np.array(ev, np.int64), np.array(signs, float), ts, ys, 1, stats,
+                 np.zeros(1), 0.0)
     status, t, y, h, n, ts, ys, k = out
     return status, t, y, ts[:n], ys[:n], k, stats
 

@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import AVERAGE, NEGATIVE, POSITIVE, make_params
-from fricobs import friction as fr
 from fricobs import params as P
-from fricobs import system
+from fricobs.model import friction as fr
+from fricobs.model import loop as system
 
 velocities = st.floats(-2.0, 2.0, allow_nan=False).filter(lambda v: abs(v) > 1e-12)
 

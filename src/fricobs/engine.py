@@ -16,11 +16,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import modes, system
+from . import modes
 from . import params as P
 from .errors import RunError, UserError
 from .integrate import common as C
 from .integrate import dopri5, events, hybrid, radau5
+from .model import kernels
+from .model import loop as system
 from .names import METHODS
 
 KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate}
@@ -163,7 +165,7 @@ def _warm_up(kernel, p, coords, ev_kinds) -> float:
     ts, ys = _empty_buffers()
     stats = np.zeros(C.NSTATS, np.int64)
     y0 = np.array([1e-3, 1e-3, 1e-3])
-    kernel(y0, 0.0, 1e-6, 0.0, p, coords, 0, 1e-6, 1e-9, 10, 0.0, 0.0,
+    kernel(y0, 0.0, 1e-6, 0.0, p, kernels.loop_model(coords), 0.0, 1e-6, 1e-9, 10, 0.0, 0.0,
            ev_kinds, np.ones(ev_kinds.shape[0]), ts, ys, 0, stats, np.zeros(1), 0.0)
     return time.perf_counter() - t0
 
@@ -241,6 +243,7 @@ def simulate(cfg, progress=None) -> Trajectory:
         ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)
         restart = False
     pk = P.frozen(p)
+    model = kernels.loop_model(coords)
     compile_s = _warm_up(kernel, pk, coords, ev_kinds)
     ts, ys = _empty_buffers()
     ts[0], ys[0] = 0.0, y0
@@ -255,7 +258,7 @@ def simulate(cfg, progress=None) -> Trajectory:
         t_last = -1.0
         while True:
             status, t, y, h, nout, ts, ys, k_ev = kernel(
-                y, t, sim.t_end, h, pk, coords, 0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
+                y, t, sim.t_end, h, pk, model, 0.0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, 0.0,
             )
             if status == C.EVENT and restart and restarts < MAX_RESTARTS:

@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .. import friction as fr
+from ..model import friction as fr
 from .. import params as P
 
 

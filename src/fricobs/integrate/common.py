@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import kernel
-from ..params import E_ABSOLUTE
 
 # counters, one int64 array per run
 STEPS = 0  # accepted steps
@@ -45,26 +44,6 @@ def rms_norm(err, scale):
         q = err[i] / scale[i]
         acc += q * q
     return np.sqrt(acc / n)
-
-
-LOGERR = 2  # system.LOGERR: the third state is w = log|e|
-
-
-@kernel
-def set_scale(y, y_new, rtol, atol, scale, coords, p):
-    """Error weights ``atol + rtol |y|``.
-
-    In log-error coordinates with ``simulation.error_accuracy: absolute`` the
-    tolerances apply to the physical ``e = sigma exp(w)`` instead, as in error
-    coordinates: ``|de| = |e| |dw|`` gives the weight ``atol/|e| + rtol`` for
-    ``w``. With ``relative`` (default) ``w`` itself gets them, so ``e`` keeps a
-    relative accuracy of about ``atol`` however small it gets.
-    """
-    for i in range(y.shape[0]):
-        scale[i] = atol + rtol * max(abs(y[i]), abs(y_new[i]))
-    if coords == LOGERR and p[E_ABSOLUTE] == 1.0:
-        ew = np.exp(max(y[2], y_new[2]))
-        scale[2] = atol / ew + rtol if ew > 0.0 else 1e300
 
 
 @kernel

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit
-from ..system import rhs
+from ..model.kernels import error_weights, rhs
 from . import common as C
 from .events import after_step
 
@@ -36,18 +36,18 @@ SAFETY, FAC_MIN, FAC_MAX = 0.9, 0.2, 10.0
 
 
 @jit
-def initial_step(y, f0, p, coords, mode, rtol, atol, order, hmax, stats):
+def initial_step(t, y, f0, p, model, u, rtol, atol, order, hmax, stats):
     """Hairer's starting step-size heuristic (Solving ODEs I, II.4)."""
     n = y.shape[0]
     scale = np.empty(n)
-    C.set_scale(y, y, rtol, atol, scale, coords, p)
+    error_weights(y, y, rtol, atol, scale, model, p)
     d0 = C.rms_norm(y, scale)
     d1 = C.rms_norm(f0, scale)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     h0 = min(h0, hmax)
     y1 = y + h0 * f0
     f1 = np.empty(n)
-    rhs(y1, p, coords, mode, f1)
+    rhs(t + h0, y1, p, model, u, f1)
     stats[C.RHS] += 1
     d2 = C.rms_norm(f1 - f0, scale) / h0
     if max(d1, d2) <= 1e-15:
@@ -58,7 +58,7 @@ def initial_step(y, f0, p, coords, mode, rtol, atol, order, hmax, stats):
 
 
 @jit
-def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_grid0,
+def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
               ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
     """Integrate from ``(t0, y0)`` to ``t1`` or to the first event.
 
@@ -90,11 +90,11 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
     ybuf = np.empty(n)
     nev = ev_kinds.shape[0]
     g_new = np.empty(nev)
-    rhs(y, p, coords, mode, k1)
+    rhs(t, y, p, model, u, k1)
     stats[C.RHS] += 1
     span = t1 - t0
     if h <= 0.0:
-        h = initial_step(y, k1, p, coords, mode, rtol, atol, 4, span, stats)
+        h = initial_step(t, y, k1, p, model, u, rtol, atol, 4, span, stats)
     h = min(h, span)
     facmax = FAC_MAX
     steps = 0
@@ -104,27 +104,27 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
             return status, t, y, h, nout, ts, ys, -1
         for i in range(n):
             yt[i] = y[i] + h * A21 * k1[i]
-        rhs(yt, p, coords, mode, k2)
+        rhs(t + C2 * h, yt, p, model, u, k2)
         for i in range(n):
             yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-        rhs(yt, p, coords, mode, k3)
+        rhs(t + C3 * h, yt, p, model, u, k3)
         for i in range(n):
             yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        rhs(yt, p, coords, mode, k4)
+        rhs(t + C4 * h, yt, p, model, u, k4)
         for i in range(n):
             yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        rhs(yt, p, coords, mode, k5)
+        rhs(t + C5 * h, yt, p, model, u, k5)
         for i in range(n):
             yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-        rhs(yt, p, coords, mode, k6)
+        rhs(t + h, yt, p, model, u, k6)
         for i in range(n):
             y_new[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-        rhs(y_new, p, coords, mode, k7)
+        rhs(t + h, y_new, p, model, u, k7)
         stats[C.RHS] += 6
         steps += 1
         for i in range(n):
             err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-        C.set_scale(y, y_new, rtol, atol, scale, coords, p)
+        error_weights(y, y_new, rtol, atol, scale, model, p)
         en = C.rms_norm(err, scale)
         if not np.isfinite(en):
             if not C.all_finite(y_new):
@@ -151,7 +151,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
             coef[4, i] = r4
         stats[C.STEPS] += 1
         t_new = t1 if last else t + h
-        k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, coords, ev_kinds, ev_signs, g_new,
+        k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new,
                                                 ybuf, dt_out, t_grid0, ts, ys, nout)
         if k_ev >= 0:
             stats[C.EVENTS] += 1

@@ -10,28 +10,16 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..system import split
+from ..model.kernels import ERR, X2, XH, event_value
 from .common import grow
 
-X2 = 0
-XH = 1
-ERR = 2
+__all__ = ["ERR", "X2", "XH", "after_step", "locate", "poly_eval"]
 
 
 @kernel
-def event_value(y, p, coords, kind):
-    x1, x2, xh, e = split(y, coords, p)
-    if kind == X2:
-        return x2
-    if kind == XH:
-        return xh
-    return e
-
-
-@kernel
-def event_values(y, p, coords, kinds, out):
+def event_values(y, p, model, kinds, out):
     for k in range(kinds.shape[0]):
-        out[k] = event_value(y, p, coords, kinds[k])
+        out[k] = event_value(y, p, model, kinds[k])
 
 
 @kernel
@@ -46,7 +34,7 @@ def poly_eval(theta, coef, out):
 
 
 @jit
-def locate(coef, p, coords, kind, sign, ybuf):
+def locate(coef, p, model, kind, sign, ybuf):
     """Bracket ``(lo, hi)`` of the first ``theta`` where the event function leaves ``sign``.
 
     Illinois (modified regula falsi) on the dense output, started from the
@@ -56,9 +44,9 @@ def locate(coef, p, coords, kind, sign, ybuf):
     """
     lo, hi = 0.0, 1.0
     poly_eval(lo, coef, ybuf)
-    g_lo = sign * event_value(ybuf, p, coords, kind)
+    g_lo = sign * event_value(ybuf, p, model, kind)
     poly_eval(hi, coef, ybuf)
-    g_hi = sign * event_value(ybuf, p, coords, kind)
+    g_hi = sign * event_value(ybuf, p, model, kind)
     if g_lo < 0.0:
         return 0.0, 0.0  # already past the surface at the step's start
     # a phase that starts on its surface (g_lo == 0) leaves it first: bisect
@@ -75,7 +63,7 @@ def locate(coef, p, coords, kind, sign, ybuf):
             if not (lo < mid < hi):
                 mid = 0.5 * (lo + hi)
         poly_eval(mid, coef, ybuf)
-        g = sign * event_value(ybuf, p, coords, kind)
+        g = sign * event_value(ybuf, p, model, kind)
         if g > 0.0:
             lo, g_lo = mid, g
             bisect = False
@@ -93,7 +81,7 @@ def locate(coef, p, coords, kind, sign, ybuf):
 
 
 @kernel
-def after_step(t, h, t_new, coef, y_new, p, coords, ev_kinds, ev_signs, g_new, ybuf,
+def after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new, ybuf,
                dt_out, t_grid0, ts, ys, nout):
     """Shared end of an accepted step: locate events, write output.
 
@@ -104,10 +92,10 @@ def after_step(t, h, t_new, coef, y_new, p, coords, ev_kinds, ev_signs, g_new, y
     k_ev = -1
     nev = ev_kinds.shape[0]
     if nev > 0:
-        event_values(y_new, p, coords, ev_kinds, g_new)
+        event_values(y_new, p, model, ev_kinds, g_new)
         for k in range(nev):
             if g_new[k] * ev_signs[k] <= 0.0:
-                lo, hi = locate(coef, p, coords, ev_kinds[k], ev_signs[k], ybuf)
+                lo, hi = locate(coef, p, model, ev_kinds[k], ev_signs[k], ybuf)
                 # a switching surface is passed (hi); the e = 0 restart of
                 # section 3.6 restarts before the crossing (lo)
                 th = lo if ev_kinds[k] == ERR else hi

@@ -3,7 +3,7 @@
 A mode machine (stick, and slip phases labelled by the signs of ``x2`` and
 ``xh``), as in Modelica's friction element:
 
-* **slip** ``(sx, sh)``: Dormand-Prince on :func:`fricobs.system.slip_field`
+* **slip** ``(sx, sh)``: Dormand-Prince on :func:`fricobs.loop.slip_field`
   until ``x2`` or ``xh`` crosses zero (events on the dense output);
 * ``x2 = 0`` reached: **stick** if ``|u| <=`` the static level in the
   direction of ``u``, else reversal into slip in the direction of ``u``;
@@ -26,10 +26,11 @@ import math
 
 import numpy as np
 
-from .. import friction as fr
 from .. import params as P
-from .. import system
 from .._jit import jit
+from ..model import friction as fr
+from ..model import loop
+from ..model.kernels import LOOP_MODES
 from ..modes import KERNEL_STICK as STICK
 from . import common as C
 from . import dopri5
@@ -60,7 +61,7 @@ def _breaks_away(x1, xh, p):
 
 @jit
 def _xh_stick(x1, xh0, tau, p):
-    b4 = system.observer_pole(p)
+    b4 = loop.observer_pole(p)
     xs = -p[P.N1] / p[P.J] * x1 / b4
     return xs + (xh0 - xs) * math.exp(-b4 * tau)
 
@@ -68,7 +69,7 @@ def _xh_stick(x1, xh0, tau, p):
 @jit
 def _tau_of_xh(x1, xh0, xh, p):
     """Time in stick at which ``xh`` is reached (monotone closed form)."""
-    b4 = system.observer_pole(p)
+    b4 = loop.observer_pole(p)
     xs = -p[P.N1] / p[P.J] * x1 / b4
     q = (xh - xs) / (xh0 - xs)
     if q <= 0.0:
@@ -136,7 +137,7 @@ def _put(ts, ys, ks, nout, t, y, kmode):
 def _state(x1, x2, xh, e, coords, y):
     y[0] = x1
     y[1] = x2
-    y[2] = e if coords == system.ERROR else xh
+    y[2] = e if coords == loop.ERROR else xh
 
 
 @jit
@@ -151,24 +152,24 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
     ev_kinds = np.array([X2, XH], dtype=np.int64)
     ev_signs = np.empty(2)
     ybuf = np.empty(3)
-    x1, x2, xh, e = system.split(y, coords, p)
+    x1, x2, xh, e = loop.split(y, coords, p)
     # initial mode
     if x2 == 0.0:
         if _breaks_away(x1, xh, p):
             u = _u_stick(x1, xh, p)
             sx = 1.0 if u > 0.0 else -1.0
-            mode = system.slip_mode(sx, 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0)
+            mode = loop.slip_mode(sx, 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0)
         else:
             mode = STICK
     else:
         sh = 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0
-        mode = system.slip_mode(1.0 if x2 > 0.0 else -1.0, sh)
+        mode = loop.slip_mode(1.0 if x2 > 0.0 else -1.0, sh)
     h = 0.0
     while t < t_end:
         counts[N_PHASES] += 1
         if counts[N_PHASES] > max_steps:
             return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
-        x1, x2, xh, e = system.split(y, coords, p)
+        x1, x2, xh, e = loop.split(y, coords, p)
         if mode == STICK:
             tau_max = t_end - t
             tau, xh_exit = stick_exit(x1, xh, tau_max, p)
@@ -201,16 +202,16 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
                 sh = 1.0 if xh_exit > 0.0 else -1.0
             else:  # leaving on xh = 0: xh moves towards its stick limit, sign of -x1
                 sh = 1.0 if x1 < 0.0 else -1.0
-            mode = system.slip_mode(sx, sh)
+            mode = loop.slip_mode(sx, sh)
             h = 0.0
             continue
         # slip phase in local time
-        sx, sh = system.mode_signs(mode)
+        sx, sh = loop.mode_signs(mode)
         ev_signs[0] = sx
         ev_signs[1] = sh
         n_before = nout
         status, tl, y_new, h, nout, ts, ys, k_ev = dopri5.integrate(
-            y, 0.0, t_end - t, h, p, coords, mode, rtol, atol, max_steps, dt_out, -t,
+            y, 0.0, t_end - t, h, p, coords * LOOP_MODES + mode, 0.0, rtol, atol, max_steps, dt_out, -t,
             ev_kinds, ev_signs, ts, ys, nout, stats, prog, t)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n_before, nout):
@@ -223,7 +224,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
             y = y_new
             t = t_end
             break
-        x1, x2, xh, e = system.split(y_new, coords, p)
+        x1, x2, xh, e = loop.split(y_new, coords, p)
         # both surfaces passed within the time resolution (|e| tiny): the one
         # reached first follows from e, since xh = x2 - e (the other is then
         # reached in a phase of its own, in local time)
@@ -232,14 +233,14 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
         elif k_ev == 1 and x2 * sx <= 0.0 and sx * e < 0.0:
             k_ev = 0
         if k_ev == 1:  # xh = 0: the compensation changes branch; put the state on the surface
-            if coords == system.ERROR:
+            if coords == loop.ERROR:
                 _state(x1, e, 0.0, e, coords, y)
             else:
                 _state(x1, x2, 0.0, x2, coords, y)
             counts[N_COMP] += 1
-            mode = system.slip_mode(sx, -sh)
+            mode = loop.slip_mode(sx, -sh)
         else:  # x2 = 0: stick or reversal; keep e as integrated (xh = -e on the surface)
-            if coords == system.ERROR:
+            if coords == loop.ERROR:
                 xh = -e
             _state(x1, 0.0, xh, -xh, coords, y)
             if _breaks_away(x1, xh, p):
@@ -248,7 +249,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
                 sx_new = 1.0 if u > 0.0 else -1.0
                 counts[N_REVERSAL] += 1
                 sh_new = sh if xh != 0.0 else (1.0 if x1 < 0.0 else -1.0)
-                mode = system.slip_mode(sx_new, sh_new)
+                mode = loop.slip_mode(sx_new, sh_new)
             else:
                 counts[N_STICK] += 1
                 mode = STICK

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit
-from ..system import jacobian, rhs
+from ..model.kernels import error_weights, jacobian, rhs
 from . import common as C
 from .events import after_step
 
@@ -80,7 +80,7 @@ def _collocation_coef(y, Z, coef):
 
 
 @jit
-def _newton(t, y, h, Z, p, coords, mode, lu_r, piv_r, lu_c, piv_c, scale, tol, stats):
+def _newton(t, y, h, Z, p, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats):
     """Simplified Newton iterations for the stage increments ``Z`` (in place).
 
     Returns ``(converged, iterations, rate)``.
@@ -103,7 +103,7 @@ def _newton(t, y, h, Z, p, coords, mode, lu_r, piv_r, lu_c, piv_c, scale, tol, s
         for k in range(3):
             for i in range(n):
                 ys[i] = y[i] + Z[k, i]
-            rhs(ys, p, coords, mode, F[k])
+            rhs(t + NODES[k] * h, ys, p, model, u, F[k])
         stats[C.RHS] += 3
         for i in range(n):
             fr_[i] = TI[0, 0] * F[0, i] + TI[0, 1] * F[1, i] + TI[0, 2] * F[2, i] - mr * W[0, i]
@@ -140,7 +140,7 @@ def _newton(t, y, h, Z, p, coords, mode, lu_r, piv_r, lu_c, piv_c, scale, tol, s
 
 
 @jit
-def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_grid0,
+def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
               ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
     """Integrate from ``(t0, y0)`` to ``t1`` or the first event; same contract as
     :func:`fricobs.integrate.dopri5.integrate`."""
@@ -165,18 +165,18 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
     g_new = np.empty(ev_kinds.shape[0])
     eps_mach = np.finfo(np.float64).eps
     tol = max(10.0 * eps_mach / rtol, min(0.03, rtol**0.5))
-    rhs(y, p, coords, mode, f0)
+    rhs(t, y, p, model, u, f0)
     stats[C.RHS] += 1
     span = t1 - t0
     if h <= 0.0:
         # Hairer's heuristic with the order of the method
-        C.set_scale(y, y, rtol, atol, scale, coords, p)
+        error_weights(y, y, rtol, atol, scale, model, p)
         d0 = C.rms_norm(y, scale)
         d1 = C.rms_norm(f0, scale)
         h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
         h = min(h0, span)
     h = min(h, span)
-    jacobian(y, p, coords, jac)
+    jacobian(t, y, p, model, u, jac)
     stats[C.JACS] += 1
     jac_current = True
     lu_valid = False
@@ -205,13 +205,13 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
                     Z[k, i] = acc * th - (coef_prev[1, i] + coef_prev[2, i] + coef_prev[3, i])
         else:
             Z[:, :] = 0.0
-        C.set_scale(y, y, rtol, atol, scale, coords, p)
+        error_weights(y, y, rtol, atol, scale, model, p)
         steps += 1
-        ok, n_iter, rate = _newton(t, y, h, Z, p, coords, mode, lu_r, piv_r, lu_c, piv_c, scale, tol, stats)
+        ok, n_iter, rate = _newton(t, y, h, Z, p, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats)
         if not ok:
             stats[C.REJECTED] += 1
             if not jac_current:
-                jacobian(y, p, coords, jac)
+                jacobian(t, y, p, model, u, jac)
                 stats[C.JACS] += 1
                 jac_current = True
             else:
@@ -226,12 +226,12 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
             ze = (E[0] * Z[0, i] + E[1] * Z[1, i] + E[2] * Z[2, i]) / h
             err[i] = f0[i] + ze
         C.lu_solve(lu_r, piv_r, err)
-        C.set_scale(y, y_new, rtol, atol, scale, coords, p)
+        error_weights(y, y_new, rtol, atol, scale, model, p)
         en = C.rms_norm(err, scale)
         if en > 1.0 and (rejected or not have_prev):
             for i in range(n):
                 ytmp[i] = y[i] + err[i]
-            rhs(ytmp, p, coords, mode, err)
+            rhs(t, ytmp, p, model, u, err)
             stats[C.RHS] += 1
             for i in range(n):
                 err[i] += (E[0] * Z[0, i] + E[1] * Z[1, i] + E[2] * Z[2, i]) / h
@@ -249,7 +249,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
         stats[C.STEPS] += 1
         _collocation_coef(y, Z, coef)
         t_new = t1 if last else t + h
-        k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, coords, ev_kinds, ev_signs, g_new,
+        k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new,
                                                 ybuf, dt_out, t_grid0, ts, ys, nout)
         if k_ev >= 0:
             stats[C.EVENTS] += 1
@@ -274,7 +274,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
             return C.NOT_FINITE, t, y, h, nout, ts, ys, -1
         if last:
             return C.DONE, t, y, h, nout, ts, ys, -1
-        rhs(y, p, coords, mode, f0)
+        rhs(t, y, p, model, u, f0)
         stats[C.RHS] += 1
         for k in range(4):
             for i in range(n):
@@ -284,7 +284,7 @@ def integrate(y0, t0, t1, h, p, coords, mode, rtol, atol, max_steps, dt_out, t_g
         err_old = en
         rejected = False
         if recompute_jac:
-            jacobian(y, p, coords, jac)
+            jacobian(t, y, p, model, u, jac)
             stats[C.JACS] += 1
             jac_current = True
             lu_valid = False

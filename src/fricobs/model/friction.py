@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import math
 
-from ._jit import kernel
-from .params import BETA, EPS, ETA, FC, FS, NEG, POS, VS
+import numpy as np
+
+from .._jit import kernel
+from ..params import BETA, EPS, ETA, FC, FS, NEG, POS, VS
 
 TWO_OVER_PI = 2.0 / math.pi
 
@@ -124,6 +126,21 @@ def stribeck_mean_slope(c, e, p, off):
     ``g'(c)``.
     """
     return stribeck_pair(c, e, p, off)[2]
+
+
+@kernel
+def stribeck_branch(v, p, off, sign):
+    """Stribeck curve of the branch ``sign`` continued smoothly across ``v = 0``.
+
+    On the branch, ``g`` uses ``s = sign v / vs``; for ``beta = 1`` the
+    exponential is continued analytically (``exp(-s)``), so the field stays
+    smooth while a step overshoots the switching surface before the event is
+    located.
+    """
+    s = sign * v / p[off + VS]
+    beta = p[off + BETA]
+    ex = -s if beta == 1.0 else -(abs(s) ** beta)
+    return p[off + FC] + (p[off + FS] - p[off + FC]) * np.exp(ex)
 
 
 @kernel

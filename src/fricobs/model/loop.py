@@ -32,26 +32,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._jit import jit, kernel
+from ..params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, B, J, L, R
+from . import controller, observer
 from . import friction as fr
-from ._jit import jit, kernel
-from .params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, B, J, L, R
+from .observer import pole as observer_pole
+from .plant import viscous as plant_b
 
 ERROR = 0
 ESTIMATE = 1
 LOGERR = 2  # [x1, x2, w] with e = p[ESIGN] exp(w); for r = 1 with one viscous coefficient (= common.LOGERR)
 COORDINATES = {"error": ERROR, "estimate": ESTIMATE, "log-error": LOGERR}
-
-
-@kernel
-def plant_b(x2, p):
-    """Plant viscous coefficient of the side ``x2`` is on, Nms/rad."""
-    return p[fr.side(x2) + B]
-
-
-@kernel
-def observer_pole(p):
-    """``b4 = (L J + b_obs + n2) / J`` of (3.2), 1/s."""
-    return (p[L] * p[J] + p[B_OBS] + p[N2]) / p[J]
 
 
 @kernel
@@ -65,7 +56,7 @@ def split(y, coords, p):
     return y[0], y[1], y[2], y[1] - y[2]
 
 
-@kernel
+@jit
 def torques(x1, x2, xh, e, p, coords):
     """Torques of the loop: ``(uc, u, f, fc, d)`` with ``d = r fc - f``, Nm.
 
@@ -73,7 +64,7 @@ def torques(x1, x2, xh, e, p, coords):
     velocities are on one smooth branch of the friction curve.
     """
     r = p[R]
-    uc = -p[N1] * x1 - p[N2] * xh
+    uc = controller.pd(x1, xh, p)
     if p[MODEL] == SMOOTH:
         f = fr.smooth(x2, p)
         fc = fr.smooth(xh, p)
@@ -108,7 +99,7 @@ def field(y, p, coords, out):
         d = -r * e * S
         if r != 1.0:
             d += (r - 1.0) * f
-        uc = -p[N1] * x1 - p[N2] * xh
+        uc = controller.pd(x1, xh, p)
         out[0] = x2
         out[1] = (uc - bp * x2 + d) / Jm
         bo = p[B_OBS]
@@ -124,7 +115,7 @@ def field(y, p, coords, out):
         sg = fr.sgn(x2)
         g_c, g_a, dg_de = fr.stribeck_pair(x2, e, p, fr.side(x2))
         d = -r * e * dg_de * sg + (r - 1.0) * g_c * sg
-        uc = -p[N1] * x1 - p[N2] * xh
+        uc = controller.pd(x1, xh, p)
         bo = p[B_OBS]
         out[0] = x2
         out[1] = (uc - bp * x2 + d) / Jm
@@ -141,10 +132,10 @@ def field(y, p, coords, out):
     elif coords == LOGERR:
         out[2] = log_error_rate(x2, e, p)
     else:
-        out[2] = -p[N1] / Jm * x1 + p[L] * x2 - observer_pole(p) * xh
+        out[2] = observer.rate(x1, x2, xh, p)
 
 
-@kernel
+@jit
 def log_error_rate(x2, e, p):
     """``w' = e'/e`` for ``r = 1`` and ``b_obs`` equal to the plant's ``b``, 1/s.
 
@@ -161,7 +152,7 @@ def log_error_rate(x2, e, p):
     return -(p[L] * Jm + p[B_OBS] + S) / Jm
 
 
-@kernel
+@jit
 def _friction_partials(x1, x2, xh, p):
     """Partials of ``g2 = uc + r fc - f`` w.r.t. ``(x1, x2, xh)``."""
     n1 = p[N1]
@@ -265,29 +256,14 @@ def mode_signs(mode):
 
 
 @kernel
-def _stribeck_branch(v, p, off, sign):
-    """Stribeck curve of the branch ``sign`` continued smoothly across ``v = 0``.
-
-    On the branch, ``g`` uses ``s = sign v / vs``; for ``beta = 1`` the
-    exponential is continued analytically (``exp(-s)``), so the field stays
-    smooth while a step overshoots the switching surface before the event is
-    located.
-    """
-    s = sign * v / p[off + fr.VS]
-    beta = p[off + fr.BETA]
-    ex = -s if beta == 1.0 else -(abs(s) ** beta)
-    return p[off + fr.FC] + (p[off + fr.FS] - p[off + fr.FC]) * np.exp(ex)
-
-
-@kernel
 def slip_torques(x1, x2, xh, e, p, coords, sx, sh):
     """``(uc, u, f, fc, d)`` in a slip phase of the event treatment (4.1)/(4.2)."""
     r = p[R]
     ox = fr.POS if sx > 0.0 else fr.NEG
     oh = fr.POS if sh > 0.0 else fr.NEG
-    uc = -p[N1] * x1 - p[N2] * xh
-    f = sx * _stribeck_branch(x2, p, ox, sx)
-    fc = sh * _stribeck_branch(xh, p, oh, sh)
+    uc = controller.pd(x1, xh, p)
+    f = sx * fr.stribeck_branch(x2, p, ox, sx)
+    fc = sh * fr.stribeck_branch(xh, p, oh, sh)
     if coords == ERROR and sx == sh:
         if p[ox + fr.BETA] == 1.0:
             # g(xh) - g(x2) = dF exp(-sx x2/vs) expm1(sx e/vs), exact for any e
@@ -318,7 +294,7 @@ def slip_field(y, p, coords, mode, out):
         bo = p[B_OBS]
         out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
     else:
-        out[2] = -p[N1] / Jm * x1 + p[L] * x2 - observer_pole(p) * xh
+        out[2] = observer.rate(x1, x2, xh, p)
 
 
 @jit
@@ -340,7 +316,7 @@ def loop_torques(y, p, coords, mode):
         sx, sh = mode_signs(mode)
         uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
     else:  # stick: x2 = 0, friction balances u (4.1)
-        uc = -p[N1] * x1 - p[N2] * xh
+        uc = controller.pd(x1, xh, p)
         fc = fr.compensation(uc, xh, p)
         u = uc + p[R] * fc
         f = fr.nonsmooth(u, 0.0, p)

@@ -1,0 +1,42 @@
+"""The controller block: PD on the measured position and the estimated velocity
+(2.12), plus model-based friction compensation scaled by ``r`` (5.1)/(5.7).
+
+Inputs ``y`` (measured position, rad) and ``xh`` (estimated velocity, rad/s);
+outputs ``uc`` (the PD torque, fed to the observer) and ``u = uc + r fc``
+(the torque on the plant), Nm. No states.
+"""
+
+from __future__ import annotations
+
+from .._jit import kernel
+from ..params import MODEL, N1, N2, SMOOTH, SWITCH, R
+from . import friction as fr
+
+
+@kernel
+def pd(y, xh, p):
+    """``uc = -n1 y - n2 xh`` (2.12), Nm."""
+    return -p[N1] * y - p[N2] * xh
+
+
+@kernel
+def compensation(uc, xh, p):
+    """Model-based compensation ``fc`` at the estimate ``xh``, Nm.
+
+    Smooth model: ``f(xh)`` (3.1). Non-smooth model: rule (4.2), ``g(xh) sgn(xh)``
+    for ``xh != 0`` and ``Fs sgn(uc)`` at ``xh = 0`` (the switch treatment
+    applies it on the band ``|xh| <= eta``, (4.52)).
+    """
+    if p[MODEL] == SMOOTH:
+        return fr.smooth(xh, p)
+    if p[MODEL] == SWITCH:
+        return fr.switch_compensation(uc, xh, p)
+    return fr.compensation(uc, xh, p)
+
+
+@kernel
+def torque(y, xh, p):
+    """``(uc, fc, u)``: PD torque, compensation and the total torque ``uc + r fc``, Nm."""
+    uc = pd(y, xh, p)
+    fc = compensation(uc, xh, p)
+    return uc, fc, uc + p[R] * fc
