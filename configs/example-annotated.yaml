@@ -132,3 +132,16 @@ simulation:
 #   b: 0.0809
 #   beta: 1
 # <<<
+
+# >>> sampled-data alternative (chapter 6's digital controller, DESIGN.md section 7): add this
+# section to run controller, observer and compensation at `rate` and the plant alone in between,
+# with the torque held. Without it the loop is continuous (as above).
+# sampling:
+#   rate: 1000            # sample rate, Hz (required)
+#   observer: zoh         # zoh: exact discretization with y held | euler: explicit Euler
+#   quantization: 3.835e-5  # encoder resolution, rad per count at the link (0: none)
+#   noise: 0.0            # measurement noise standard deviation, rad
+#   seed: 0               # seed of the noise (numpy default_rng)
+#   delay: 0              # computational delay: 0 or 1 sample
+#   u_max: 2.0            # torque saturation, Nm (omit: none)
+# <<<

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import re
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -253,6 +254,19 @@ class Simulation(_Section):
         return v
 
 
+class Sampling(_Section):
+    """Digital controller and encoder (DESIGN.md section 7): controller, observer and
+    compensation run at ``rate``; the plant alone is integrated between samples."""
+
+    rate: PosFloat = Field(description="sample rate, Hz")
+    observer: Literal["zoh", "euler"] = Field("zoh", description="observer discretization")
+    quantization: NonNegFloat = Field(0.0, description="encoder resolution, rad per count (0: none)")
+    noise: NonNegFloat = Field(0.0, description="measurement noise standard deviation, rad")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="seed of the measurement noise")
+    delay: Literal[0, 1] = Field(0, description="computational delay, samples")
+    u_max: PosFloat | None = Field(None, description="torque saturation, Nm (none: unsaturated)")
+
+
 class Config(_Section):
     """One closed-loop experiment."""
 
@@ -262,6 +276,7 @@ class Config(_Section):
     observer: Observer
     compensation: Compensation = Field(default_factory=Compensation)
     simulation: Simulation = Field(default_factory=Simulation)
+    sampling: Sampling | None = None
     # where the config came from (not a YAML key)
     _source: str = "<config>"
 
@@ -328,6 +343,8 @@ def _section_model(loc: tuple):
 
 
 def _unknown_key_message(loc: tuple) -> str:
+    if loc == ("sweep",):
+        return "unknown key here: a sweep: section is read by fricobs sweep only (run the sweep with it)"
     model = _section_model(loc[:-1])
     names = list(model.model_fields) if model is not None else []
     close = difflib.get_close_matches(str(loc[-1]), names, n=1, cutoff=0.6)
@@ -424,29 +441,24 @@ def _apply_set(data: dict, item: str, source: str) -> tuple:
     return path
 
 
-def load(path: str | Path | None = None, overrides: list[str] | tuple = ()) -> Config:
-    """Read, override and validate a config; raise :class:`UserError` on any problem.
-
-    ``path=None`` loads the packaged default config.
-    """
+def _read(path: str | Path | None) -> tuple[str, str]:
+    """``(source, text)`` of a config file, or of the packaged default for ``None``."""
     if path is None:
-        source, text = DEFAULT_SOURCE, default_config_text()
-    else:
-        source = str(path)
-        p = Path(path)
-        if not p.exists():
-            raise UserError(f"{source}: no such config file")
-        if p.is_dir():
-            raise UserError(f"{source}: is a directory, expected a YAML config file")
-        try:
-            text = p.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UserError(f"{source}: cannot read config file ({exc})") from None
-    return loads(text, source, overrides)
+        return DEFAULT_SOURCE, default_config_text()
+    source = str(path)
+    p = Path(path)
+    if not p.exists():
+        raise UserError(f"{source}: no such config file")
+    if p.is_dir():
+        raise UserError(f"{source}: is a directory, expected a YAML config file")
+    try:
+        return source, p.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UserError(f"{source}: cannot read config file ({exc})") from None
 
 
-def loads(text: str, source: str = "<config>", overrides: list[str] | tuple = ()) -> Config:
-    """Validate config ``text``; ``source`` names it in messages."""
+def _parse(text: str, source: str, overrides) -> tuple[dict, dict, set]:
+    """``(data, lines, overridden)``: the YAML mapping with ``--set`` applied, its line map."""
     try:
         node = yaml.compose(text, Loader=_Loader)
         data = yaml.load(text, Loader=_Loader)
@@ -462,7 +474,66 @@ def loads(text: str, source: str = "<config>", overrides: list[str] | tuple = ()
         raise UserError(f"{source}:1: expected a YAML mapping of sections (plant, friction, ...), got a {kind}")
     lines = _line_map(node)
     overridden = {_apply_set(data, item, source) for item in overrides}
+    return data, lines, overridden
+
+
+def load(path: str | Path | None = None, overrides: list[str] | tuple = ()) -> Config:
+    """Read, override and validate a config; raise :class:`UserError` on any problem.
+
+    ``path=None`` loads the packaged default config.
+    """
+    source, text = _read(path)
+    return loads(text, source, overrides)
+
+
+def loads(text: str, source: str = "<config>", overrides: list[str] | tuple = ()) -> Config:
+    """Validate config ``text``; ``source`` names it in messages."""
+    data, lines, overridden = _parse(text, source, overrides)
     return _validate(data, source, lines, overridden)
+
+
+@dataclass
+class Section:
+    """A section split off a config file before validation (such as ``sweep:``).
+
+    ``data`` is the section's YAML value (``None`` when absent), ``lines`` maps
+    dotted paths inside it (tuples, starting with the section's name) to
+    1-based YAML lines, ``overridden`` holds the paths set by ``--set``.
+    """
+
+    name: str
+    data: Any
+    source: str
+    lines: dict
+    overridden: set
+
+    def where(self, loc: tuple) -> str:
+        """``FILE:LINE`` of ``loc`` (or its nearest enclosing key), ``FILE (from --set)`` if set there."""
+        if any(loc[: len(o)] == o or o[: len(loc)] == loc for o in self.overridden):
+            return f"{self.source} (from --set)"
+        for n in range(len(loc), 0, -1):
+            if loc[:n] in self.lines:
+                return f"{self.source}:{self.lines[loc[:n]]}"
+        return self.source
+
+
+def load_with_sections(path: str | Path | None, overrides: list[str] | tuple = (),
+                       sections: tuple[str, ...] = ()) -> tuple[Config, dict[str, Section]]:
+    """Like :func:`load` for a file that also holds the top-level ``sections`` (e.g. ``sweep``).
+
+    The sections are removed before the config is validated (``--set`` applies
+    to them too, e.g. ``--set sweep.tail=20``) and returned unvalidated with
+    their line numbers, for the caller to check.
+    """
+    source, text = _read(path)
+    data, lines, overridden = _parse(text, source, overrides)
+    split = {}
+    for name in sections:
+        split[name] = Section(name, data.pop(name, None), source,
+                              {k: v for k, v in lines.items() if k[:1] == (name,)},
+                              {o for o in overridden if o[:1] == (name,)})
+    overridden = {o for o in overridden if o[:1] not in {(n,) for n in sections}}
+    return _validate(data, source, lines, overridden), split
 
 
 def _validate(data: dict, source: str, lines: dict, overridden: set) -> Config:

@@ -12,6 +12,9 @@ Kinds, by the result file's root attribute ``kind``:
   the plane x2 = 0; figures 4.9, 5.7, 6.1), ``mode`` (stick / slip+ / slip-).
 * ``gain_map``: contour of max |x1*| over two config keys (figure 5.6).
 * ``lyapunov_regions``: ``lyapunov``, the regions where dV/dt > 0 per L (figures 3.2, 4.5).
+* ``sweep``: ``bifurcation`` (steady-state x1 against the swept parameter; figures 5.9, 5.10,
+  6.8) and ``coexistence`` (attractors per parameter value, grouped by
+  :mod:`fricobs.sweep.attractors`, and the initial states reaching each; figures 4.7, 6.1).
 
 Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas (no
 pyplot, no display, no global backend switch) and saved byte-for-byte
@@ -20,6 +23,7 @@ reproducibly: fixed dpi, no date or software stamps, a fixed SVG hash salt.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,12 +38,14 @@ from matplotlib.lines import Line2D
 from . import results
 from ._files import atomic_path
 from .errors import UserError
+from .sweep import attractors
 
 # kinds per result-file kind; the first one is the default
 KINDS: dict[str, tuple[str, ...]] = {
     "simulation": ("states", "friction", "torque", "phase", "mode"),
     "gain_map": ("gain_map",),
     "lyapunov_regions": ("lyapunov",),
+    "sweep": ("bifurcation", "coexistence"),
 }
 DESCRIPTIONS = {
     "states": "x1, x2 and x̂2, e, log10|e| against t (figures 3.3, 3.6, 4.7, 4.13)",
@@ -49,6 +55,8 @@ DESCRIPTIONS = {
     "mode": "stick/slip mode (stick, slip+, slip-) and x2 against t",
     "gain_map": "contour of max |x1*| over two config keys (figure 5.6)",
     "lyapunov": "regions where dV/dt > 0 for each L, and e = 0 (figures 3.2, 4.5)",
+    "bifurcation": "brute-force bifurcation diagram: steady-state x1 against the swept parameter (5.9, 5.10, 6.8)",
+    "coexistence": "distinct attractors per parameter value and the initial states reaching each (4.7, 6.1)",
 }
 ALL_KINDS = tuple(k for kinds in KINDS.values() for k in kinds)
 FORMATS = ("png", "pdf", "svg")
@@ -474,6 +482,151 @@ def plot_lyapunov(data: dict) -> Figure:
     return fig
 
 
+
+# ---------------------------------------------------------------- sweeps
+
+CLASS_STYLE = {  # classification: (colour, marker, label)
+    "rest_origin": ("C2", "o", "rest at the origin"),
+    "rest_set": ("C0", "o", "rest in the equilibrium set ($x_1$ final)"),
+    "periodic": ("C3", "_", r"limit cycle ($\pm\max|x_1|$ over the tail)"),
+    "unresolved": ("0.55", "x", r"unresolved ($\pm\max|x_1|$ over the tail)"),
+    "failed": ("k", "x", "failed (at 0)"),
+}
+
+
+def _sweep_table(data: dict) -> tuple[dict, list[str]]:
+    """The sweep table's columns (text decoded) and the swept keys."""
+    g = _group(data, "sweep", ("index", "classification", "x1_final", "x1_max_abs", "period", "ic"))
+    table = {}
+    for name, values in g["data"].items():
+        values = np.asarray(values)
+        if values.dtype.kind in "OS":
+            values = np.asarray([v.decode() if isinstance(v, bytes) else str(v) for v in values], dtype=object)
+        table[name] = values
+    axes = json.loads(g["attrs"].get("axes") or "[]")
+    return table, axes
+
+
+def _swept_parameter(data: dict, table: dict, axes: list[str]) -> str:
+    numeric = [a for a in axes if table[a].dtype.kind in "fiu"]
+    if not numeric:
+        raise UserError(f"{data['path']}: the sweep has no numeric swept parameter to draw on the horizontal axis")
+    return numeric[0]
+
+
+def _others(table: dict, axes: list[str], key: str) -> tuple[list[tuple[str, tuple]], list[str]]:
+    """Combinations of the other swept keys: one panel each."""
+    rest = [a for a in axes if a != key]
+    n = len(table["index"])
+    combos = list(dict.fromkeys(tuple(table[a][i] for a in rest) for i in range(n)))
+    if len(combos) > 6:
+        raise UserError(f"{data_name(rest)}: {len(combos)} combinations of the other swept keys; a bifurcation "
+                        "figure draws at most 6 (one panel each): sweep fewer values")
+    return [(", ".join(f"{a} = {_num(v)}" for a, v in zip(rest, c, strict=True)), c) for c in combos], rest
+
+
+def data_name(keys: list[str]) -> str:
+    return ", ".join(keys) or "sweep"
+
+
+def _x_scale(ax, values: np.ndarray) -> None:
+    if _log_spaced(np.unique(values.astype(float))):
+        ax.set_xscale("log")
+
+
+def plot_bifurcation(data: dict) -> Figure:
+    """Steady-state x1 against the swept parameter: rest states at x1_final, cycles at +-max|x1| (5.9, 5.10, 6.8)."""
+    table, axes = _sweep_table(data)
+    key = _swept_parameter(data, table, axes)
+    panels, rest = _others(table, axes, key)
+    fig = _new_figure(8.5, 2.0 + 3.2 * len(panels))
+    subplots = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0])
+    x = table[key].astype(float)
+    kinds = table["classification"]
+    for ax, (label, combo) in zip(subplots, panels, strict=True):
+        sel = np.ones(len(x), bool)
+        for a, v in zip(rest, combo, strict=True):
+            sel &= table[a] == v
+        for kind, (colour, marker, text) in CLASS_STYLE.items():
+            m = sel & (kinds == kind)
+            if not m.any():
+                continue
+            if kind in ("rest_origin", "rest_set"):
+                ax.plot(x[m], table["x1_final"][m], marker, color=colour, ms=3.5, ls="none", label=text)
+            elif kind == "failed":
+                ax.plot(x[m], np.zeros(m.sum()), marker, color=colour, ms=5, ls="none", label=text)
+            else:
+                amp = table["x1_max_abs"][m]
+                ax.plot(np.r_[x[m], x[m]], np.r_[amp, -amp], marker, color=colour, ms=7, mew=1.6, ls="none",
+                        label=text)
+        ax.axhline(0.0, color="0.3", lw=0.6)
+        ax.set_ylabel(X1)
+        ax.set_title(label or "steady state against the swept parameter")
+        ax.legend(loc="best")
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useMathText=True)
+    subplots[-1].set_xlabel(_axis_label(key))
+    _x_scale(subplots[-1], x)
+    n_ic = len(np.unique(table["ic"]))
+    _title(fig, data, f"bifurcation diagram by brute force ({n_ic} initial state(s) per value)", skip=tuple(axes))
+    return fig
+
+
+def plot_coexistence(data: dict) -> Figure:
+    """Distinct attractors per parameter value, their extents and which initial states reach them (4.7, 6.1)."""
+    table, axes = _sweep_table(data)
+    key = _swept_parameter(data, table, axes)
+    groups = attractors.group(data=table, axes=axes)
+    fig = _new_figure(8.5, 10.0)
+    count_ax, extent_ax, basin_ax = fig.subplots(3, 1, height_ratios=(1, 2, 2))
+    xs = [float(g.values[axes.index(key)]) for g in groups]
+    count_ax.plot(xs, [len(g.attractors) for g in groups], "o-", color="C4", ms=4)
+    count_ax.set_ylabel("attractors")
+    count_ax.set_xlabel(_axis_label(key))
+    count_ax.yaxis.set_major_locator(mpl.ticker.MaxNLocator(integer=True))
+    count_ax.set_ylim(0, max(len(g.attractors) for g in groups) + 1)
+    count_ax.set_title(f"distinct attractors per parameter value (relative tolerance {attractors.RTOL:g})")
+    n_ic = max(len(g.rows) for g in groups)
+    shown = set()
+    for xv, g in zip(xs, groups, strict=True):
+        for att in g.attractors:
+            colour, marker, text = CLASS_STYLE[att.classification]
+            size = 3 + 9 * len(att.rows) / n_ic
+            label = text if att.classification not in shown else None
+            shown.add(att.classification)
+            if att.classification == "rest_set":
+                extent_ax.plot([xv, xv], [att.x1_low, att.x1_high], "-", color=colour, lw=2, label=label)
+                extent_ax.plot([xv], [att.x1_high], marker, color=colour, ms=size)
+            elif att.classification in ("rest_origin", "failed"):
+                extent_ax.plot([xv], [0.0], marker, color=colour, ms=size, ls="none", label=label)
+            else:
+                extent_ax.plot([xv, xv], [att.x1_max_abs, -att.x1_max_abs], marker, color=colour, ms=size,
+                               mew=1.6, ls="none", label=label)
+    extent_ax.axhline(0.0, color="0.3", lw=0.6)
+    extent_ax.set_ylabel(X1)
+    extent_ax.set_xlabel(_axis_label(key))
+    extent_ax.set_title("attractors (marker size: share of initial states)")
+    extent_ax.legend(loc="best")
+    for ax in (count_ax, extent_ax):
+        _x_scale(ax, np.asarray(xs))
+    best = max(groups, key=lambda g: len(g.attractors))
+    for k, att in enumerate(best.attractors):
+        rows = np.asarray(att.rows)
+        desc = CLASS_STYLE[att.classification][2].split(" (")[0]
+        if att.period is not None:
+            desc += f", T = {att.period:.4g} s"
+        if att.classification != "rest_origin":
+            desc += f", max|x1| = {att.x1_max_abs:.3g}"
+        basin_ax.plot(table["x0_1"][rows], table["x0_3"][rows], "o", color=f"C{k % 10}", ms=5, ls="none",
+                      label=f"{desc} ({len(rows)})")
+    where = ", ".join(f"{a} = {_num(v)}" for a, v in zip(axes, best.values, strict=True))
+    basin_ax.set_title(f"initial states by the attractor they reach, at {where}")
+    basin_ax.set_xlabel("$x_1(0)$ [rad]")
+    basin_ax.set_ylabel(r"$\hat{x}_2(0)$ [rad/s]")
+    basin_ax.legend(loc="best")
+    _title(fig, data, "coexisting attractors", skip=tuple(axes))
+    return fig
+
+
 BUILDERS = {
     "states": plot_states,
     "friction": plot_friction,
@@ -482,6 +635,8 @@ BUILDERS = {
     "mode": plot_mode,
     "gain_map": plot_gain_map,
     "lyapunov": plot_lyapunov,
+    "bifurcation": plot_bifurcation,
+    "coexistence": plot_coexistence,
 }
 
 

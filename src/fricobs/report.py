@@ -183,3 +183,53 @@ def lyapunov_summary(payload: dict, cfg) -> None:
     out.print(f"bound (L_c, or exact from inf f' for smooth) = {payload['bound']:.4f} 1/s; smallest listed L with "
               f"no region: grid {fmt(payload['L_empty_grid'])}, analytic {fmt(payload['L_empty_analytic'])}")
     out.print(f"written {payload['output']}" + (f" and {payload['figure']}" if payload.get("figure") else ""))
+
+
+@contextlib.contextmanager
+def sweep_progress_bar(enabled: bool = True):
+    """Yield a callback ``progress(done, total)``: points done, rate and ETA on stderr."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    if not enabled:
+        yield None
+        return
+    state = {}
+
+    def update(done: int, total: int) -> None:
+        if "bar" not in state:
+            bar = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("points"),
+                           TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TextColumn("ETA"),
+                           TimeRemainingColumn(), console=err, transient=True)
+            bar.start()
+            state.update(bar=bar, task=bar.add_task("sweep", total=total, completed=done, rate=""),
+                         start=time.perf_counter(), first=done)
+            return
+        elapsed = time.perf_counter() - state["start"]
+        rate = (done - state["first"]) / elapsed if elapsed > 0 else 0.0
+        state["bar"].update(state["task"], completed=done, rate=f"{rate:.3g} points/s")
+
+    try:
+        yield update
+    finally:
+        if "bar" in state:
+            state["bar"].stop()
+
+
+def sweep_summary(payload: dict, counts: dict) -> None:
+    table = Table(title=f"fricobs sweep: {payload['output']}", show_header=False)
+    table.add_column("", style="bold")
+    table.add_column("")
+    table.add_row("points", f"{payload['points']} ({payload['ran']} run now, {payload['resumed']} from the journal)")
+    table.add_row("failed", str(payload["failed"]))
+    table.add_row("classification", ", ".join(f"{k} {v}" for k, v in counts.items() if v) or "-")
+    table.add_row("executor", f"{payload['executor'] or '-'} ({payload['workers']} workers)")
+    table.add_row("wall time", f"{payload['wall_s']:.3g} s (+ {payload['startup_s']:.3g} s start-up)")
+    table.add_row("output", f"{payload['output']}, {payload['csv']}, {payload['markdown']}")
+    out.print(table)

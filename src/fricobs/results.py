@@ -142,3 +142,32 @@ def read_dataset_attrs(path: str | Path, group: str) -> dict[str, dict]:
         if not isinstance(item, h5py.Group):
             return {}
         return {k: read_attrs(v) for k, v in item.items() if isinstance(v, h5py.Dataset)}
+
+
+def write_sweep(path, cfg, columns: list[str], arrays: dict[str, np.ndarray], wall_s, attrs: dict,
+                command: str) -> Path:
+    """A sweep (DESIGN.md section 5): one row per point, the base config and spec as provenance.
+
+    Root attributes as every result (``config_yaml`` is the base config, without
+    the ``sweep`` section); group ``sweep``: one dataset per column of the sweep
+    table (text columns as UTF-8 strings), attributes ``columns`` and ``axes``
+    (JSON lists) and ``spec`` (JSON: the expanded spec) among ``attrs``; group
+    ``timing``: ``wall_s`` per point (integration only; not reproducible, so
+    kept apart from the table).
+    """
+
+    def fill(f):
+        _root_attrs(f, cfg, command, "sweep")
+        g = f.create_group("sweep")
+        for name in columns:
+            data = arrays[name]
+            if data.dtype == object:
+                g.create_dataset(name, data=data.astype(str).tolist(), dtype=h5py.string_dtype())
+            else:
+                g.create_dataset(name, data=data)
+        g.attrs["columns"] = json.dumps(list(columns))
+        _set_attrs(g, attrs)
+        t = f.create_group("timing")
+        t.create_dataset("wall_s", data=np.asarray(wall_s, float)).attrs["units"] = "s"
+
+    return atomic_write(path, fill)

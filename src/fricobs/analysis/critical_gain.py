@@ -28,8 +28,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..model import friction as fr
 from .. import params as P
+from ..model import friction as fr
 
 
 def eta_beta(beta: float) -> float:

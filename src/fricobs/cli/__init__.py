@@ -4,7 +4,7 @@
 below registers its commands on it.
 """
 
-from . import analysis, commands  # noqa: F401  (register the commands)
+from . import analysis, commands, sweep  # noqa: F401  (register the commands)
 from .options import app
 
 __all__ = ["app", "main"]
