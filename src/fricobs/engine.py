@@ -20,7 +20,7 @@ from . import modes
 from . import params as P
 from .errors import RunError, UserError
 from .integrate import common as C
-from .integrate import dopri5, events, hybrid, radau5
+from .integrate import dopri5, events, hybrid, radau5, sampled
 from .model import kernels
 from .model import loop as system
 from .names import METHODS
@@ -57,10 +57,12 @@ class Trajectory:
     compile_s: float
     restarts: int = 0
     extra: dict = field(default_factory=dict)
+    samples: dict | None = None  # sampled-data runs: t, x, y, u, uc, compensation at the samples
 
     @property
     def final_state(self) -> np.ndarray:
-        return self.x[-1]
+        """``[x1, x2, xh]`` at the end; for a sampled run the last sample (the estimate computed there)."""
+        return self.samples["x"][-1] if self.samples is not None else self.x[-1]
 
     @property
     def final_error(self) -> float:
@@ -219,6 +221,8 @@ def simulate(cfg, progress=None) -> Trajectory:
     sim = cfg.simulation
     method = choose_method(cfg)
     treatment = "smooth" if cfg.friction.model == "smooth" else cfg.friction.treatment
+    if cfg.sampling is not None:
+        return _simulate_sampled(cfg, method, treatment, progress)
     if treatment == "event":
         return _simulate_event(cfg, progress)
     p = P.from_config(cfg)
@@ -343,4 +347,86 @@ def _simulate_event(cfg, progress=None) -> Trajectory:
         mode=modes.recorded(ks), method="dopri5+stick", coordinates=sim.coordinates, treatment="event",
         rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt, stats=statd, status=C.DONE,
         message=C.STATUS_MESSAGES[C.DONE], wall_s=wall, compile_s=compile_s,
+    )
+
+
+def _simulate_sampled(cfg, method, treatment, progress=None) -> Trajectory:
+    """Sampled-data loop (DESIGN.md section 7) via :mod:`fricobs.integrate.sampled`."""
+    sim, smp = cfg.simulation, cfg.sampling
+    p = P.frozen(P.from_config(cfg))
+    h_s = 1.0 / smp.rate
+    n = int(round(sim.t_end / h_s))
+    if n < 1:
+        raise UserError(f"{cfg.source}: sampling.rate: {smp.rate:g} Hz gives no sample interval in "
+                        f"t_end = {sim.t_end:g} s (expected rate * t_end >= 1)")
+    noise = np.zeros(n + 1)
+    if smp.noise > 0.0:
+        noise = smp.noise * np.random.default_rng(smp.seed).standard_normal(n + 1)
+    kernel_method = sampled.RADAU5 if method == "radau5" else sampled.DOPRI5
+    x0 = np.asarray(sim.x0[:2], dtype=float)
+    u_max = smp.u_max if smp.u_max is not None else np.inf
+    zoh = smp.observer == "zoh"
+    dt_out = sim.output_dt or 0.0
+    prog = np.zeros(1)
+
+    def call(x_start, n_samples, max_steps, noise_k):
+        samples = np.empty((n_samples + 1, sampled.NSAMPLE_COLS))
+        ts, ys, ks = np.empty(256), np.empty((256, 2)), np.empty(256, np.int64)
+        ts[0], ys[0] = 0.0, x_start
+        ks[0] = modes.KERNEL_STICK if (treatment == "event" and x_start[1] == 0.0) else modes.KERNEL_CONTINUOUS
+        stats = np.zeros(C.NSTATS, np.int64)
+        out = sampled.run(x_start, float(sim.x0[2]), n_samples, h_s, p, kernel_method, sim.rtol, sim.atol, max_steps,
+                          dt_out, zoh, smp.quantization, noise_k, smp.delay, u_max, samples, ts, ys, ks, 1, stats,
+                          prog)
+        return out, samples, stats
+
+    t0 = time.perf_counter()
+    call(np.array([1e-3, 1e-3]), 2, 10, np.zeros(3))
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    (status, k, nout, ts, ys, ks), smp_rows, stats = run_watched(
+        lambda: call(x0, n, sim.max_steps, noise), prog, progress)
+    wall = time.perf_counter() - t0
+    if status < 0:
+        raise RunError(f"{cfg.source}: sampled loop ({method}) failed at t = {k * h_s:.6g} s: "
+                       f"{C.STATUS_MESSAGES[status]}")
+    ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
+    t_samples = np.arange(n + 1) * h_s
+    # the sample whose values are held on each dense row: the interval [t_k, t_k+1) it ends or lies in
+    idx = np.clip(np.searchsorted(t_samples, ts, side="left") - 1, 0, n - 1)
+    xh = smp_rows[idx, sampled.S_XH]
+    u_computed = smp_rows[:, sampled.S_U]
+    u_applied = u_computed if smp.delay == 0 else np.concatenate([[0.0], u_computed[:-1]])
+    u = u_applied[idx]
+    fric = np.empty(nout)
+    sampled.plant_friction(np.ascontiguousarray(ys), ks, u, p, fric)
+    x = np.column_stack([ys[:, 0], ys[:, 1], xh])
+    e = x[:, 1] - x[:, 2]
+    if treatment == "event":
+        mode = np.where(ks == modes.KERNEL_STICK, modes.STICK,
+                        np.where(ks == kernels.PLANT_SLIP_NEG, modes.SLIP_NEG, modes.SLIP_POS)).astype(np.int8)
+        mode[(ks == modes.KERNEL_CONTINUOUS) & (x[:, 1] < 0)] = modes.SLIP_NEG
+    else:
+        mode = _modes_continuous(x, u, p, treatment)
+    with np.errstate(divide="ignore"):
+        log10_e = np.log10(np.abs(e))
+    samples = {
+        "t": t_samples,
+        "x": smp_rows[:, [sampled.S_X1, sampled.S_X2, sampled.S_XH]].copy(),
+        "y": smp_rows[:, sampled.S_Y].copy(),
+        "u": u_computed.copy(),
+        "u_applied": u_applied,
+        "uc": smp_rows[:, sampled.S_UC].copy(),
+        "compensation": smp_rows[:, sampled.S_FC].copy(),
+    }
+    statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
+    statd["samples"] = n + 1
+    return Trajectory(
+        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=smp_rows[idx, sampled.S_UC], u=u, friction=fric,
+        compensation=smp_rows[idx, sampled.S_FC], mode=mode, method=f"{method}+sampled", coordinates="plant",
+        treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt, stats=statd, status=C.DONE,
+        message=C.STATUS_MESSAGES[C.DONE], wall_s=wall, compile_s=compile_s,
+        extra={"internal_coordinates": "plant [x1, x2], controller at the samples", "error_accuracy": "n/a",
+               "sampling": smp.model_dump(mode="json")},
+        samples=samples,
     )

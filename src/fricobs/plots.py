@@ -42,7 +42,7 @@ from .sweep import attractors
 
 # kinds per result-file kind; the first one is the default
 KINDS: dict[str, tuple[str, ...]] = {
-    "simulation": ("states", "friction", "torque", "phase", "mode"),
+    "simulation": ("states", "friction", "torque", "phase", "mode", "projection"),
     "gain_map": ("gain_map",),
     "lyapunov_regions": ("lyapunov",),
     "sweep": ("bifurcation", "coexistence"),
@@ -53,6 +53,8 @@ DESCRIPTIONS = {
     "torque": "input torque u and ||x_b|| (log axis) against t (figure 4.14)",
     "phase": "projection on the plane x2 = 0: x̂2 against x1 (figures 4.9, 5.7, 6.1)",
     "mode": "stick/slip mode (stick, slip+, slip-) and x2 against t",
+    "projection": "the measurable projection: x̂2 against x1 (sampled runs: y_k) of one or several runs over each "
+                  "other (figures 6.3-6.5); give several result files",
     "gain_map": "contour of max |x1*| over two config keys (figure 5.6)",
     "lyapunov": "regions where dV/dt > 0 for each L, and e = 0 (figures 3.2, 4.5)",
     "bifurcation": "brute-force bifurcation diagram: steady-state x1 against the swept parameter (5.9, 5.10, 6.8)",
@@ -356,6 +358,68 @@ def plot_phase(data: dict) -> Figure:
     return fig
 
 
+def _measured(data: dict) -> tuple[np.ndarray, np.ndarray, str]:
+    """``(position, estimate, label)``: the samples ``y_k, xh_k`` of a sampled run, else ``x1, xh``."""
+    group = data["groups"].get("samples")
+    if group is not None and {"y", "x"} <= set(group["data"]):
+        return group["data"]["y"], group["data"]["x"][:, 2], "sampled"
+    tr = _trajectory(data, "x")
+    return tr["x"][:, 0], tr["x"][:, 2], "continuous"
+
+
+def plot_projection(datas: list[dict]) -> Figure:
+    """x̂2 against the measured position of several runs over each other (figures 6.3-6.5):
+    the projection the thesis compares with measurements, since only x1 and x̂2 are measured."""
+    fig = _new_figure(11.0, 5.5)
+    left, right = fig.subplots(1, 2)
+    cfgs = [config_of(d) for d in datas]
+    flats = [_flat(c) for c in cfgs]
+    varying = sorted({k for f in flats for k in f if len({g.get(k) for g in flats}) > 1})
+    for i, data in enumerate(datas):
+        y, xh, how = _measured(data)
+        label = ", ".join(f"{k.rpartition('.')[2]} = {_num(flats[i].get(k))}" for k in varying) or config_name(data)
+        label += f" ({how})"
+        n = len(y)
+        for ax, sel in ((left, slice(None)), (right, slice(3 * n // 4, None))):
+            ax.plot(y[sel], xh[sel], color=f"C{i % 10}", lw=1.0, label=label)
+    for ax, title in ((left, "whole runs"), (right, "last quarter of each run")):
+        ax.set_xlabel(X1 + " (measured)")
+        ax.set_ylabel(XH)
+        ax.set_title(title)
+        ax.ticklabel_format(axis="both", style="sci", scilimits=(-3, 4), useMathText=True)
+        ax.legend(loc="best", fontsize="small")
+    _title(fig, datas[0], "projection on the plane $x_2 = 0$, " + (f"{len(datas)} runs" if len(datas) > 1
+                                                                      else "one run"),
+           skip=tuple(varying))
+    return fig
+
+
+def _flat(cfg: dict) -> dict:
+    """The scalar parameters of a config by dotted key (gains, friction, sampling), to label runs."""
+    out = {}
+    for section in ("controller", "observer", "compensation", "friction", "sampling"):
+        for k, v in (cfg.get(section) or {}).items():
+            if not isinstance(v, (dict, list)):
+                out[f"{section}.{k}"] = v
+    return out
+
+
+def plot_many(paths: list[str | Path], kind: str = "projection", output: str | Path | None = None) -> Plot:
+    """Render a figure of several simulation results over each other (kind ``projection``)."""
+    if kind != "projection":
+        raise UserError(f"--kind {kind}: several result files are drawn together only by --kind projection")
+    if output is not None:
+        output_format(output)
+    datas = [load(p) for p in paths]
+    for data in datas:
+        check_kind(data, kind)
+    with mpl.rc_context(STYLE):
+        fig = plot_projection(datas)
+    first = Path(paths[0])
+    out = output or first.with_name(first.stem + "-projection.png")
+    return Plot(fig, kind, save(fig, out))
+
+
 def plot_mode(data: dict) -> Figure:
     """Stick/slip mode (0 stick, 1 slip+, 2 slip-) along the time axis, under x2."""
     tr = _trajectory(data, "x", "mode")
@@ -633,6 +697,7 @@ BUILDERS = {
     "torque": plot_torque,
     "phase": plot_phase,
     "mode": plot_mode,
+    "projection": lambda data: plot_projection([data]),
     "gain_map": plot_gain_map,
     "lyapunov": plot_lyapunov,
     "bifurcation": plot_bifurcation,

@@ -64,8 +64,25 @@ def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
             g[name].attrs["units"] = unit
         _set_attrs(f.create_group("solver"), traj.solver)
         _set_attrs(f.create_group("summary"), summary)
+        if traj.samples is not None:
+            _write_samples(f.create_group("samples"), traj.samples, traj.extra.get("sampling", {}))
 
     return atomic_write(path, fill)
+
+
+SAMPLE_UNITS = {"t": "s", "x": "rad, rad/s, rad/s", "y": "rad", "u": "Nm", "u_applied": "Nm", "uc": "Nm",
+                "compensation": "Nm"}
+
+
+def _write_samples(g, samples: dict, settings: dict) -> None:
+    """Group ``samples`` of a sampled-data run (DESIGN.md section 7): one row per t_k."""
+    for name, unit in SAMPLE_UNITS.items():
+        d = g.create_dataset(name, data=samples[name], compression="gzip", compression_opts=4, shuffle=True)
+        d.attrs["units"] = unit
+    g["x"].attrs["columns"] = json.dumps(["x1", "x2", "xh"])
+    g["u"].attrs["meaning"] = "torque computed at t_k (applied from t_k, or from t_k+1 with delay: 1)"
+    g["u_applied"].attrs["meaning"] = "torque acting on the plant on [t_k, t_k+1)"
+    _set_attrs(g, settings)
 
 
 def read_attrs(group) -> dict:

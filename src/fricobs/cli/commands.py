@@ -82,8 +82,9 @@ def simulate(
 @app.command()
 @command
 def plot(
-    result: Annotated[Optional[Path], typer.Argument(help="HDF5 result file (from simulate or an analysis "
-                                                     "command).", show_default=False)] = None,
+    results_: Annotated[Optional[list[Path]], typer.Argument(
+        metavar="RESULT...", help="HDF5 result file (from simulate or an analysis command); several simulation "
+        "results with --kind projection.", show_default=False)] = None,
     kind: Annotated[Optional[str], typer.Option("--kind", "-k", help="Figure kind (see --list-kinds); default: "
                                                 "the file's main figure.", show_default=False)] = None,
     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Figure file: .png, .pdf or .svg "
@@ -96,6 +97,17 @@ def plot(
     """Draw a figure of a result file (matplotlib, no display needed)."""
     from .. import plots
 
+    result = results_[0] if results_ else None
+    if results_ and len(results_) > 1:
+        if list_kinds:
+            raise UserError("plot --list-kinds: give at most one result file")
+        res = plots.plot_many(results_, kind or "projection", output)
+        if json_out:
+            report.print_json({"input": [str(r) for r in results_], "kind": res.kind, "figure": str(res.output)})
+        else:
+            report.out.print(f"{res.kind} figure of {len(results_)} runs: {res.output}", markup=False,
+                             soft_wrap=True)
+        return
     if list_kinds:
         kinds = plots.describe(plots.kinds_for(result))
         if json_out:

@@ -70,7 +70,10 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
     ``prog[0]`` is set to ``t_offset + t`` after every accepted step, so that
     another thread can show progress.
 
-    Returns ``(status, t, y, h, nout, ts, ys, event_index)``.
+    Returns ``(status, t, y, h, nout, ts, ys, event_index)``; on ``DONE``, ``h`` is
+    the step size the controller wanted before the last step was clipped to
+    ``t1``, so that a run continued from there (the next sample interval)
+    starts with it.
     """
     n = y0.shape[0]
     y = y0.copy()
@@ -99,6 +102,7 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
     facmax = FAC_MAX
     steps = 0
     while True:
+        h_wanted = h  # before clipping to t1: what a following run should start with
         status, h, last = C.step_guard(steps, max_steps, t, h, t1)
         if status != C.RUNNING:
             return status, t, y, h, nout, ts, ys, -1
@@ -164,7 +168,7 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
         if not C.all_finite(y):
             return C.NOT_FINITE, t, y, h, nout, ts, ys, -1
         if last:
-            return C.DONE, t, y, h, nout, ts, ys, -1
+            return C.DONE, t, y, max(h, h_wanted), nout, ts, ys, -1
         fac = SAFETY * en**-0.2 if en > 0.0 else facmax
         h *= min(facmax, max(FAC_MIN, fac))
         facmax = FAC_MAX

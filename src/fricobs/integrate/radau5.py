@@ -186,6 +186,7 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
     rejected = False
     steps = 0
     while True:
+        h_wanted = h  # before clipping to t1: what a following run should start with
         status, h, last = C.step_guard(steps, max_steps, t, h, t1)
         if status != C.RUNNING:
             return status, t, y, h, nout, ts, ys, -1
@@ -273,7 +274,7 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
         if not C.all_finite(y):
             return C.NOT_FINITE, t, y, h, nout, ts, ys, -1
         if last:
-            return C.DONE, t, y, h, nout, ts, ys, -1
+            return C.DONE, t, y, max(h, h_wanted), nout, ts, ys, -1
         rhs(t, y, p, model, u, f0)
         stats[C.RHS] += 1
         for k in range(4):

@@ -1,0 +1,238 @@
+"""Sampled-data loop: a digital controller and observer driving the plant alone
+(DESIGN.md section 7).
+
+At every sample ``t_k = k h`` the controller measures ``y_k`` (quantized
+position plus noise), updates the discrete observer and computes the torque
+``u_k``; between samples the plant block alone (:mod:`fricobs.model.plant`) is
+integrated with the torque held. Every interval runs in local time from 0 and
+starts from the step size the previous one ended with, so 20,000 intervals
+cost little more than one continuous run.
+
+Friction between samples, by ``p[MODEL]``:
+
+* smooth and switch: the plant's continuous field, model ``PLANT``;
+* event (exact stick/slip): the mode machine below. With ``u`` held, stick is
+  exact and trivial: at ``x2 = 0`` with ``|u|`` at most the static level in
+  the direction of ``u`` the plant stays at rest until the next sample; else
+  it slips in the direction of ``u`` (model ``PLANT_SLIP_POS``/``_NEG``) until
+  ``x2`` returns to zero (an event on the dense output), where the same test
+  decides between stick and reversal.
+
+Kernels only: status codes, no config, no Python objects.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import params as P
+from .._jit import jit
+from ..model import controller, observer
+from ..model import friction as fr
+from ..model.kernels import PLANT, PLANT_SLIP_NEG, PLANT_SLIP_POS, X2
+from ..modes import KERNEL_CONTINUOUS, KERNEL_STICK
+from . import common as C
+from . import dopri5, radau5
+
+# sample columns (one row per t_k)
+S_X1 = 0  # plant position x1(t_k), rad
+S_X2 = 1  # plant velocity x2(t_k), rad/s
+S_XH = 2  # estimate xh_k, rad/s
+S_Y = 3  # measured position y_k, rad
+S_U = 4  # torque u_k computed at t_k (applied on [t_k, t_k+1), or one sample later with delay 1), Nm
+S_UC = 5  # PD torque uc_k, Nm
+S_FC = 6  # compensation fc_k, Nm
+NSAMPLE_COLS = 7
+
+DOPRI5 = 0
+RADAU5 = 1
+
+
+@jit
+def measure(x1, q, noise):
+    """``y = q rint(x1 / q) + noise`` (``x1`` itself when ``q = 0``), rad."""
+    y = q * np.rint(x1 / q) if q > 0.0 else x1
+    return y + noise
+
+
+@jit
+def control(y, z, p):
+    """Controller at one sample: ``(xh, uc, fc, u)`` from ``y`` and observer state ``z``.
+
+    ``xh = z + L y``; ``uc = -n1 y - n2 xh``; compensation at ``xh`` (smooth:
+    ``f(xh)``; non-smooth: rule (4.2), ``Fs sgn(uc)`` at ``xh = 0``);
+    ``u = uc + r fc`` (not yet saturated).
+    """
+    xh = z + p[P.L] * y
+    uc = controller.pd(y, xh, p)
+    if p[P.MODEL] == P.SMOOTH:
+        fc = fr.smooth(xh, p)
+    else:
+        fc = fr.compensation(uc, xh, p)
+    return xh, uc, fc, uc + p[P.R] * fc
+
+
+@jit
+def observer_update(z, y, xh, h, zoh, p):
+    """``z_{k+1}``: exact zero-order-hold discretization of ``z' = -b4 z - (b1 + b4 L) y``
+    (``zoh``) or explicit Euler on ``xh' = -b1 y - b4 xh`` (2.8) with ``y`` held."""
+    b1 = p[P.N1] / p[P.J]
+    b4 = observer.pole(p)
+    if zoh:
+        a = math.exp(-b4 * h)
+        return a * z - (1.0 - a) * (b1 + b4 * p[P.L]) * y / b4
+    return z + h * (-b1 * y - b4 * xh)
+
+
+@jit
+def _put(ts, ys, ks, nout, t, x1, x2, kmode):
+    ts = C.grow(ts, nout + 1)
+    ys = C.grow(ys, nout + 1)
+    ks = C.grow(ks, nout + 1)
+    ts[nout] = t
+    ys[nout, 0] = x1
+    ys[nout, 1] = x2
+    ks[nout] = kmode
+    return ts, ys, ks, nout + 1
+
+
+@jit
+def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog):
+    """Integrate the plant over ``[t_k, t_k + span)`` with ``u`` held; ``x`` updated in place.
+
+    Output rows (global time) go to ``ts, ys`` (x1, x2) with kernel modes in
+    ``ks``. Returns ``(status, h, nout, ts, ys, ks)``.
+    """
+    ev_kinds = np.array([X2], dtype=np.int64)
+    ev_signs = np.empty(1)
+    no_kinds = np.zeros(0, dtype=np.int64)
+    no_signs = np.zeros(0)
+    if p[P.MODEL] != P.EVENT:
+        n0 = nout
+        if method == RADAU5:
+            status, tl, y, h, nout, ts, ys, k_ev = radau5.integrate(
+                x, 0.0, span, h, p, PLANT, u, rtol, atol, budget, dt_out, -t_k,
+                no_kinds, no_signs, ts, ys, nout, stats, prog, t_k)
+        else:
+            status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate(
+                x, 0.0, span, h, p, PLANT, u, rtol, atol, budget, dt_out, -t_k,
+                no_kinds, no_signs, ts, ys, nout, stats, prog, t_k)
+        ks = C.grow(ks, ts.shape[0])
+        for i in range(n0, nout):
+            ts[i] += t_k
+            ks[i] = KERNEL_CONTINUOUS
+        x[0] = y[0]
+        x[1] = y[1]
+        return status, h, nout, ts, ys, ks
+    # exact stick/slip with u held
+    tau = 0.0
+    steps0 = stats[C.STEPS]
+    while tau < span:
+        if x[1] == 0.0:
+            if abs(u) <= fr.static_level(u, p):
+                # stuck until the next sample: x1 frozen, x2 = 0
+                if dt_out > 0.0:
+                    kk = math.floor((t_k + tau) / dt_out) + 1.0
+                    while kk * dt_out < t_k + span:
+                        ts, ys, ks, nout = _put(ts, ys, ks, nout, kk * dt_out, x[0], 0.0, KERNEL_STICK)
+                        kk += 1.0
+                else:  # the interval's end (its start is the row before)
+                    ts, ys, ks, nout = _put(ts, ys, ks, nout, t_k + span, x[0], 0.0, KERNEL_STICK)
+                return C.DONE, h, nout, ts, ys, ks
+            s = 1.0 if u > 0.0 else -1.0
+        else:
+            s = 1.0 if x[1] > 0.0 else -1.0
+        model = PLANT_SLIP_POS if s > 0.0 else PLANT_SLIP_NEG
+        ev_signs[0] = s
+        remaining = budget - (stats[C.STEPS] - steps0)
+        if remaining <= 0:
+            return C.TOO_MANY_STEPS, h, nout, ts, ys, ks
+        n0 = nout
+        status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate(
+            x, 0.0, span - tau, h, p, model, u, rtol, atol, remaining, dt_out, -(t_k + tau),
+            ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_k + tau)
+        ks = C.grow(ks, ts.shape[0])
+        for i in range(n0, nout):
+            ts[i] += t_k + tau
+            ks[i] = model
+        if status < 0:
+            return status, h, nout, ts, ys, ks
+        x[0] = y[0]
+        if status == C.EVENT:
+            x[1] = 0.0  # on the surface exactly
+            tau += tl
+            h = 0.0  # fresh start after the switch (the field jumps)
+            if dt_out <= 0.0:
+                ts, ys, ks, nout = _put(ts, ys, ks, nout, t_k + tau, x[0], 0.0, model)
+        else:
+            x[1] = y[1]
+            tau = span
+    return C.DONE, h, nout, ts, ys, ks
+
+
+@jit
+def run(x0, xh0, n_samples, h_s, p, method, rtol, atol, max_steps, dt_out, zoh, q, noise, delay, u_max,
+        samples, ts, ys, ks, nout, stats, prog):
+    """Run the sampled loop over ``n_samples`` intervals of length ``h_s`` (s).
+
+    ``x0``: plant state ``[x1, x2]``; ``xh0``: the estimate at ``t_0``;
+    ``noise``: the measurement noise ``n_k`` (rad) for ``k = 0 .. n_samples``;
+    ``delay``: 0 or 1 sample; ``u_max``: saturation (``inf``: none).
+    ``samples``: ``(n_samples + 1, NSAMPLE_COLS)``, filled row by row.
+    Returns ``(status, k, nout, ts, ys, ks)``: ``k`` is the last sample written.
+    """
+    x = x0.copy()
+    y0 = measure(x[0], q, noise[0])
+    z = xh0 - p[P.L] * y0
+    u_prev = 0.0
+    h = 0.0
+    for k in range(n_samples + 1):
+        t_k = k * h_s
+        y = measure(x[0], q, noise[k])
+        xh, uc, fc, u = control(y, z, p)
+        if u > u_max:
+            u = u_max
+        elif u < -u_max:
+            u = -u_max
+        samples[k, S_X1] = x[0]
+        samples[k, S_X2] = x[1]
+        samples[k, S_XH] = xh
+        samples[k, S_Y] = y
+        samples[k, S_U] = u
+        samples[k, S_UC] = uc
+        samples[k, S_FC] = fc
+        prog[0] = t_k
+        if k == n_samples:
+            return C.DONE, k, nout, ts, ys, ks
+        u_applied = u if delay == 0 else u_prev
+        u_prev = u
+        budget = max_steps - stats[C.STEPS]
+        if budget <= 0:
+            return C.TOO_MANY_STEPS, k, nout, ts, ys, ks
+        span = (k + 1) * h_s - t_k
+        status, h, nout, ts, ys, ks = _interval(x, span, min(h, span) if h > 0.0 else 0.0, u_applied, p, method,
+                                                rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog)
+        if status < 0:
+            return status, k, nout, ts, ys, ks
+        z = observer_update(z, y, xh, h_s, zoh, p)
+    return C.DONE, n_samples, nout, ts, ys, ks
+
+
+@jit
+def plant_friction(ys, modes, us, p, out):
+    """Friction along the dense plant output: balancing ``u`` in stick, the slip
+    branch in slip, else the smooth or switch law at ``(x2, u)``, Nm."""
+    for i in range(ys.shape[0]):
+        x2 = ys[i, 1]
+        u = us[i]
+        if modes[i] == KERNEL_STICK:
+            out[i] = u
+        elif modes[i] == PLANT_SLIP_POS or modes[i] == PLANT_SLIP_NEG:
+            s = 1.0 if modes[i] == PLANT_SLIP_POS else -1.0
+            out[i] = s * fr.stribeck_branch(x2, p, P.POS if s > 0.0 else P.NEG, s)
+        elif p[P.MODEL] == P.SMOOTH:
+            out[i] = fr.smooth(x2, p)
+        else:
+            out[i] = fr.switch(u, x2, p)
