@@ -107,6 +107,7 @@ simulation:
   # relative gives log|e| the tolerances, so e keeps a relative accuracy of about atol however
   # small it gets (it reaches 1e-35000 in figure 3.3's case); absolute gives e the tolerances
   # atol + rtol |e| like every other state (2-5x fewer steps; e below atol is not tracked).
+  # max_output_mb: 1024    # refuse, before the run, an output above this many MB (default 1024)
   error_accuracy: relative
 
 # >>> asymmetric alternative: Table 2.1's positive and negative columns (thesis figure 5.10 and

@@ -68,7 +68,7 @@ BAD_FILES = [
     ("empty", "empty.yaml", "", ["empty.yaml: ", "the config is empty", "expected a YAML mapping"]),
     ("comments only", "notes.yaml", "# plant: {J: 1}\n# nothing else\n", ["notes.yaml: ", "the config is empty"]),
     ("list", "list.yaml", "- plant\n- friction\n", ["list.yaml:1:", "expected a YAML mapping", "got a list"]),
-    ("scalar", "scalar.yaml", "3.5\n", ["scalar.yaml:1:", "expected a YAML mapping", "got a float"]),
+    ("scalar", "scalar.yaml", "3.5\n", ["scalar.yaml:1:", "expected a YAML mapping", "got a number"]),
     ("duplicate key", "dup.yaml", DEFAULT + "observer: {L: 80}\n", ["dup.yaml:8:", "duplicate key 'observer'"]),
     ("unknown top key", "top.yaml", DEFAULT + "solver: {}\n", ["top.yaml:8:", "solver", "unknown key"]),
     ("unknown plant key", "unk.yaml", edit(DEFAULT, "{J: 0.026}", "{J: 0.026, mass: 1}"),

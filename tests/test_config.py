@@ -601,15 +601,15 @@ def test_empty_config(text):
 
 @pytest.mark.parametrize(
     ("text", "kind"),
-    [("- plant\n- friction\n", "list"), ("[1, 2, 3]\n", "list"), ("42\n", "int"), ("0.5\n", "float"),
-     ("just words\n", "str"), ("true\n", "bool")],
+    [("- plant\n- friction\n", "a list"), ("[1, 2, 3]\n", "a list"), ("42\n", "an integer"),
+     ("0.5\n", "a number"), ("just words\n", "a string"), ("true\n", "a boolean")],
     ids=["list", "flow list", "int", "float", "string", "bool"],
 )
 def test_top_level_not_a_mapping(text, kind):
     err = reject(text)
     assert len(err.lines) == 1
     assert err.lines[0].startswith(f"{SRC}:1: expected a YAML mapping of sections")
-    assert err.lines[0].endswith(f"got a {kind}")
+    assert err.lines[0].endswith(f"got {kind}")
 
 
 def test_duplicate_keys():

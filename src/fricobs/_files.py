@@ -1,25 +1,142 @@
-"""Atomic file creation: the one place that writes under a temporary name."""
+"""Safe file creation: the one place that writes under a temporary name.
+
+Guarantees (README, "After a crash"):
+
+* a result appears under its final name only when it is complete (write to
+  ``.NAME.tmp-PID`` in the same folder, then an atomic rename);
+* SIGINT and SIGTERM that arrive while a file is being written are held back
+  until the write has finished or failed, then the temporary file is removed
+  and the signal acts: the previous file under the final name is untouched;
+* temporary files left by a killed process (its PID no longer runs) are
+  removed by the next write to the same folder;
+* an output path is checked before any work (:func:`check_output`).
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
+import signal
+import threading
 from pathlib import Path
+
+from .errors import UserError
+
+_TMP = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)$")
+
+
+class Interrupted(Exception):
+    """A signal arrived during a guarded write; ``signum`` tells which."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale(folder: str | Path, name: str | None = None) -> list[Path]:
+    """Remove temporary files of dead processes in ``folder`` (for ``name`` only, if given)."""
+    removed = []
+    folder = Path(folder)
+    if not folder.is_dir():
+        return removed
+    for entry in folder.iterdir():
+        m = _TMP.match(entry.name)
+        if m and (name is None or m["name"] == name) and not _alive(int(m["pid"])):
+            with contextlib.suppress(OSError):
+                entry.unlink()
+                removed.append(entry)
+    return removed
+
+
+@contextlib.contextmanager
+def deferred_signals():
+    """Hold SIGINT and SIGTERM back while the block runs (main thread only).
+
+    On leaving the block, a held signal raises :class:`Interrupted` (after the
+    block's own clean-up), so that a write is never left half done by a signal.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = {}
+
+    def hold(signum, frame):
+        caught.append(signum)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous[sig] = signal.signal(sig, hold)
+    try:
+        yield caught
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if caught:
+        raise Interrupted(caught[0])
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path):
     """Yield a temporary path beside ``path``; rename it to ``path`` when the block succeeds.
 
-    A crash or an exception inside the block never leaves a truncated file
-    under the final name, and the temporary file is removed.
+    A crash, a signal or an exception inside the block never leaves a
+    truncated file under the final name, and the temporary file is removed.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale(path.parent, path.name)
     tmp = path.parent / f".{path.name}.tmp-{os.getpid()}"
     try:
-        yield tmp
-        os.replace(tmp, path)
+        with deferred_signals() as caught:
+            yield tmp
+            if not caught:
+                os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def check_output(path: str | Path, suffixes: tuple[str, ...], inputs: tuple = (), what: str = "-o") -> Path:
+    """Refuse an output path that cannot be written, before any work (:class:`UserError`).
+
+    Checks the suffix, that it is not a directory nor one of ``inputs``, that
+    its folder exists or can be made (no regular file on the way), and that a
+    file can be created there.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        names = ", ".join(suffixes[:-1]) + " or " + suffixes[-1] if len(suffixes) > 1 else suffixes[0]
+        raise UserError(f"{what} {path}: expected a {names} file name")
+    if path.is_dir():
+        raise UserError(f"{what} {path}: is a directory, expected a file name")
+    for item in inputs:
+        if item is not None and Path(item).exists() and path.exists() and path.resolve() == Path(item).resolve():
+            raise UserError(f"{what} {path}: is also an input of this command; choose another output name")
+    folder = path.parent
+    for parent in [folder, *folder.parents]:
+        if parent.exists():
+            if not parent.is_dir():
+                raise UserError(f"{what} {path}: {parent} is a file, not a folder")
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".{path.name}.tmp-{os.getpid()}"
+        with open(probe, "wb"):
+            pass
+        probe.unlink()
+    except OSError as exc:
+        raise UserError(f"{what} {path}: cannot write there ({exc.strerror or exc})") from None
+    return path

@@ -239,7 +239,10 @@ class Simulation(_Section):
     method: MethodName = "auto"
     coordinates: Literal["error", "estimate"] = "error"
     output_dt: PosFloat | None = Field(None, description="output sampling, s; none: every accepted step")
-    max_steps: int = Field(5_000_000, gt=0, description="step budget; the run fails beyond it")
+    max_steps: int = Field(5_000_000, gt=0, le=10**12, description="step budget (accepted steps of the whole run); "
+                           "the run fails beyond it")
+    max_output_mb: PosFloat | None = Field(
+        None, description="refuse a run whose output would exceed this many MB (default 1024), before it starts")
     error_accuracy: Literal["relative", "absolute"] = Field(
         "relative",
         description="where e is integrated as log|e|: 'relative' keeps e's relative accuracy far below atol; "
@@ -471,7 +474,9 @@ def _parse(text: str, source: str, overrides) -> tuple[dict, dict, set]:
         raise UserError(f"{source}: the config is empty; expected a YAML mapping with plant, friction, ... sections")
     if not isinstance(data, dict):
         kind = type(data).__name__
-        raise UserError(f"{source}:1: expected a YAML mapping of sections (plant, friction, ...), got a {kind}")
+        kind = {"int": "an integer", "float": "a number", "str": "a string", "list": "a list", "bool": "a boolean"}.get(
+            kind, f"a {kind}")
+        raise UserError(f"{source}:1: expected a YAML mapping of sections (plant, friction, ...), got {kind}")
     lines = _line_map(node)
     overridden = {_apply_set(data, item, source) for item in overrides}
     return data, lines, overridden

@@ -29,6 +29,11 @@ KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate}
 assert tuple(KERNELS) == METHODS
 
 MAX_RESTARTS = 100_000  # e = 0 restarts of the estimate-coordinate strategy (section 3.6)
+CHUNK_SPAN = 128.0
+"""Seconds of time per kernel call. Each call integrates in local time from its chunk's start,
+so the step size keeps the resolution of a small t: at t = 1e5 s the spacing of doubles (1.5e-11 s)
+is larger than the steps the switch band needs (about 1e-12 s when crossing eta = 1e-9). Runs up to
+this span are one call (unchanged results)."""
 
 
 @dataclass
@@ -143,8 +148,39 @@ def choose_method(cfg) -> str:
     return "dopri5" if internal_coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
 
 
+DEFAULT_MAX_OUTPUT_MB = 1024.0
+BYTES_PER_ROW = 8 * 10 + 1  # t, x (3), e, log10|e|, u, uc, friction, compensation; mode
+BYTES_PER_SAMPLE = 8 * 8  # t, x (3), y, u, u_applied, uc, compensation (less x's overlap)
+
+
+def output_rows(cfg) -> tuple[float | None, float]:
+    """``(dense rows, sample rows)`` a run will write: dense rows only when known in advance
+    (``simulation.output_dt``; None: every accepted step), sample rows of a sampled run (else 0)."""
+    sim = cfg.simulation
+    dense = None if not sim.output_dt else sim.t_end / sim.output_dt + 2.0
+    samples = 0.0 if cfg.sampling is None else sim.t_end * cfg.sampling.rate + 1.0
+    return dense, samples
+
+
+def check_output_size(cfg) -> None:
+    """Refuse, before the run, an output larger than ``simulation.max_output_mb`` (exit 2)."""
+    limit = cfg.simulation.max_output_mb or DEFAULT_MAX_OUTPUT_MB
+    dense, samples = output_rows(cfg)
+    size = ((dense or 0) * BYTES_PER_ROW + samples * BYTES_PER_SAMPLE) / 1e6
+    if size > limit:
+        what = []
+        if dense:
+            what.append(f"{dense:.3g} output rows (t_end / output_dt)")
+        if samples:
+            what.append(f"{samples:.3g} samples (t_end * sampling.rate)")
+        raise UserError(f"{cfg.source}: simulation.max_output_mb: the output would take about {size:.4g} MB "
+                        f"({' and '.join(what)}), above the limit of {limit:g} MB; raise output_dt or "
+                        "set simulation.max_output_mb")
+
+
 def check(cfg) -> None:
     """Refuse settings the engine cannot run faithfully, with one clear message each."""
+    check_output_size(cfg)
     fr = cfg.friction
     sim = cfg.simulation
     if fr.model == "nonsmooth" and fr.treatment == "switch" and sim.atol > 0.1 * fr.eta:
@@ -172,31 +208,41 @@ def _warm_up(kernel, p, coords, ev_kinds) -> float:
     return time.perf_counter() - t0
 
 
-def run_watched(work: Callable[[], object], prog: np.ndarray, progress: Callable[[float], None] | None):
+def run_timed(work: Callable[[], object], prog: np.ndarray, progress: Callable[[float], None] | None):
     """Run ``work`` (a compiled call that releases the GIL and writes the current
-    time to ``prog[0]``), reporting ``prog[0]`` to ``progress`` from this thread.
+    time to ``prog[0]``) in a worker thread, reporting ``prog[0]`` to ``progress``
+    from this one, which stays free to take signals (a compiled call in the main
+    thread would hold a Ctrl-C back until it returns). Outside the main thread
+    ``work`` runs directly.
 
-    The result does not depend on whether progress is watched.
+    The result does not depend on whether progress is watched. Returns
+    ``(result, seconds)``: the time ``work`` itself took (no thread start).
     """
-    if progress is None:
-        return work()
+    if progress is None and threading.current_thread() is not threading.main_thread():
+        t0 = time.perf_counter()
+        result = work()
+        return result, time.perf_counter() - t0
     box = {}
 
     def target():
         try:
+            t0 = time.perf_counter()
             box["result"] = work()
+            box["wall"] = time.perf_counter() - t0
         except BaseException as exc:  # re-raised in the caller's thread
             box["error"] = exc
 
     worker = threading.Thread(target=target, daemon=True)
     worker.start()
-    while worker.is_alive():
+    while worker.is_alive():  # the main thread stays responsive to SIGINT / SIGTERM
         worker.join(0.1)
-        progress(float(prog[0]))
-    progress(float(prog[0]))  # the final time, also for runs shorter than one poll
+        if progress is not None:
+            progress(float(prog[0]))
+    if progress is not None:
+        progress(float(prog[0]))  # the final time, also for runs shorter than one poll
     if "error" in box:
         raise box["error"]
-    return box["result"]
+    return box["result"], box["wall"]
 
 
 def _modes_continuous(x, u, p, treatment) -> np.ndarray:
@@ -258,13 +304,25 @@ def simulate(cfg, progress=None) -> Trajectory:
     def work():
         nonlocal ts, ys, nout, ev_kinds, ev_signs
         t, y, h = 0.0, y0, 0.0
+        origin = 0.0  # global time of the current chunk's local t = 0
         restarts = 0
         t_last = -1.0
         while True:
-            status, t, y, h, nout, ts, ys, k_ev = kernel(
-                y, t, sim.t_end, h, pk, model, 0.0, sim.rtol, sim.atol, sim.max_steps, dt_out, 0.0,
-                ev_kinds, ev_signs, ts, ys, nout, stats, prog, 0.0,
+            t_stop = sim.t_end if origin + CHUNK_SPAN >= sim.t_end else origin + CHUNK_SPAN
+            budget = sim.max_steps - int(stats[C.STEPS])
+            if budget <= 0:
+                return C.TOO_MANY_STEPS, t, y, restarts
+            n0 = nout
+            status, tl, y, h, nout, ts, ys, k_ev = kernel(
+                y, t - origin, t_stop - origin, h, pk, model, 0.0, sim.rtol, sim.atol, budget, dt_out, -origin,
+                ev_kinds, ev_signs, ts, ys, nout, stats, prog, origin,
             )
+            if origin != 0.0:
+                ts[n0:nout] += origin
+            t = t_stop if status == C.DONE else origin + tl
+            if status == C.DONE and t_stop < sim.t_end:
+                origin = t_stop  # next chunk: local time restarts at 0, keeping its resolution
+                continue
             if status == C.EVENT and restart and restarts < MAX_RESTARTS:
                 # thesis section 3.6: stop at e = 0, restart from the last point before it
                 # with a fresh (very small) starting step; if that makes no progress the
@@ -277,9 +335,7 @@ def simulate(cfg, progress=None) -> Trajectory:
                 continue
             return status, t, y, restarts
 
-    t_start = time.perf_counter()
-    status, t, y, restarts = run_watched(work, prog, progress)
-    wall = time.perf_counter() - t_start
+    (status, t, y, restarts), wall = run_timed(work, prog, progress)
     if status == C.EVENT:
         status = C.DONE if t >= sim.t_end else status
     if status < 0:
@@ -326,10 +382,8 @@ def _simulate_event(cfg, progress=None) -> Trajectory:
     t0 = time.perf_counter()
     call(np.array([1e-3, 1e-3, 1e-3]), 1e-6, 10)
     compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    (status, t, y, nout, ts, ys, ks), stats, counts = run_watched(
+    ((status, t, y, nout, ts, ys, ks), stats, counts), wall = run_timed(
         lambda: call(y0, sim.t_end, sim.max_steps), prog, progress)
-    wall = time.perf_counter() - t0
     if status < 0:
         raise RunError(f"{cfg.source}: event treatment failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
     ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
@@ -383,10 +437,8 @@ def _simulate_sampled(cfg, method, treatment, progress=None) -> Trajectory:
     t0 = time.perf_counter()
     call(np.array([1e-3, 1e-3]), 2, 10, np.zeros(3))
     compile_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    (status, k, nout, ts, ys, ks), smp_rows, stats = run_watched(
+    ((status, k, nout, ts, ys, ks), smp_rows, stats), wall = run_timed(
         lambda: call(x0, n, sim.max_steps, noise), prog, progress)
-    wall = time.perf_counter() - t0
     if status < 0:
         raise RunError(f"{cfg.source}: sampled loop ({method}) failed at t = {k * h_s:.6g} s: "
                        f"{C.STATUS_MESSAGES[status]}")

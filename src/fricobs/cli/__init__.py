@@ -5,10 +5,11 @@ below registers its commands on it.
 """
 
 from . import analysis, commands, sweep  # noqa: F401  (register the commands)
-from .options import app
+from .options import app, install_signal_handlers
 
 __all__ = ["app", "main"]
 
 
 def main():
+    install_signal_handlers()
     app()

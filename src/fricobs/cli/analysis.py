@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -9,8 +10,11 @@ from typing import Annotated
 import typer
 
 from .. import report
+from .._files import check_output
 from ..errors import UserError
 from .options import ConfigArg, JsonOpt, OutOpt, SetOpt, app, command, load_config
+
+MAX_MAP_AXIS = 4096  # points per gain-map axis
 
 MapOpt = Annotated[
     list[str] | None,
@@ -28,8 +32,10 @@ def _parse_axis(text: str):
         start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise UserError(f"--map {text!r}: start and stop must be numbers and num an integer") from None
-    if num < 2:
-        raise UserError(f"--map {text!r}: num must be at least 2")
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise UserError(f"--map {text!r}: start and stop must be finite numbers")
+    if not 2 <= num <= MAX_MAP_AXIS:
+        raise UserError(f"--map {text!r}: num must be between 2 and {MAX_MAP_AXIS}")
     return key.strip(), (start, stop, num)
 
 
@@ -49,8 +55,11 @@ def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = N
         from ..analysis import gain_map
 
         axes = [_parse_axis(m) for m in map_]
+        if axes[0][0] == axes[1][0]:
+            raise UserError(f"--map: the two axes must be different keys, got {axes[0][0]} twice")
+        out_path = check_output(output or Path("results") / f"{conf.name}-gain-map.h5", (".h5", ".hdf5"),
+                                inputs=(cfg,))
         grid = gain_map.compute(conf, axes)
-        out_path = output or Path("results") / f"{conf.name}-gain-map.h5"
         path = results.write_gain_map(out_path, conf, grid.axes, grid.x1_max, grid.extra,
                                       "fricobs " + " ".join(sys.argv[1:]))
         figure = _figure(path, "gain_map")
@@ -130,14 +139,16 @@ def lyapunov_regions(
         L_values = [float(x) for x in gains.split(",") if x.strip()]
     except ValueError:
         raise UserError(f"--L {gains!r}: expected comma-separated numbers, e.g. --L 35,73.5") from None
-    if not L_values or any(v <= 0 for v in L_values):
-        raise UserError(f"--L {gains!r}: expected positive observer gains")
-    if half_width <= 0 or points < 11:
-        raise UserError("--range must be > 0 and --points at least 11")
+    if not L_values or any(not (math.isfinite(v) and v > 0) for v in L_values):
+        raise UserError(f"--L {gains!r}: expected positive, finite observer gains")
+    if not (math.isfinite(half_width) and half_width > 0):
+        raise UserError(f"--range {half_width}: expected a positive, finite half width in rad/s")
+    if not 11 <= points <= 4001:
+        raise UserError(f"--points {points}: expected 11 to 4001 grid points per axis")
+    out_path = check_output(output or Path("results") / f"{conf.name}-lyapunov.h5", (".h5", ".hdf5"), inputs=(cfg,))
     res = regions(conf, L_values, half_width, points)
     extra = {"L_empty_grid": res.L_empty_grid, "L_empty_analytic": res.L_empty_analytic, "bound": res.bound,
              "positive_fraction": res.positive_area.tolist(), "model": conf.friction.label}
-    out_path = output or Path("results") / f"{conf.name}-lyapunov.h5"
     path = results.write_lyapunov_regions(out_path, conf, res.x2, res.xh, res.L, res.vdot, extra,
                                           "fricobs " + " ".join(sys.argv[1:]))
     figure = _figure(path, "lyapunov")

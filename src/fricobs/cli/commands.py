@@ -9,6 +9,7 @@ from typing import Annotated, Optional
 import typer
 
 from .. import report
+from .._files import check_output
 from ..errors import UserError
 from .options import ConfigArg, JsonOpt, SetOpt, app, command, load_config
 
@@ -20,8 +21,7 @@ def validate(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = Fal
     try:
         conf = load_config(cfg, set_)
     except UserError as exc:
-        if json_out:
-            report.print_json({"valid": False, "errors": [{"loc": d["loc"], "msg": d["msg"]} for d in exc.details]})
+        exc.json = {"valid": False, "errors": [{"loc": d["loc"], "msg": d["msg"]} for d in exc.details]}
         raise
     if json_out:
         report.print_json({"valid": True, "errors": [], "config": conf.resolved()})
@@ -56,12 +56,13 @@ def simulate(
                                         "(same stem, .png).")] = False,
 ):
     """Simulate the closed loop; write HDF5 and print a summary."""
-    from .. import experiment, results
+    from .. import engine, experiment, results
 
     conf = load_config(cfg, set_)
-    out_path = output or Path("results") / f"{conf.name}.h5"
-    if out_path.suffix not in (".h5", ".hdf5"):
-        raise UserError(f"-o {out_path}: expected an .h5 file name")
+    out_path = check_output(output or Path("results") / f"{conf.name}.h5", (".h5", ".hdf5"), inputs=(cfg,))
+    if plot_:
+        check_output(out_path.with_suffix(".png"), (".png",), inputs=(cfg,), what="--plot")
+    engine.check_output_size(conf)
     with report.progress_bar(conf.simulation.t_end, enabled=not json_out) as progress:
         run = experiment.run(conf, progress=progress)
     command_line = "fricobs " + " ".join(sys.argv[1:])
@@ -119,6 +120,8 @@ def plot(
         return
     if result is None:
         raise UserError("plot: expected a result file (RESULT.h5), or --list-kinds")
+    if output is not None:
+        check_output(output, (".png", ".pdf", ".svg"), inputs=(result,))
     res = plots.plot(result, kind, output)
     if json_out:
         report.print_json({"input": str(result), "kind": res.kind, "figure": str(res.output)})

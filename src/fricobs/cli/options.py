@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import signal
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -10,6 +11,7 @@ import typer
 
 from .. import __version__, report
 from .. import config as config_mod
+from .._files import Interrupted
 from ..errors import RunError, UserError
 
 app = typer.Typer(
@@ -34,23 +36,46 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on 
 OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="HDF5 result file.")]
 
 
+SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+def _fail(kwargs, kind: str, lines: list[str], code: int, field: str | None = None, payload: dict | None = None):
+    """One message per problem on stderr; with ``--json`` also one JSON object on stdout."""
+    if kwargs.get("json_out"):
+        report.print_json(payload or {"error": {"kind": kind, "message": "\n".join(lines), "field": field}})
+    report.print_errors(lines)
+    raise typer.Exit(code) from None
+
+
 def command(func):
-    """Turn user errors into one message and exit 2, run failures into exit 1."""
+    """Turn user errors into one message and exit 2, run failures into exit 1, and
+    SIGINT / SIGTERM into exit 130 / 143 (nothing half written, see :mod:`fricobs._files`)."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
         except UserError as exc:
-            if kwargs.get("json_out") and getattr(exc, "json", None):
-                report.print_json(exc.json)
-            report.print_errors(exc.lines)
-            raise typer.Exit(exc.exit_code) from None
+            field = exc.details[0].get("loc") or None if exc.details else None
+            _fail(kwargs, "usage", exc.lines, exc.exit_code, field, getattr(exc, "json", None))
         except RunError as exc:
-            report.print_errors([str(exc)])
-            raise typer.Exit(RunError.exit_code) from None
+            _fail(kwargs, "run", [str(exc)], RunError.exit_code)
+        except KeyboardInterrupt:
+            _fail(kwargs, "interrupted", ["interrupted (SIGINT); files being written were left as they were"], 130)
+        except Interrupted as exc:
+            _fail(kwargs, "interrupted", [f"interrupted ({exc}); files being written were left as they were"],
+                  SIGNAL_EXIT.get(exc.signum, 128 + exc.signum))
 
     return wrapper
+
+
+def _terminate(signum, frame):
+    raise Interrupted(signum)
+
+
+def install_signal_handlers() -> None:
+    """SIGTERM unwinds like SIGINT does (finally blocks run, temporary files go)."""
+    signal.signal(signal.SIGTERM, _terminate)
 
 
 def load_config(cfg: Optional[Path], sets: Optional[list[str]]):

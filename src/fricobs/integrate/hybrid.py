@@ -210,8 +210,11 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
         ev_signs[0] = sx
         ev_signs[1] = sh
         n_before = nout
+        budget = max_steps - stats[C.STEPS]  # one budget for the whole run, not per phase
+        if budget <= 0:
+            return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
         status, tl, y_new, h, nout, ts, ys, k_ev = dopri5.integrate(
-            y, 0.0, t_end - t, h, p, coords * LOOP_MODES + mode, 0.0, rtol, atol, max_steps, dt_out, -t,
+            y, 0.0, t_end - t, h, p, coords * LOOP_MODES + mode, 0.0, rtol, atol, budget, dt_out, -t,
             ev_kinds, ev_signs, ts, ys, nout, stats, prog, t)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n_before, nout):
