@@ -19,7 +19,7 @@ from pathlib import Path
 import numba
 
 _PACKAGE = Path(__file__).resolve().parent
-_NUMERIC_SOURCES = ("_jit.py", "params.py", "model", "integrate")
+_NUMERIC_SOURCES = ("_jit.py", "params.py", "model", "integrate", "analysis/continuation/_kernels.py")
 
 
 def _source_hash() -> str:

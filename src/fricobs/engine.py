@@ -208,7 +208,8 @@ def _warm_up(kernel, p, coords, ev_kinds) -> float:
     return time.perf_counter() - t0
 
 
-def run_timed(work: Callable[[], object], prog: np.ndarray, progress: Callable[[float], None] | None):
+def run_timed(work: Callable[[], object], prog: np.ndarray, progress: Callable[[float], None] | None,
+              threaded: bool = True):
     """Run ``work`` (a compiled call that releases the GIL and writes the current
     time to ``prog[0]``) in a worker thread, reporting ``prog[0]`` to ``progress``
     from this one, which stays free to take signals (a compiled call in the main
@@ -218,7 +219,7 @@ def run_timed(work: Callable[[], object], prog: np.ndarray, progress: Callable[[
     The result does not depend on whether progress is watched. Returns
     ``(result, seconds)``: the time ``work`` itself took (no thread start).
     """
-    if progress is None and threading.current_thread() is not threading.main_thread():
+    if progress is None and (not threaded or threading.current_thread() is not threading.main_thread()):
         t0 = time.perf_counter()
         result = work()
         return result, time.perf_counter() - t0
@@ -261,16 +262,21 @@ def torques_along(ys, p, coords, modes) -> np.ndarray:
     return out
 
 
-def simulate(cfg, progress=None) -> Trajectory:
-    """Run the experiment ``cfg``; raise :class:`RunError` if the solver fails."""
+def simulate(cfg, progress=None, detail: bool = True) -> Trajectory:
+    """Run the experiment ``cfg``; raise :class:`RunError` if the solver fails.
+
+    ``detail=False`` (sweep points) skips what only figures and result files need: the
+    torques along the trajectory (NaN) and the recorded modes (all 0), and runs in the
+    calling thread (no signal watching).
+    """
     check(cfg)
     sim = cfg.simulation
     method = choose_method(cfg)
     treatment = "smooth" if cfg.friction.model == "smooth" else cfg.friction.treatment
     if cfg.sampling is not None:
-        return _simulate_sampled(cfg, method, treatment, progress)
+        return _simulate_sampled(cfg, method, treatment, progress, detail)
     if treatment == "event":
-        return _simulate_event(cfg, progress)
+        return _simulate_event(cfg, progress, detail)
     p = P.from_config(cfg)
     coords = internal_coordinates(cfg, p)
     kernel = KERNELS[method]
@@ -335,7 +341,7 @@ def simulate(cfg, progress=None) -> Trajectory:
                 continue
             return status, t, y, restarts
 
-    (status, t, y, restarts), wall = run_timed(work, prog, progress)
+    (status, t, y, restarts), wall = run_timed(work, prog, progress, threaded=detail)
     if status == C.EVENT:
         status = C.DONE if t >= sim.t_end else status
     if status < 0:
@@ -344,11 +350,12 @@ def simulate(cfg, progress=None) -> Trajectory:
     if ts[-1] < sim.t_end:  # grid output: close with the end point
         ts = np.append(ts, t)
         ys = np.vstack([ys, y])
-    tq = torques_along(ys, pk, coords, np.zeros(len(ts), np.int64))
+    tq = torques_along(ys, pk, coords, np.zeros(len(ts), np.int64)) if detail else np.full((len(ts), 4), np.nan)
     x, e, log10_e = to_states(ys, coords, p)
     return Trajectory(
         t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
-        mode=_modes_continuous(x, tq[:, 1], p, treatment), method=method, coordinates=sim.coordinates,
+        mode=_modes_continuous(x, tq[:, 1], p, treatment) if detail else np.zeros(len(ts), np.int8),
+        method=method, coordinates=sim.coordinates,
         treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt,
         stats=dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True)), status=int(status),
         message=C.STATUS_MESSAGES.get(int(status), ""), wall_s=wall, compile_s=compile_s, restarts=restarts,
@@ -357,7 +364,7 @@ def simulate(cfg, progress=None) -> Trajectory:
     )
 
 
-def _simulate_event(cfg, progress=None) -> Trajectory:
+def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
     """Event treatment: exact stick/slip, the mode machine of :mod:`fricobs.integrate.hybrid`."""
     sim = cfg.simulation
     p = P.frozen(P.from_config(cfg))
@@ -383,7 +390,7 @@ def _simulate_event(cfg, progress=None) -> Trajectory:
     call(np.array([1e-3, 1e-3, 1e-3]), 1e-6, 10)
     compile_s = time.perf_counter() - t0
     ((status, t, y, nout, ts, ys, ks), stats, counts), wall = run_timed(
-        lambda: call(y0, sim.t_end, sim.max_steps), prog, progress)
+        lambda: call(y0, sim.t_end, sim.max_steps), prog, progress, threaded=detail)
     if status < 0:
         raise RunError(f"{cfg.source}: event treatment failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
     ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
@@ -391,7 +398,7 @@ def _simulate_event(cfg, progress=None) -> Trajectory:
         ts = np.append(ts, sim.t_end)
         ys = np.vstack([ys, y])
         ks = np.append(ks, ks[-1])
-    tq = torques_along(ys, p, coords, ks)
+    tq = torques_along(ys, p, coords, ks) if detail else np.full((len(ts), 4), np.nan)
     x, e, log10_e = to_states(ys, coords, p)
     statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
     statd.update(stick_entries=int(counts[hybrid.N_STICK]), reversals=int(counts[hybrid.N_REVERSAL]),
@@ -404,7 +411,7 @@ def _simulate_event(cfg, progress=None) -> Trajectory:
     )
 
 
-def _simulate_sampled(cfg, method, treatment, progress=None) -> Trajectory:
+def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True) -> Trajectory:
     """Sampled-data loop (DESIGN.md section 7) via :mod:`fricobs.integrate.sampled`."""
     sim, smp = cfg.simulation, cfg.sampling
     p = P.frozen(P.from_config(cfg))
@@ -438,7 +445,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None) -> Trajectory:
     call(np.array([1e-3, 1e-3]), 2, 10, np.zeros(3))
     compile_s = time.perf_counter() - t0
     ((status, k, nout, ts, ys, ks), smp_rows, stats), wall = run_timed(
-        lambda: call(x0, n, sim.max_steps, noise), prog, progress)
+        lambda: call(x0, n, sim.max_steps, noise), prog, progress, threaded=detail)
     if status < 0:
         raise RunError(f"{cfg.source}: sampled loop ({method}) failed at t = {k * h_s:.6g} s: "
                        f"{C.STATUS_MESSAGES[status]}")

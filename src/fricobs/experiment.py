@@ -55,11 +55,14 @@ class Experiment:
         }
 
 
-def run(cfg, progress=None, tail: float | None = None) -> Experiment:
+def run(cfg, progress=None, tail: float | None = None, detail: bool = True) -> Experiment:
     """Simulate ``cfg`` and classify its last ``tail`` seconds (default: the second half).
+
+    ``detail=False`` (sweep points): no torques or modes along the trajectory (see
+    :func:`fricobs.engine.simulate`); the steady state is the same.
 
     Raises :class:`fricobs.errors.RunError` when the solver fails and
     :class:`fricobs.errors.UserError` for settings the engine refuses.
     """
-    traj = engine.simulate(cfg, progress=progress)
+    traj = engine.simulate(cfg, progress=progress, detail=detail)
     return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail))

@@ -234,3 +234,67 @@ def sweep_summary(payload: dict, counts: dict) -> None:
     table.add_row("wall time", f"{payload['wall_s']:.3g} s (+ {payload['startup_s']:.3g} s start-up)")
     table.add_row("output", f"{payload['output']}, {payload['csv']}, {payload['markdown']}")
     out.print(table)
+
+
+@contextlib.contextmanager
+def continuation_progress_bar(max_points: int, parameter: str, enabled: bool = True):
+    """Yield a callback ``progress(points, value)`` for ``fricobs continue``: a bar on stderr."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    if not enabled:
+        yield None
+        return
+    state = {}
+
+    def update(points: int, value: float) -> None:
+        if "bar" not in state:
+            bar = Progress(TextColumn("continuation"), BarColumn(), MofNCompleteColumn(), TextColumn("points"),
+                           TextColumn(f"{escape(parameter)} = {{task.fields[value]}}"), TimeElapsedColumn(),
+                           console=err, transient=True)
+            bar.start()
+            state.update(bar=bar, task=bar.add_task("continue", total=max_points, value=""))
+        state["bar"].update(state["task"], completed=points, value=f"{value:.9g}")
+
+    try:
+        yield update
+    finally:
+        if "bar" in state:
+            state["bar"].stop()
+
+
+def continuation_table(payload: dict, cfg) -> None:
+    """Special points of a branch of periodic orbits (``fricobs continue``; Table 5.2)."""
+    par = payload["parameter"]
+    table = Table(title=f"fricobs continue: {cfg.name} ({cfg.friction.label}; n1={fmt(cfg.controller.n1)}, "
+                        f"n2={fmt(cfg.controller.n2)}, L={fmt(cfg.observer.L)}), parameter {par}")
+    table.add_column("special point")
+    table.add_column(par, justify="right")
+    table.add_column("period [s]", justify="right")
+    table.add_column("max x1 [rad]", justify="right")
+    table.add_column("check", justify="right")
+    for h in payload["hopf"]:
+        check = "-"
+        if h.get("branch_limit") is not None:
+            check = f"branch limit {h['branch_limit']:.10f}"
+        kind = "Hopf" + (" (subcritical)" if h.get("subcritical") else "")
+        table.add_row(kind, f"{h['value']:.10f}", fmt(h["period"], 8), "0", check)
+    for f in payload["folds"]:
+        check = f"Brent spread {fmt(f.get('converged'), 2)}"
+        if f.get("shooting_r") is not None:
+            check += f"; shooting {f['shooting_r']:.10f} (differs {f['methods_differ']:.1e})"
+        table.add_row("fold (LPC)", f"{f['value']:.10f}", fmt(f["period"], 8), fmt(f["x1_max"], 8), check)
+    for s in payload["other_special_points"]:
+        table.add_row(s["kind"].replace("_", " "), f"{s['value']:.10f}", fmt(s["period"], 8), fmt(s["x1_max"], 8),
+                      "interpolated")
+    out.print(table)
+    lo, hi = payload["value_range"]
+    out.print(f"{payload['points']} points ({payload['stable_points']} stable), {par} in [{lo:.9g}, {hi:.9g}]; "
+              f"stopped: {payload['stop']}; {payload['wall_s']:.3g} s")
+    poor = payload["poor_points"]
+    out.print(f"largest distance of the trivial Floquet multiplier from 1: "
+              f"{payload['max_trivial_multiplier_error']:.1e}"
+              + (f" ([yellow]{len(poor)} poorly resolved points[/])" if poor else ""))
+    for m in payload["messages"]:
+        err.print(escape(m), markup=True, soft_wrap=True)
+    out.print(f"written {payload['output']}" + (f" and {payload['figure']}" if payload.get("figure") else ""),
+              markup=False, soft_wrap=True)

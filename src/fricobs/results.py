@@ -188,3 +188,31 @@ def write_sweep(path, cfg, columns: list[str], arrays: dict[str, np.ndarray], wa
         t.create_dataset("wall_s", data=np.asarray(wall_s, float)).attrs["units"] = "s"
 
     return atomic_write(path, fill)
+
+
+def write_branch(path, cfg, groups: dict[str, dict[str, np.ndarray]], attrs: dict[str, dict], command: str) -> Path:
+    """A branch of periodic orbits (``fricobs continue``; thesis figure 5.2, Table 5.2).
+
+    ``groups`` maps group names to datasets, ``attrs`` group names to attributes
+    (dicts and lists stored as JSON). Groups written by the continuation:
+    ``branch`` (one row per point: ``value``, ``period``, ``x1_max``, ``x2_max``,
+    ``norm``, ``multipliers`` (points x n x [re, im]), ``trivial_error``, ``stable``,
+    ...), ``special`` (special points: ``kind``, ``value``, ``period``, ``x1_max``,
+    ``index``, ``converged``), ``orbits`` (every k-th orbit sampled at ``tau``:
+    ``x`` (orbits x samples x n), ``index``, ``period``) and ``origin`` (the
+    equilibrium branch: ``values``, ``stable``).
+    """
+
+    def fill(f):
+        _root_attrs(f, cfg, command, "branch")
+        for name, datasets in groups.items():
+            g = f.create_group(name)
+            for key, data in datasets.items():
+                data = np.asarray(data)
+                if data.dtype.kind in ("U", "O"):
+                    g.create_dataset(key, data=[str(x) for x in data.ravel()], dtype=h5py.string_dtype())
+                else:
+                    g.create_dataset(key, data=data, compression="gzip" if data.size > 1000 else None)
+            _set_attrs(g, attrs.get(name, {}))
+
+    return atomic_write(path, fill)

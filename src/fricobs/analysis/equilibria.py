@@ -127,6 +127,20 @@ def max_abs_x1_grid(J, L, n1, n2, bo, r, pos, neg, n_scan: int = 2001, iters: in
     (scan, then bisection), times ``(b_obs + L J + n2)/n1``.
     """
     J, L, n1, n2, bo, r = np.broadcast_arrays(*(np.asarray(a, float) for a in (J, L, n1, n2, bo, r)))
+    shape = J.shape
+    flat = [a.reshape(-1) for a in (J, L, n1, n2, bo, r)]
+    out = np.empty(J.size)
+    # blocks of grid points keep the scan's temporaries small (about 4 MB each), whatever the grid size
+    for start in range(0, J.size, GRID_BLOCK):
+        block = [a[start:start + GRID_BLOCK] for a in flat]
+        out[start:start + GRID_BLOCK] = _max_abs_x1_block(*block, pos, neg, n_scan, iters)
+    return out.reshape(shape)
+
+
+GRID_BLOCK = 256  # grid points per block of max_abs_x1_grid
+
+
+def _max_abs_x1_block(J, L, n1, n2, bo, r, pos, neg, n_scan, iters):
     k = bo + L * J
     best = np.zeros(k.shape)
     for side in (pos, neg):

@@ -37,7 +37,7 @@ def run_point(base, index: int, overrides: dict, tail: float | None) -> dict:
     """Run one point; a solver failure is a result (``status: failed``), not an exception."""
     t0 = time.perf_counter()
     try:
-        run = experiment.run(config.override(base, overrides), tail=tail)
+        run = experiment.run(config.override(base, overrides), tail=tail, detail=False)
     except (RunError, UserError) as exc:
         return {"index": index, "status": "failed", "classification": "failed",
                 **{k: math.nan for k in METRICS}, **{k: -1 for k in COUNTERS},

@@ -1,0 +1,180 @@
+"""Single shooting on the compiled flow: the cross-check of collocation, and the method for stable cycles.
+
+The flow map ``phi(T, y0)`` is the compiled Radau IIA integrator of the engine
+(:func:`fricobs.integrate.radau5.integrate`) on the same model code as the
+collocation; its derivatives (the monodromy matrix and ``d phi / d p``) are
+central finite differences of the flow with steps scaled to the orbit's size.
+Unknowns ``(y0, T)`` (and the parameter, for the fold): ``phi(T, y0) = y0``, the
+phase condition ``f_0(y0) = 0`` (``y0`` at an extremum of the first state; for
+the friction loop ``x2 = 0``, so ``y0[0]`` is ``max x1``), and either the
+parameter or ``y0[0]`` fixed.
+
+Single shooting fails for the strongly unstable cycles near the Hopf point (the
+multipliers of 10-1000 amplify every integration error by as much), which is why
+collocation is the primary method; near the fold the cycles are only weakly
+unstable or stable and shooting is accurate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from ...integrate import common as C
+from ...integrate import radau5
+from . import floquet
+from .system import System
+
+
+class ShootingFailure(RuntimeError):
+    """Newton's method on the shooting equations did not converge, or the integrator failed."""
+
+
+@dataclass
+class Shot:
+    y0: np.ndarray
+    period: float
+    value: float
+    multipliers: floquet.Multipliers
+    iterations: int
+    steps: int  # integrator steps of the last flow evaluation
+
+    @property
+    def x1_max(self) -> float:
+        return float(self.y0[0])
+
+
+def flow(system: System, y0, T: float, value: float, *, rtol: float = 1e-12, atol: float = 1e-15,
+         samples: int = 0):
+    """``phi(T, y0)`` at ``value``; with ``samples`` also the states on an equally spaced grid of ``samples`` times.
+
+    Returns ``(y(T), steps)`` or ``(y(T), steps, t, y)``.
+    """
+    y0 = np.asarray(y0, float)
+    n = y0.size
+    stats = np.zeros(C.NSTATS, np.int64)
+    ts, ys = np.empty(max(samples, 1) + 8), np.empty((max(samples, 1) + 8, n))
+    ts[0], ys[0] = 0.0, y0
+    dt_out = T / samples if samples else 2.0 * T
+    status, t, y, h, nout, ts, ys, k = radau5.integrate(
+        y0.copy(), 0.0, T, 0.0, system.at(value), system.model, 0.0, rtol, atol, 10**7, dt_out, 0.0,
+        np.zeros(0, np.int64), np.zeros(0), ts, ys, 1, stats, np.zeros(1), 0.0)
+    if status != C.DONE:
+        raise ShootingFailure(f"integration failed: {C.STATUS_MESSAGES.get(int(status), status)}")
+    if samples:
+        return y, int(stats[C.STEPS]), ts[:nout], ys[:nout]
+    return y, int(stats[C.STEPS])
+
+
+def _derivatives(system, y0, T, value, scale, rtol, atol):
+    """``phi``, monodromy (central differences), ``f(phi)`` and ``d phi / d value``."""
+    n = y0.size
+    y1, steps = flow(system, y0, T, value, rtol=rtol, atol=atol)
+    M = np.empty((n, n))
+    for j in range(n):
+        d = 1e-5 * scale[j]
+        e = np.zeros(n)
+        e[j] = d
+        yp = flow(system, y0 + e, T, value, rtol=rtol, atol=atol)[0]
+        ym = flow(system, y0 - e, T, value, rtol=rtol, atol=atol)[0]
+        M[:, j] = (yp - ym) / (2 * d)
+    dv = 1e-6 * max(abs(value), 1e-3)
+    dphi = (flow(system, y0, T, value + dv, rtol=rtol, atol=atol)[0]
+            - flow(system, y0, T, value - dv, rtol=rtol, atol=atol)[0]) / (2 * dv)
+    return y1, M, system.field(y1, value), dphi, steps
+
+
+def shoot(system: System, y0, T: float, value: float, *, amplitude: float | None = None, tol: float = 1e-11,
+          max_iter: int = 15, rtol: float = 1e-12) -> Shot:
+    """Newton's method on the shooting equations.
+
+    Without ``amplitude`` the parameter is fixed at ``value`` and ``(y0, T)`` are
+    sought; with it ``y0[0] = amplitude`` is fixed and the parameter is sought too
+    (used to locate folds). Tolerances are relative to the orbit's size.
+    """
+    y = np.asarray(y0, float).copy()
+    n = y.size
+    size = max(float(np.max(np.abs(y))), 1e-300)
+    scale = np.maximum(np.abs(y), 1e-3 * size)
+    atol = 1e-3 * rtol * size
+    free_value = amplitude is not None
+    for it in range(1, max_iter + 1):
+        y1, M, f1, dphi, steps = _derivatives(system, y, T, value, scale, rtol, atol)
+        A0 = system.jacobian(y, value)
+        k = n + 1 + (1 if free_value else 0)
+        Jm = np.zeros((k, k))
+        g = np.zeros(k)
+        Jm[:n, :n] = M - np.eye(n)
+        Jm[:n, n] = f1
+        g[:n] = y1 - y
+        Jm[n, :n] = A0[0]  # phase: f_0(y0) = 0
+        g[n] = system.field(y, value)[0]
+        if free_value:
+            Jm[:n, n + 1] = dphi
+            Jm[n, n + 1] = (system.field(y, value + 1e-6) - system.field(y, value - 1e-6))[0] / 2e-6
+            Jm[n + 1, 0] = 1.0
+            g[n + 1] = y[0] - amplitude
+        try:
+            d = np.linalg.solve(Jm, -g)
+        except np.linalg.LinAlgError:
+            raise ShootingFailure("singular shooting Jacobian") from None
+        y += d[:n]
+        T += d[n]
+        if free_value:
+            value += d[n + 1]
+        if not (np.all(np.isfinite(y)) and math.isfinite(T)):
+            raise ShootingFailure("Newton diverged")
+        if np.max(np.abs(d[:n])) < tol * size and abs(d[n]) < tol * T and \
+                (not free_value or abs(d[n + 1]) < tol * max(abs(value), 1.0)):
+            y1, M, f1, dphi, steps = _derivatives(system, y, T, value, scale, rtol, atol)
+            return Shot(y, float(T), float(value), floquet.multipliers(M), it, steps)
+    raise ShootingFailure(f"no convergence in {max_iter} iterations")
+
+
+def from_orbit(orbit) -> tuple[np.ndarray, float, float]:
+    """Starting guess ``(y0, T, value)`` of a collocation orbit: the state where the first component is maximal."""
+    t = np.linspace(0.0, 1.0, 4001)
+    y = orbit(t)
+    k = int(np.argmax(y[:, 0]))
+    return y[k], orbit.T, orbit.value
+
+
+@dataclass
+class ShootingFold:
+    value: float
+    x1_max: float
+    period: float
+    converged: float  # spread of the parameter over the last evaluations of the minimisation
+    evaluations: int
+
+
+def fold(system: System, y0, T: float, value: float, *, width: float = 0.03, kind: str | None = None,
+         rtol: float = 1e-12) -> ShootingFold:
+    """Fold of cycles by shooting: the extremum of the parameter over ``y0[0]`` (``max x1``) near ``y0[0]``.
+
+    ``kind`` is ``"min"`` or ``"max"`` (default: decided from three evaluations).
+    Brent's method in ``y0[0]`` over ``[1 - width, 1 + width]`` times the guess.
+    """
+    a0 = float(y0[0])
+    state = {"y": np.asarray(y0, float).copy(), "T": T, "v": value}
+    history = []
+
+    def v_of(a):
+        shot = shoot(system, state["y"] * (a / state["y"][0]), state["T"], state["v"], amplitude=a, rtol=rtol)
+        state.update(y=shot.y0, T=shot.period, v=shot.value)
+        history.append((a, shot.value, shot.period))
+        return shot.value
+
+    vals = [v_of(a0 * (1 - width)), v_of(a0), v_of(a0 * (1 + width))]
+    sign = 1.0
+    if kind == "max" or (kind is None and vals[1] > max(vals[0], vals[2])):
+        sign = -1.0
+    res = minimize_scalar(lambda a: sign * v_of(a), bounds=(a0 * (1 - width), a0 * (1 + width)),
+                          method="bounded", options={"xatol": 1e-6 * a0})
+    a_star = float(res.x)
+    v_star = v_of(a_star)
+    last = [h[1] for h in history[-4:]]
+    return ShootingFold(v_star, a_star, state["T"], float(np.ptp(last)), len(history))

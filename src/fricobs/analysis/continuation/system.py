@@ -1,0 +1,77 @@
+"""The vector field being continued: a model code of the kernel contract and a parameter record.
+
+Continuation works on any model of :mod:`fricobs.model.kernels` (closed loops,
+the van der Pol test model, later models with more states): it needs the model
+code, the parameter record and the index of the continuation parameter in it.
+For the friction loop the state is ``[x1, x2, xh]`` (estimate coordinates, the
+thesis's (5.1)); the smooth model is the one with a well-defined Jacobian.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ... import params as P
+from ...model import kernels, loop
+
+PARAMETERS = {
+    "compensation.r": P.R,
+    "observer.L": P.L,
+    "controller.n2": P.N2,
+    "friction.eps": P.EPS,
+}
+"""Config keys that can be continued, with their index in the parameter record."""
+
+
+@dataclass(frozen=True)
+class System:
+    """A model to continue: ``y' = f(y, p)`` with ``p[index]`` free."""
+
+    model: int  # model code of fricobs.model.kernels
+    record: tuple  # parameter record (fricobs.params layout), continuation parameter at its start value
+    index: int  # position of the continuation parameter in the record
+    n: int  # number of states
+    name: str = "compensation.r"  # the parameter's config key (labels only)
+
+    @property
+    def value(self) -> float:
+        return float(self.record[self.index])
+
+    def at(self, value: float) -> tuple:
+        """The record with the continuation parameter set to ``value``."""
+        rec = list(self.record)
+        rec[self.index] = float(value)
+        return tuple(rec)
+
+    def with_value(self, value: float) -> System:
+        return System(self.model, self.at(value), self.index, self.n, self.name)
+
+    def field(self, y, value: float) -> np.ndarray:
+        out = np.empty(self.n)
+        kernels.rhs(0.0, np.asarray(y, float), self.at(value), self.model, 0.0, out)
+        return out
+
+    def jacobian(self, y, value: float) -> np.ndarray:
+        out = np.empty((self.n, self.n))
+        kernels.jacobian(0.0, np.asarray(y, float), self.at(value), self.model, 0.0, out)
+        return out
+
+    def fd_step(self, value: float) -> float:
+        """Step of the central difference in the parameter."""
+        return 1e-6 * max(abs(value), 1e-3)
+
+
+def loop_system(cfg, param: str = "compensation.r") -> System:
+    """The smooth closed loop (5.1) of a config in estimate coordinates ``[x1, x2, xh]``.
+
+    Raises ``KeyError`` for a parameter that cannot be continued and
+    ``ValueError`` for a non-smooth model (no Jacobian across ``x2 = 0``).
+    """
+    if param not in PARAMETERS:
+        raise KeyError(param)
+    if cfg.friction.model != "smooth":
+        raise ValueError("collocation needs the smooth friction model (3.1): set friction.model: smooth and eps")
+    rec = P.frozen(P.from_config(cfg))
+    return System(kernels.loop_model(loop.ESTIMATE), rec, PARAMETERS[param], 3, param)

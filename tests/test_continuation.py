@@ -1,0 +1,187 @@
+"""Limit-cycle continuation (issue 12): collocation, shooting, Floquet multipliers, folds, Table 5.2."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from fricobs import config
+from fricobs.analysis.continuation import branch as B
+from fricobs.analysis.continuation import collocation as col
+from fricobs.analysis.continuation import driver, floquet
+from fricobs.analysis.continuation import shooting as SH
+from fricobs.analysis.continuation.system import System, loop_system
+from fricobs.analysis.stability import stability
+from fricobs.cli import app
+from fricobs.integrate import radau5
+from fricobs.model import kernels, testset
+
+VDP_PERIOD = 6.663286859323130  # van der Pol, mu = 1 (Clenshaw; Grasman, "Asymptotic methods for relaxation
+# oscillations", table 1.1)
+
+
+def smooth_cfg(eps=1e4, n2=0.02, **extra):
+    sets = ["friction.model=smooth", "friction.treatment=", "friction.eta=", f"friction.eps={eps}",
+            "observer.L=73.5", f"controller.n2={n2}"] + [f"{k}={v}" for k, v in extra.items()]
+    return config.load(None, sets)
+
+
+def fold_branch(eps, n2, points_after_fold=5):
+    cfg = smooth_cfg(eps, n2)
+    settings = B.Settings(stop_after_folds=1, points_after_fold=points_after_fold)
+    return cfg, driver.run(cfg, settings=settings)
+
+
+@pytest.fixture(scope="module")
+def row1():
+    return fold_branch(1e4, 0.02)
+
+
+def test_radau_tableau_derived_from_collocation_conditions_matches_the_integrator():
+    assert np.allclose(col.RADAU_A, radau5.BUTCHER, atol=1e-15)
+
+
+def test_gauss_basis_reproduces_polynomials_of_degree_m():
+    b = col.Basis(4)
+    s = b.nodes
+    for k in range(5):
+        assert np.allclose(b.Lz @ s**k, b.gauss[0] ** k)
+        assert np.allclose(b.Dz @ s**k, k * b.gauss[0] ** max(k - 1, 0) if k else 0.0)
+    assert math.isclose(b.quadrature.sum(), 1.0)
+
+
+def _vdp_orbit():
+    sysm = System(kernels.VAN_DER_POL, testset.van_der_pol_params(1.0), 0, 2, "eps")
+    T0 = 6.6
+    y, _, ts, ys = SH.flow(sysm, [2.0, 0.0], 40.0, 1.0, samples=4000)
+    k = ts >= 40.0 - T0 - 1.0
+    orb = col.from_samples(ts[k] - ts[k][0], ys[k], T0, 1.0, 200, 4)
+    orb = col.adapt(orb, 48)
+    for _ in range(2):
+        orb, _ = col.correct(sysm, orb)
+        orb = col.adapt(orb, 48)
+    orb, _ = col.correct(sysm, orb)
+    return sysm, orb
+
+
+def test_collocation_finds_the_van_der_pol_cycle_and_its_trivial_multiplier():
+    """A model from outside the thesis with a known periodic orbit: the method is generic over the model."""
+    sysm, orb = _vdp_orbit()
+    assert abs(orb.T - VDP_PERIOD) < 1e-8
+    mults = floquet.multipliers(col.Problem(sysm, orb.tau, orb.m).monodromy(orb, 4))
+    assert mults.trivial_error < 1e-6
+    assert mults.stable
+    # Liouville: the product of the multipliers is exp(int trace A dt) = exp(int (1 - y1^2) dt)
+    tr = np.mean(1.0 - orb(np.linspace(0, 1, 20001)[:-1])[:, 0] ** 2) * orb.T
+    assert abs(np.prod(mults.values).real - math.exp(tr)) < 1e-6
+    shot = SH.shoot(sysm, *SH.from_orbit(orb))
+    assert abs(shot.period - VDP_PERIOD) < 1e-8
+    assert abs(shot.x1_max - orb.extremes(0)[1]) < 1e-7  # between mesh points collocation is O(h^(m+1))
+
+
+def test_table_5_2_first_row(row1):
+    """eps = 1e4, n2 = 0.02: r_b = 1.05282, r_Fold = 1.000612 (Table 5.2), fold confirmed by shooting."""
+    cfg, res = row1
+    (hopf,) = res.hopf
+    (fold,) = res.folds
+    assert abs(hopf["r"] - 1.05282) < 1e-5
+    assert abs(fold["r"] - 1.000612) < 1e-5
+    assert fold["converged"] < 1e-8
+    assert fold["methods_differ"] < 1e-7  # collocation and shooting
+    assert hopf["subcritical"] is True
+    assert abs(hopf["branch_limit"] - hopf["r"]) < 1e-8
+
+
+def test_hopf_limit_amplitude_to_zero_period_to_two_pi_over_omega(row1):
+    """Near r_b the cycles shrink to zero, r -> r_b and T -> 2 pi / omega_hopf (the origin's critical pair).
+
+    With beta = 1 the Stribeck curve has a kink at v = 0 (|v| in (2.2)), so r_b - r grows
+    like the size for the tiniest cycles and like its square once the atan term dominates.
+    """
+    cfg, res = row1
+    st = stability(cfg)
+    pts = res.branch.points[:4]  # sizes 1e-9 .. 1e-6
+    sizes = np.array([p.norm for p in pts])
+    assert np.all(np.diff(sizes) > 0) and sizes[0] < 1e-8
+    dr = np.array([st.r_hopf - p.value for p in pts])
+    assert np.all(dr[1:] > 0)  # the cycles exist below r_b, where the origin is stable: subcritical
+    assert np.all(np.diff(dr) > 0) and abs(dr[0]) < 1e-9
+    assert np.all(dr[1:] / sizes[1:] < 10) and np.all(dr[1:] / sizes[1:] ** 2 < 1e8)
+    assert abs(pts[0].period - 2 * math.pi / st.omega_hopf) < 1e-9
+    assert all(not p.stable for p in res.branch.points[1:30])  # unstable up to near the fold
+
+
+def test_trivial_floquet_multiplier_near_one_and_large_unstable_multipliers(row1):
+    cfg, res = row1
+    pts = res.branch.points
+    i_fold = res.branch.of_kind("fold")[0].index
+    assert max(p.multipliers.trivial_error for p in pts[: i_fold + 1]) < 1e-5
+    # the unstable cycles between Hopf point and fold have multipliers of order 10 or more
+    assert max(abs(p.multipliers.leading) for p in pts[:i_fold]) > 20
+    assert pts[-1].stable and abs(pts[-1].multipliers.leading) < 1
+
+
+def test_collocation_and_shooting_agree_on_a_stable_cycle(row1):
+    cfg, res = row1
+    p = res.branch.points[-1]
+    assert p.stable
+    shot = SH.shoot(loop_system(cfg), *SH.from_orbit(p.orbit))
+    assert abs(shot.period - p.period) < 1e-7 * p.period
+    assert abs(shot.x1_max - p.maxima[0]) < 1e-7 * p.maxima[0]
+    assert shot.multipliers.stable
+
+
+@pytest.mark.slow
+def test_table_5_2_third_row():
+    cfg, res = fold_branch(1e4, 0.2, points_after_fold=1)
+    assert abs(res.hopf[0]["r"] - 1.14708) < 1e-5
+    assert abs(res.folds[0]["r"] - 1.001637) < 1e-5
+    assert res.folds[0]["methods_differ"] < 1e-7
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n2, r_b, r_fold", [(0.02, 1.05279, 1.000033), (0.2, 1.14699, 1.000086)])
+def test_table_5_2_eps_1e6_rows_followed_from_the_hopf_point(n2, r_b, r_fold):
+    cfg, res = fold_branch(1e6, n2, points_after_fold=1)
+    assert abs(res.hopf[0]["r"] - r_b) < 1e-5
+    assert abs(res.folds[0]["r"] - r_fold) < 1e-5
+    assert res.folds[0]["methods_differ"] < 1e-7
+    assert res.branch.points[0].norm < 1e-10  # the branch reaches the Hopf point (the thesis's could not)
+
+
+def test_cli_continue_json_keys_and_figure(tmp_path):
+    out = tmp_path / "b.h5"
+    result = CliRunner().invoke(app, ["continue", "--set", "friction.model=smooth", "--set", "friction.treatment=",
+                                      "--set", "friction.eta=", "--set", "friction.eps=1e4", "--set",
+                                      "observer.L=73.5", "--max-points", "8", "--no-shooting", "-o", str(out),
+                                      "--json"])
+    assert result.exit_code == 0, result.output
+    payload = json.loads(result.stdout)
+    for key in ("output", "points", "hopf", "folds"):
+        assert key in payload
+    assert payload["points"] == 8 and payload["output"] == str(out)
+    assert set(payload["hopf"][0]) >= {"r"}
+    assert abs(payload["hopf"][0]["r"] - 1.0528299) < 1e-6
+    assert out.exists() and (tmp_path / "b.png").exists()
+    from fricobs import results
+
+    data = results.read(out)
+    assert data["attrs"]["kind"] == "branch"
+    assert data["groups"]["branch"]["data"]["value"].shape == (8,)
+    assert data["groups"]["orbits"]["data"]["x"].shape[1:] == (200, 3)
+
+
+@pytest.mark.parametrize("args", [["--param", "plant.J"], ["--from", "nowhere"], ["--range", "2:1"]])
+def test_cli_continue_bad_usage_exits_2(args):
+    result = CliRunner().invoke(app, ["continue", "--set", "friction.model=smooth", "--set", "friction.treatment=",
+                                      "--set", "friction.eta=", "--set", "friction.eps=1e4", *args])
+    assert result.exit_code == 2, result.output
+
+
+def test_cli_continue_refuses_the_nonsmooth_model():
+    result = CliRunner().invoke(app, ["continue"])  # the packaged default is the switch model
+    assert result.exit_code == 2
