@@ -192,3 +192,17 @@ def test_real_process_no_traceback_on_a_missing_config(tmp_path):
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2 and proc.stderr.startswith("error: ") and "Traceback" not in proc.stderr
     assert not Path(tmp_path / "results").exists()
+
+
+@pytest.mark.parametrize("sets", [[], ["friction.treatment=event", "friction.eta=~"], ["sampling.rate=10"]],
+                         ids=["switch", "event", "sampled"])
+def test_output_of_every_accepted_step_is_bounded_while_running(sets):
+    """Without output_dt the size is not known in advance: the run stops once it passes the limit."""
+    cfg = config.loads(FIG413_YAML, "c.yaml", [*sets, "compensation.r=1.05", "observer.L=73.5",
+                                               "simulation.t_end=400", "simulation.max_output_mb=0.5"])
+    with pytest.raises(RunError, match="max_output_mb"):
+        engine.simulate(cfg)
+    # the same run to a short end time fits and is unchanged by the limit
+    short = config.override(cfg, {"simulation.t_end": 2.0})
+    unlimited = config.override(short, {"simulation.max_output_mb": 1e4})
+    np.testing.assert_array_equal(engine.simulate(short).x, engine.simulate(unlimited).x)

@@ -162,6 +162,13 @@ def output_rows(cfg) -> tuple[float | None, float]:
     return dense, samples
 
 
+def max_rows(cfg) -> int:
+    """Dense output rows a run may keep (``simulation.max_output_mb``), checked while it runs."""
+    limit = (cfg.simulation.max_output_mb or DEFAULT_MAX_OUTPUT_MB) * 1e6
+    _, samples = output_rows(cfg)
+    return int(max(limit - samples * BYTES_PER_SAMPLE, 0.0) / BYTES_PER_ROW) + 2
+
+
 def check_output_size(cfg) -> None:
     """Refuse, before the run, an output larger than ``simulation.max_output_mb`` (exit 2)."""
     limit = cfg.simulation.max_output_mb or DEFAULT_MAX_OUTPUT_MB
@@ -306,6 +313,7 @@ def simulate(cfg, progress=None, detail: bool = True) -> Trajectory:
     nout = 1
     stats = np.zeros(C.NSTATS, np.int64)
     prog = np.zeros(1)
+    row_limit = max_rows(cfg)
 
     def work():
         nonlocal ts, ys, nout, ev_kinds, ev_signs
@@ -325,6 +333,8 @@ def simulate(cfg, progress=None, detail: bool = True) -> Trajectory:
             )
             if origin != 0.0:
                 ts[n0:nout] += origin
+            if nout > row_limit:  # checked per chunk: memory stays within the limit plus one chunk
+                return C.OUTPUT_FULL, origin + tl, y, restarts
             t = t_stop if status == C.DONE else origin + tl
             if status == C.DONE and t_stop < sim.t_end:
                 origin = t_stop  # next chunk: local time restarts at 0, keeping its resolution
@@ -373,6 +383,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
     y0 = system.to_error(xb0) if coords == system.ERROR else xb0.copy()
     dt_out = sim.output_dt or 0.0
     prog = np.zeros(1)
+    row_limit = max_rows(cfg)
 
     def call(y_start, t_end, max_steps):
         ts, ys, ks = np.empty(256), np.empty((256, 3)), np.empty(256, np.int64)
@@ -383,7 +394,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
         stats = np.zeros(C.NSTATS, np.int64)
         counts = np.zeros(hybrid.NCOUNT, np.int64)
         out = hybrid.run(y_start, t_end, p, coords, sim.rtol, sim.atol, max_steps, dt_out, ts, ys, ks, 1, stats,
-                         counts, prog)
+                         counts, prog, row_limit)
         return out, stats, counts
 
     t0 = time.perf_counter()
@@ -429,6 +440,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     zoh = smp.observer == "zoh"
     dt_out = sim.output_dt or 0.0
     prog = np.zeros(1)
+    row_limit = max_rows(cfg)
 
     def call(x_start, n_samples, max_steps, noise_k):
         samples = np.empty((n_samples + 1, sampled.NSAMPLE_COLS))
@@ -438,7 +450,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         stats = np.zeros(C.NSTATS, np.int64)
         out = sampled.run(x_start, float(sim.x0[2]), n_samples, h_s, p, kernel_method, sim.rtol, sim.atol, max_steps,
                           dt_out, zoh, smp.quantization, noise_k, smp.delay, u_max, samples, ts, ys, ks, 1, stats,
-                          prog)
+                          prog, row_limit)
         return out, samples, stats
 
     t0 = time.perf_counter()

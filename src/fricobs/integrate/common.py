@@ -25,6 +25,7 @@ TOO_MANY_STEPS = -1
 STEP_TOO_SMALL = -2
 SINGULAR = -3
 NOT_FINITE = -4
+OUTPUT_FULL = -5
 
 STATUS_MESSAGES = {
     DONE: "reached the end time",
@@ -33,6 +34,8 @@ STATUS_MESSAGES = {
     STEP_TOO_SMALL: "step size fell below the floating-point resolution of t",
     SINGULAR: "singular iteration matrix",
     NOT_FINITE: "the solution became non-finite",
+    OUTPUT_FULL: "the output grew past simulation.max_output_mb (every accepted step is kept: set "
+                 "simulation.output_dt, or raise simulation.max_output_mb)",
 }
 
 

@@ -141,11 +141,11 @@ def _state(x1, x2, xh, e, coords, y):
 
 
 @jit
-def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts, prog):
+def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts, prog, max_rows):
     """Integrate the event treatment from ``(0, y0)`` to ``t_end``.
 
     Output rows go to ``ts, ys`` with the kernel mode (``-1`` stick, ``1..4``
-    slip) in ``ks``. Returns ``(status, t, y, nout, ts, ys, ks)``.
+    slip) in ``ks``; beyond ``max_rows`` rows the run stops (``OUTPUT_FULL``). Returns ``(status, t, y, nout, ts, ys, ks)``.
     """
     y = y0.copy()
     t = 0.0
@@ -169,6 +169,8 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
         counts[N_PHASES] += 1
         if counts[N_PHASES] > max_steps:
             return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
+        if nout > max_rows:
+            return C.OUTPUT_FULL, t, y, nout, ts, ys, ks
         x1, x2, xh, e = loop.split(y, coords, p)
         if mode == STICK:
             tau_max = t_end - t

@@ -174,7 +174,7 @@ def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys,
 
 @jit
 def run(x0, xh0, n_samples, h_s, p, method, rtol, atol, max_steps, dt_out, zoh, q, noise, delay, u_max,
-        samples, ts, ys, ks, nout, stats, prog):
+        samples, ts, ys, ks, nout, stats, prog, max_rows):
     """Run the sampled loop over ``n_samples`` intervals of length ``h_s`` (s).
 
     ``x0``: plant state ``[x1, x2]``; ``xh0``: the estimate at ``t_0``;
@@ -211,6 +211,8 @@ def run(x0, xh0, n_samples, h_s, p, method, rtol, atol, max_steps, dt_out, zoh, 
         budget = max_steps - stats[C.STEPS]
         if budget <= 0:
             return C.TOO_MANY_STEPS, k, nout, ts, ys, ks
+        if nout > max_rows:
+            return C.OUTPUT_FULL, k, nout, ts, ys, ks
         span = (k + 1) * h_s - t_k
         status, h, nout, ts, ys, ks = _interval(x, span, min(h, span) if h > 0.0 else 0.0, u_applied, p, method,
                                                 rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog)
