@@ -145,7 +145,8 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
     """Integrate the event treatment from ``(0, y0)`` to ``t_end``.
 
     Output rows go to ``ts, ys`` with the kernel mode (``-1`` stick, ``1..4``
-    slip) in ``ks``; beyond ``max_rows`` rows the run stops (``OUTPUT_FULL``). Returns ``(status, t, y, nout, ts, ys, ks)``.
+    slip) in ``ks``; beyond ``max_rows`` rows the run stops (``OUTPUT_FULL``).
+    Returns ``(status, t, y, nout, ts, ys, ks)``.
     """
     y = y0.copy()
     t = 0.0
