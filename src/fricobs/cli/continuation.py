@@ -9,6 +9,7 @@ from typing import Annotated, Optional
 import typer
 
 from .. import report
+from .._files import check_output
 from ..errors import UserError
 from .options import ConfigArg, JsonOpt, OutOpt, SetOpt, app, command, load_config
 
@@ -63,10 +64,20 @@ def continue_(
     if max_points < 3 or intervals < 8 or stride < 1:
         raise UserError("--max-points must be at least 3, --intervals at least 8, --orbit-stride at least 1")
     conf = load_config(cfg, set_)
-    settings = B.Settings(max_points=max_points, bounds=_parse_range(range_), intervals=intervals)
-    with report.continuation_progress_bar(max_points, param, enabled=not json_out) as progress:
-        res = driver.run(conf, param, start, settings, confirm=shooting, progress=progress)
-    out_path = output or Path("results") / f"{conf.name}-branch.h5"
+    out_path = check_output(output or Path("results") / f"{conf.name}-branch.h5", (".h5", ".hdf5"), inputs=(cfg,))
+    if conf.friction.model == "nonsmooth":
+        # figures 5.9, 5.10: the stable cycles for r > 1 by shooting (no smooth field to collocate)
+        from ..analysis.continuation import nonsmooth
+
+        if param != "compensation.r":
+            raise UserError(f"--param {param}: the non-smooth branch is followed in compensation.r only")
+        r0 = conf.compensation.r if conf.compensation.r > 1.0 else 1.05
+        with report.continuation_progress_bar(40, param, enabled=not json_out) as progress:
+            res = nonsmooth.run(conf, r_start=r0, progress=progress)
+    else:
+        settings = B.Settings(max_points=max_points, bounds=_parse_range(range_), intervals=intervals)
+        with report.continuation_progress_bar(max_points, param, enabled=not json_out) as progress:
+            res = driver.run(conf, param, start, settings, confirm=shooting, progress=progress)
     groups, attrs = res.tables(stride)
     path = results.write_branch(out_path, conf, groups, attrs, "fricobs " + " ".join(sys.argv[1:]))
     from .. import plots
