@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 FRICOBS := $(BIN)/fricobs
 
-.PHONY: run test lint bench clean install dev
+.PHONY: run test lint bench clean install dev chapter2 chapter3 chapter4 chapter5 chapter6 thesis report
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,23 @@ bench: $(VENV)/.installed-dev
 
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests
+
+## chapter2 ... chapter6: reproduce one thesis chapter into results/chapterN/ (REPORT.md, figures);
+## reruns reuse results whose config has not changed (QUICK=1: the reduced run of the test suite)
+CHAPTERS := 2 3 4 5 6
+REPRODUCE = $(FRICOBS) reproduce --out results $(if $(QUICK),--quick)
+
+$(addprefix chapter,$(CHAPTERS)): chapter%: $(VENV)/.installed
+	@start=$$(date +%s); $(REPRODUCE) --chapter $* && echo "make $@: $$(( $$(date +%s) - start )) s"
+
+## report: assemble results/chapterN/ into results/REPORT.md and results/REPORT.html
+report: $(VENV)/.installed
+	$(FRICOBS) report --out results
+
+## thesis: every chapter, then the report
+thesis: $(VENV)/.installed
+	@start=$$(date +%s); for n in $(CHAPTERS); do $(REPRODUCE) --chapter $$n || exit 1; done; \
+	$(FRICOBS) report --out results && echo "make thesis: $$(( $$(date +%s) - start )) s"
 
 clean:
 	rm -rf results build dist src/*.egg-info .pytest_cache .ruff_cache

@@ -1,0 +1,11 @@
+# Figure 3.8 (and figure 3.9, the same run): "Numerical solution of (3.2) (solved with event detection of
+# e = 0) with x_b(0) = [0.092, 0.073, 0.030]^T for n1 = 0.4, n2 = 0.02, L = 35 and eps = 1e6".
+# The thesis's method: states [x1, x2, xh] (simulation.coordinates: estimate) with a stop and restart at
+# e = 0 (fricobs does this in estimate coordinates). Smooth model, average friction, TOL = 1e-12.
+# Unstated, chosen here: t_end = 30 s; rtol = atol = 1e-12. Run: fricobs simulate configs/thesis/fig3.8.yaml
+plant: {J: 0.026}
+friction: {model: smooth, eps: 1.0e6, Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
+controller: {n1: 0.4, n2: 0.02}
+observer: {L: 35}
+compensation: {r: 1.0}
+simulation: {t_end: 30, x0: [0.092, 0.073, 0.030], rtol: 1.0e-12, atol: 1.0e-12, coordinates: estimate}

@@ -1,0 +1,74 @@
+"""``fricobs reproduce`` (one thesis chapter) and ``fricobs report`` (all chapters in one page)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .. import report as out_report
+from ..errors import UserError
+from .options import JsonOpt, app, command
+
+OutDir = Annotated[Path, typer.Option("--out", help="Results folder (chapters go to OUT/chapterN/).")]
+
+
+@app.command()
+@command
+def reproduce(
+    chapter: Annotated[int, typer.Option("--chapter", "-c", help="Thesis chapter: 2, 3, 4, 5 or 6.")],
+    out: OutDir = Path("results"),
+    quick: Annotated[bool, typer.Option("--quick", help="Reduced run (shorter runs, fewer sweep points).")] = False,
+    force: Annotated[bool, typer.Option("--force", help="Recompute every run, even with an unchanged config.")
+                     ] = False,
+    workers: Annotated[int, typer.Option("--workers", "-j", help="Sweep worker processes (1: in-process).")] = 1,
+    json_out: JsonOpt = False,
+):
+    """Run one thesis chapter into OUT/chapterN/: configs/thesis runs, figures, REPORT.md."""
+    from ..thesis import chapters, runner
+
+    try:
+        ch = chapters.get(chapter)
+    except KeyError:
+        raise UserError(f"--chapter {chapter}: expected one of {', '.join(map(str, chapters.NUMBERS))}") from None
+    t0 = time.perf_counter()
+
+    def notify(msg):
+        if not json_out:
+            out_report.err.print(msg, markup=False, soft_wrap=True)
+
+    notify(f"chapter {chapter}: {ch.title}{' (quick)' if quick else ''}")
+    res = runner.run_chapter(ch, out, quick=quick, force=force, workers=workers, notify=notify)
+    data = res.as_dict()
+    wall = time.perf_counter() - t0
+    payload = {"chapter": chapter, "report": str(res.folder / "REPORT.md"), "counts": data["counts"],
+               "rows": len(res.rows), "wall_s": wall, "cached": sum(r["cached"] for r in res.runs),
+               "runs": len(res.runs)}
+    if json_out:
+        out_report.print_json(payload)
+        return
+    from ..thesis.report import summary_line
+
+    out_report.out.print(f"chapter {chapter}: {summary_line(data['counts'])}", markup=False, soft_wrap=True)
+    out_report.out.print(f"report: {payload['report']}; run time {wall:.1f} s ({payload['cached']} of "
+                         f"{payload['runs']} runs cached)", markup=False, soft_wrap=True)
+
+
+@app.command("report")
+@command
+def report_cmd(out: OutDir = Path("results"), json_out: JsonOpt = False):
+    """Assemble OUT/chapterN/ into OUT/REPORT.md and a self-contained OUT/REPORT.html."""
+    from ..thesis import report as thesis_report
+
+    try:
+        md, page, totals = thesis_report.assemble(out)
+    except FileNotFoundError as exc:
+        raise UserError(str(exc)) from None
+    payload = {"markdown": str(md), "html": str(page), "counts": totals}
+    if json_out:
+        out_report.print_json(payload)
+    else:
+        out_report.out.print(f"{thesis_report.summary_line(totals)}", markup=False, soft_wrap=True)
+        out_report.out.print(f"written {md} and {page}", markup=False, soft_wrap=True)

@@ -1,0 +1,166 @@
+"""The declarative pieces of a chapter: runs, checks, figures, and a check's outcome.
+
+A :class:`Check` compares one thing the thesis prints (a number, or a qualitative finding such as
+"persistent oscillation") with fricobs's value. Its status is
+
+* ``agree`` / ``disagree``: compared within the stated tolerance; a disagreement carries the
+  explanation ``why`` (with evidence computed from the runs);
+* ``new``: the thesis leaves the question open (``expect is None``), fricobs answers it;
+* ``pending``: fricobs cannot compute it yet (``pending`` names what is missing).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+STATUSES = ("agree", "disagree", "new", "pending")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One config of ``configs/thesis/`` run one way.
+
+    ``kind``: ``simulate`` (every point of the config, a sweep config's list of initial states and axes
+    included, simulated and kept as a trajectory), ``sweep`` (``fricobs sweep``), ``lyapunov``
+    (``fricobs lyapunov-regions``), ``gain_map`` (``fricobs equilibrium-set --map``) or ``analysis``
+    (``critical-gain``, ``stability``, ``equilibrium-set`` per point; nothing is written).
+    ``sets``: ``--set`` overrides (a variant of the config); ``quick``: further overrides for
+    ``--quick``; ``options``: kind-specific settings; ``figures``: ``(plot kind, label)`` pairs.
+    """
+
+    name: str
+    config: str
+    kind: str
+    sets: tuple[str, ...] = ()
+    quick: tuple[str, ...] = ()
+    options: dict = field(default_factory=dict)
+    figures: tuple[tuple[str, str], ...] = ()
+    caption: str = ""
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A figure drawn from several runs: ``draw(outputs, path)`` writes ``path`` (a PNG)."""
+
+    name: str
+    label: str
+    caption: str
+    draw: Callable
+
+
+@dataclass
+class Value:
+    """fricobs's value: ``value`` is compared, ``shown`` replaces its formatting, ``detail`` adds evidence."""
+
+    value: Any
+    shown: str = ""
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class Check:
+    """One row of a chapter's table: quantity | thesis | fricobs | agreement.
+
+    ``expect``: the thesis's value as compared (a number, a bool or a string; ``None``: the thesis leaves
+    it open); ``tol``: absolute tolerance for numbers, ``rel``: relative instead; ``basis``: why that
+    tolerance (or how the comparison is made); ``why``: the explanation shown when fricobs disagrees,
+    a string or ``why(outputs)``; ``get(outputs)`` returns a :class:`Value` (or a plain value).
+    """
+
+    item: str
+    quantity: str
+    thesis: str
+    get: Callable | None = None
+    expect: Any = None
+    tol: float = 0.0
+    rel: bool = False
+    basis: str = ""
+    why: str | Callable = ""
+    pending: str = ""
+
+
+@dataclass
+class Row:
+    """An evaluated check, as the report prints it (and ``chapter.json`` stores it)."""
+
+    item: str
+    quantity: str
+    thesis: str
+    fricobs: str
+    status: str
+    note: str
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class Chapter:
+    number: int
+    title: str
+    runs: tuple[Run, ...]
+    checks: tuple[Check, ...]
+    figures: tuple[Figure, ...] = ()
+    intro: str = ""
+
+
+def fmt(value, digits: int = 6) -> str:
+    """A value as a table cell: yes/no for booleans, ``digits`` significant digits for numbers."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        return f"{value:.{digits}g}"
+    return str(value)
+
+
+def compare(check: Check, value) -> bool:
+    """Whether fricobs's ``value`` agrees with ``check.expect`` within the tolerance."""
+    expect = check.expect
+    if isinstance(expect, bool) or isinstance(value, bool):
+        return bool(value) == bool(expect) and isinstance(value, bool)
+    if isinstance(expect, (int, float)):
+        if value is None or not isinstance(value, (int, float)) or math.isnan(value):
+            return False
+        tol = check.tol * abs(expect) if check.rel else check.tol
+        return abs(value - expect) <= tol
+    return value == expect
+
+
+def evaluate(check: Check, outputs) -> Row:
+    """Evaluate ``check`` on a chapter's ``outputs`` (see :class:`fricobs.thesis.runner.Outputs`)."""
+    if check.pending or check.get is None:
+        return Row(check.item, check.quantity, check.thesis, "-", "pending", check.pending or "not computable")
+    try:
+        got = check.get(outputs)
+    except Exception as exc:  # a broken check is reported in its row, not fatal for the chapter
+        return Row(check.item, check.quantity, check.thesis, f"error: {type(exc).__name__}: {exc}", "disagree",
+                   "the check itself failed (a bug in the chapter definition or a missing run)")
+    val = got if isinstance(got, Value) else Value(got)
+    shown = val.shown or fmt(val.value)
+    if val.detail:
+        shown += f" ({val.detail})"
+    if check.expect is None:
+        return Row(check.item, check.quantity, check.thesis, shown, "new", check.basis)
+    if compare(check, val.value):
+        return Row(check.item, check.quantity, check.thesis, shown, "agree", check.basis)
+    try:
+        why = check.why(outputs) if callable(check.why) else check.why
+    except Exception as exc:
+        why = f"(the explanation's evidence failed: {type(exc).__name__}: {exc})"
+    if not why and getattr(outputs, "quick", False):
+        why = "reduced run (--quick: shorter runs, fewer initial states): the full run decides this row"
+    note = why or "UNEXPLAINED: fricobs differs and the chapter gives no reason"
+    if check.basis:
+        note += f" [compared: {check.basis}]"
+    return Row(check.item, check.quantity, check.thesis, shown, "disagree", note)
+
+
+def counts(rows: list[Row]) -> dict[str, int]:
+    return {s: sum(1 for r in rows if r.status == s) for s in STATUSES}

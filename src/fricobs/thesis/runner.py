@@ -1,0 +1,336 @@
+"""Run a chapter: its configs through the fricobs API, its figures, its checks.
+
+Every run writes into ``OUT/chapterN/`` what the matching ``fricobs`` command writes (HDF5 with the
+root attribute ``config_sha256``, the sweep's CSV and Markdown, figures as PNG). A run is skipped
+when ``cache.json`` there records the same key (the resolved config, the expanded sweep spec and the
+run's options) and its files exist, so a rerun only computes what changed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import __version__, config, experiment, plots, results
+from ..analysis.steady_state import classify
+from ..sweep import runner as sweep_runner
+from ..sweep import spec as sweep_spec
+from .checks import Chapter, Run, counts, evaluate
+
+COMMAND = "fricobs reproduce"
+
+
+def config_dir() -> Path:
+    """``configs/thesis``: in the working directory, else beside the source tree (an editable install)."""
+    here = Path("configs/thesis")
+    if here.is_dir():
+        return here
+    return Path(__file__).resolve().parents[3] / "configs" / "thesis"
+
+
+@dataclass
+class Loaded:
+    """A run's config: the base, the expanded sweep spec (empty for a plain config), its points."""
+
+    base: config.Config
+    spec: sweep_spec.Spec
+    points: list[dict]
+
+    def config(self, i: int = 0) -> config.Config:
+        return config.override(self.base, self.points[i])
+
+
+def load(run: Run, quick: bool, where: Path | None = None) -> Loaded:
+    """Load ``run.config`` with the run's ``--set`` overrides (and its quick ones)."""
+    sets = list(run.sets) + (list(run.quick) if quick else [])
+    path = (where or config_dir()) / run.config
+    base, sections = config.load_with_sections(path, sets, ("sweep",))
+    if sections["sweep"].data is None:  # a plain config: one point, its own x0
+        spec = sweep_spec.Spec([])
+    else:
+        spec = sweep_spec.parse(sections["sweep"], base)
+        sweep_spec.validate(base, spec)
+    return Loaded(base, spec, spec.points(base))
+
+
+def run_key(run: Run, loaded: Loaded) -> str:
+    data = {"kind": run.kind, "config_yaml": loaded.base.to_yaml(), "spec": loaded.spec.canonical(loaded.base),
+            "options": run.options}
+    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
+
+
+@dataclass
+class Sim:
+    """One stored simulation with its steady state over the run's tail."""
+
+    t: object
+    x: object
+    e: object
+    log10_abs_e: object
+    u: object
+    mode: object
+    cfg: config.Config
+    steady: object
+    path: Path
+
+
+@dataclass
+class Outputs:
+    """What the checks read: each run's files, configs and derived results, loaded on first use."""
+
+    chapter: Chapter
+    folder: Path
+    quick: bool
+    where: Path | None = None
+    _loaded: dict = field(default_factory=dict)
+    _memo: dict = field(default_factory=dict)
+
+    def run(self, name: str) -> Run:
+        for run in self.chapter.runs:
+            if run.name == name:
+                return run
+        raise KeyError(f"chapter {self.chapter.number} has no run {name!r}")
+
+    def loaded(self, name: str) -> Loaded:
+        if name not in self._loaded:
+            self._loaded[name] = load(self.run(name), self.quick, self.where)
+        return self._loaded[name]
+
+    def configs(self, name: str) -> list[config.Config]:
+        ld = self.loaded(name)
+        return [ld.config(i) for i in range(len(ld.points))]
+
+    def cfg(self, name: str, i: int = 0) -> config.Config:
+        return self.loaded(name).config(i)
+
+    def tail(self, name: str) -> float | None:
+        return self.run(name).options.get("tail", self.loaded(name).spec.tail)
+
+    def paths(self, name: str) -> list[Path]:
+        run, ld = self.run(name), self.loaded(name)
+        if run.kind == "simulate" and len(ld.points) > 1:
+            return [self.folder / f"{name}-{i}.h5" for i in range(len(ld.points))]
+        if run.kind == "analysis":
+            return []
+        return [self.folder / f"{name}.h5"]
+
+    def _memoized(self, key, make):
+        if key not in self._memo:
+            self._memo[key] = make()
+        return self._memo[key]
+
+    def sim(self, name: str, i: int = 0) -> Sim:
+        def make():
+            path = self.paths(name)[i]
+            tr = results.read(path)["groups"]["trajectory"]["data"]
+            steady = classify(tr["t"], tr["x"], tr["e"], tail=self.tail(name))
+            return Sim(tr["t"], tr["x"], tr["e"], tr["log10_abs_e"], tr["u"], tr["mode"], self.cfg(name, i),
+                       steady, path)
+
+        return self._memoized(("sim", name, i), make)
+
+    def sims(self, name: str) -> list[Sim]:
+        return [self.sim(name, i) for i in range(len(self.loaded(name).points))]
+
+    def sweep(self, name: str) -> dict:
+        """The sweep table: ``data`` (one array per column), ``axes``, ``base`` and ``spec``."""
+
+        def make():
+            data = results.read(self.paths(name)[0])["groups"]["sweep"]
+            ld = self.loaded(name)
+            return {"data": data["data"], "axes": json.loads(data["attrs"].get("axes") or "[]"), "base": ld.base,
+                    "spec": ld.spec, "tail": self.tail(name)}
+
+        return self._memoized(("sweep", name), make)
+
+    def attractors(self, name: str) -> list:
+        """The distinct attractors of a sweep's first swept value (:func:`fricobs.thesis.measures.attractors`)."""
+        from . import measures
+
+        def make():
+            path = self.folder / f"{name}.attractors.json"
+            try:
+                known = json.loads(path.read_text())
+            except (OSError, ValueError):
+                known = {}
+            found = measures.attractors(self.sweep(name), known=known)
+            path.write_text(json.dumps(known, sort_keys=True))
+            return found
+
+        return self._memoized(("attractors", name), make)
+
+    def analysis(self, name: str) -> list:
+        """``run.options['what']`` (critical_gain, stability, equilibrium_set) at every point of the config."""
+
+        def make():
+            from ..analysis import critical_gain, equilibria, stability
+
+            key = self.run(name).options.get("what")
+            if key is None:
+                return []
+            what = {"critical_gain": critical_gain.critical_gain, "stability": stability.stability,
+                    "equilibrium_set": equilibria.equilibrium_set}[key]
+            return [what(c) for c in self.configs(name)]
+
+        return self._memoized(("analysis", name), make)
+
+    def group(self, name: str, group: str) -> dict:
+        return self._memoized(("group", name, group), lambda: results.read(self.paths(name)[0])["groups"][group])
+
+
+# ------------------------------------------------------------------ executing runs
+
+
+def _cache(folder: Path) -> dict:
+    path = folder / "cache.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _save_cache(folder: Path, cache: dict) -> None:
+    tmp = folder / "cache.json.tmp"
+    tmp.write_text(json.dumps(cache, indent=1, sort_keys=True))
+    tmp.replace(folder / "cache.json")
+
+
+def _fresh(out: Outputs, run: Run, key: str, cache: dict) -> bool:
+    if cache.get(run.name) != key:
+        return False
+    for path in out.paths(run.name):
+        try:
+            attrs = results.read(path)["attrs"]
+        except OSError:
+            return False
+        if attrs.get("config_sha256") != _sha(out, run, path):
+            return False
+    return True
+
+
+def _sha(out: Outputs, run: Run, path: Path) -> str:
+    paths = out.paths(run.name)
+    cfg = out.cfg(run.name, paths.index(path)) if run.kind == "simulate" else out.loaded(run.name).base
+    return hashlib.sha256(cfg.to_yaml().encode()).hexdigest()
+
+
+def execute(out: Outputs, run: Run, workers: int | None) -> None:
+    """Run ``run`` now, writing its files (no cache check)."""
+    ld = out.loaded(run.name)
+    command = f"{COMMAND} --chapter {out.chapter.number} ({run.name}, configs/thesis/{run.config})"
+    if run.kind == "simulate":
+        for i, path in enumerate(out.paths(run.name)):
+            cfg = ld.config(i)
+            exp = experiment.run(cfg, tail=out.tail(run.name))
+            results.write_simulation(path, exp.trajectory, cfg, exp.summary, command)
+    elif run.kind == "sweep":
+        _sweep(out.paths(run.name)[0], ld, workers, command)
+        out.folder.joinpath(f"{run.name}.attractors.json").unlink(missing_ok=True)  # re-simulated on demand
+    elif run.kind == "lyapunov":
+        from ..analysis.lyapunov import regions
+
+        o = run.options
+        res = regions(ld.base, o["L"], o.get("range", 0.3), o.get("points", 301))
+        extra = {"L_empty_grid": res.L_empty_grid, "L_empty_analytic": res.L_empty_analytic, "bound": res.bound,
+                 "positive_fraction": res.positive_area.tolist(), "model": ld.base.friction.label}
+        results.write_lyapunov_regions(out.paths(run.name)[0], ld.base, res.x2, res.xh, res.L, res.vdot, extra,
+                                       command)
+    elif run.kind == "gain_map":
+        from ..analysis import gain_map
+
+        grid = gain_map.compute(ld.base, [(k, tuple(v)) for k, v in run.options["axes"]])
+        results.write_gain_map(out.paths(run.name)[0], ld.base, grid.axes, grid.x1_max, grid.extra, command)
+    elif run.kind != "analysis":
+        raise ValueError(f"run {run.name}: unknown kind {run.kind!r}")
+
+
+def _sweep(path: Path, ld: Loaded, workers: int | None, command: str) -> None:
+    base, spec = ld.base, ld.spec
+
+    def consolidate(table):
+        attrs = {"axes": table.axes, "spec": spec.canonical(base), "spec_as_written": spec.described,
+                 "points": len(table), "failed": table.failed, "tail": spec.tail if spec.tail is not None else ""}
+        results.write_sweep(path, base, table.columns, table.arrays(), table.wall_s, attrs, command)
+        table.write_csv(path.with_suffix(".csv"))
+        table.write_markdown(path.with_suffix(".md"), f"{command}: {path.name} ({len(table)} points)")
+
+    sweep_runner.run(base, spec, path, workers=workers, fresh=True, consolidate=consolidate)
+
+
+def draw(out: Outputs, run: Run, redraw: bool) -> list[dict]:
+    """The run's figures (``fricobs plot``), as report entries {label, caption, file}."""
+    entries = []
+    ld = out.loaded(run.name)
+    paths = out.paths(run.name)
+    for kind, label in run.figures:
+        for i, path in enumerate(paths):
+            png = path.with_name(f"{path.stem}-{kind}.png")
+            if redraw or not png.exists():
+                plots.plot(path, kind, png)
+            what = run.caption or run.name
+            if len(paths) > 1:
+                point = {k: v for k, v in ld.points[i].items()}
+                what += " (" + ", ".join(f"{k} = {_short(v)}" for k, v in point.items()) + ")"
+            entries.append({"label": label, "caption": f"{what}; fricobs plot --kind {kind}; "
+                            f"configs/thesis/{run.config}", "file": png.name})
+    return entries
+
+
+def _short(value) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join(f"{v:g}" for v in value) + "]"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+@dataclass
+class ChapterResult:
+    chapter: Chapter
+    folder: Path
+    rows: list
+    figures: list
+    runs: list  # {name, config, kind, cached, wall_s}
+    wall_s: float
+    quick: bool
+
+    def as_dict(self) -> dict:
+        return {"number": self.chapter.number, "title": self.chapter.title, "intro": self.chapter.intro,
+                "quick": self.quick, "wall_s": self.wall_s, "fricobs_version": __version__,
+                "counts": counts(self.rows), "rows": [r.as_dict() for r in self.rows], "figures": self.figures,
+                "runs": self.runs}
+
+
+def run_chapter(chapter: Chapter, out_root: Path, quick: bool = False, force: bool = False,
+                workers: int | None = 1, where: Path | None = None, notify=None) -> ChapterResult:
+    """Run ``chapter`` into ``out_root/chapterN``: runs (cached), figures, checks, ``chapter.json``, ``REPORT.md``."""
+    from . import report
+
+    t0 = time.perf_counter()
+    notify = notify or (lambda msg: None)
+    folder = Path(out_root) / f"chapter{chapter.number}"
+    folder.mkdir(parents=True, exist_ok=True)
+    out = Outputs(chapter, folder, quick, where)
+    cache = {} if force else _cache(folder)
+    runs, figures = [], []
+    for run in chapter.runs:
+        t1 = time.perf_counter()
+        key = run_key(run, out.loaded(run.name))
+        cached = _fresh(out, run, key, cache)
+        if not cached:
+            execute(out, run, workers)
+            cache[run.name] = key
+            _save_cache(folder, cache)
+        figures += draw(out, run, redraw=not cached)
+        wall = time.perf_counter() - t1
+        runs.append({"name": run.name, "config": run.config, "kind": run.kind, "cached": cached, "wall_s": wall})
+        notify(f"  {run.name:28s} {run.kind:9s} {'cached' if cached else f'{wall:6.2f} s'}")
+    for fig in chapter.figures:
+        png = folder / f"{fig.name}.png"
+        fig.draw(out, png)
+        figures.append({"label": fig.label, "caption": fig.caption, "file": png.name})
+    rows = [evaluate(c, out) for c in chapter.checks]
+    result = ChapterResult(chapter, folder, rows, figures, runs, time.perf_counter() - t0, quick)
+    report.write_chapter(result)
+    return result
