@@ -249,3 +249,20 @@ def test_lyapunov_worst_case_on_the_axes():
     g = 0.3939 + 0.149 * np.exp(-np.abs(xh) / 0.0753)
     expected = -xh * ((0.0809 + 35 * 0.026) * xh + (g - 0.5429) * np.sign(xh)) / 0.026
     assert np.allclose(v, expected, rtol=1e-12)
+
+
+def test_asymmetric_regions_vanish_with_the_stick_level_of_the_right_side():
+    """On x2 = 0 the friction is sat(u) at the static level in the direction of u; its worst case
+    for V = e^2/2 is -sgn(e) Fs of the side opposite to e. With the other side's (larger) level the
+    regions on the x2 axis never vanished (found by the chapter 4 reproduction). With it they vanish
+    just above L_c+ = 94.44 (at 96 on this grid: the plant's two viscous coefficients against the
+    observer's mean b keep thin regions slightly longer)."""
+    cfg = config.loads(ASYM_YAML, "c.yaml", ["friction.treatment=switch", "friction.eta=1e-9", "compensation.r=1"])
+    res = lyapunov.regions(cfg, [94.0, 96.0, 100.0], 0.3, 301)
+    assert res.positive_area[0] > 0 and res.positive_area[1] == 0 and res.positive_area[2] == 0
+    # the worst case itself: at x2 = 0, e > 0 the friction -Fs- (negative side) enters dV/dt
+    vd = lyapunov.vdot_grid(cfg, 100.0, np.array([0.0]), np.array([-1e-3]))
+    e, J, bo = 1e-3, 0.026, 0.0809
+    fc = -(0.3887 + (0.5123 - 0.3887) * np.exp(-1e-3 / 0.0817))  # compensation at xh = -1e-3 (negative side)
+    expected = e * (-(bo + 100.0 * J) * e + fc + 0.5123) / J
+    assert vd[0, 0] == pytest.approx(expected, rel=1e-12)

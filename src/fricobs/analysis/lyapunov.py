@@ -57,10 +57,13 @@ def vdot_grid(cfg, L: float, x2: np.ndarray, xh: np.ndarray) -> np.ndarray:
     else:
         f = np.sign(X2) * _side_values(X2, pos, neg, _g)
         fc = np.sign(XH) * _side_values(XH, pos, neg, _g)
-        # worst cases on the axes (case III of section 4.3)
-        Fs_dir_e = np.where(E >= 0, pos[0], neg[0])
-        f = np.where(X2 == 0, -np.sign(E) * Fs_dir_e, f)
-        fc = np.where(XH == 0, np.sign(E) * Fs_dir_e, fc)
+        # worst cases on the axes (case III of section 4.3): in stick (x2 = 0) the friction is
+        # sat(u) at the static level in the direction of u, worst at -sgn(e) Fs, so that level is the
+        # one of the side opposite to e; the compensation at xh = 0 is Fs sgn(uc), worst at +sgn(e) Fs
+        Fs_along_e = np.where(E >= 0, pos[0], neg[0])
+        Fs_against_e = np.where(E >= 0, neg[0], pos[0])
+        f = np.where(X2 == 0, -np.sign(E) * Fs_against_e, f)
+        fc = np.where(XH == 0, np.sign(E) * Fs_along_e, fc)
     return E * (-(bo + L * J) * E + (bo - bp) * X2 + r * fc - f) / J
 
 

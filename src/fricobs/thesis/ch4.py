@@ -98,13 +98,12 @@ def _why_asym_b(o):
 
 
 def _why_asym(o):
-    _, on_axis, L = _off_axes(o, "fig4.5-asymmetric")
-    return (f"a fricobs defect, not the thesis: at L = {L:g} all {on_axis} grid points with dV/dt > 0 lie on the axis "
-            "x2 = 0, where fricobs.analysis.lyapunov takes the stick friction's worst case as -sgn(e) Fs of the side "
-            "of e (Fs+ = 0.5735 for e > 0). Stick friction is sat(u) at the level of the direction of u, so f < 0 "
-            "needs u < 0 and |f| <= Fs- = 0.5123: the bound mixes the two sides and leaves (Fs+ - Fs-) = 0.061 Nm "
-            "of spurious repulsion near xh = 0 for every L. With the side-consistent bound of (4.31) the axis regions "
-            "vanish like the off-axis ones (previous row, L_c = 94.4); fix in analysis/lyapunov.py (vdot_grid)")
+    first, on_axis, L = _off_axes(o, "fig4.5-asymmetric")
+    return ("the same cause as the previous row: with the stick friction's worst case at the static level of the "
+            "direction of u (-sgn(e) Fs of the side opposite to e; an earlier fricobs took the side of e and left "
+            "0.061 Nm of spurious repulsion on x2 = 0 for every L, fixed in analysis/lyapunov.py) the regions on the "
+            f"axes vanish together with the off-axis ones (from L = {first:g} here): the plant's two viscous "
+            "coefficients against the observer's mean b keep thin regions just above L_c+ = 94.44")
 
 
 def _oscillating(sim):
