@@ -206,3 +206,14 @@ def test_output_of_every_accepted_step_is_bounded_while_running(sets):
     short = config.override(cfg, {"simulation.t_end": 2.0})
     unlimited = config.override(short, {"simulation.max_output_mb": 1e4})
     np.testing.assert_array_equal(engine.simulate(short).x, engine.simulate(unlimited).x)
+
+
+@pytest.mark.parametrize("args", [["simulate", "--bogus"], ["simulate", "a.yaml", "b.yaml"],
+                                  ["lyapunov-regions", "--points", "abc"], ["no-such-command"]])
+def test_real_process_usage_errors_are_one_line_and_exit_2(tmp_path, args):
+    proc = subprocess.run([sys.executable, "-m", "fricobs", *args, "--json"], capture_output=True, text=True,
+                          cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("error: ") and proc.stderr.count("\n") == 1, proc.stderr
+    assert "Traceback" not in proc.stderr and "Usage:" not in proc.stderr
+    assert json.loads(proc.stdout)["error"]["kind"] == "usage"

@@ -10,6 +10,35 @@ from .options import app, install_signal_handlers
 __all__ = ["app", "main"]
 
 
+def _is(exc: BaseException, name: str) -> bool:
+    """``exc`` is click's ``name`` exception (typer may vendor click under another module)."""
+    return any(cls.__name__ == name for cls in type(exc).__mro__)
+
+
 def main():
+    """The console script: one-line usage errors (exit 2), with ``--json`` also as a JSON object."""
+    import sys
+
+    from .. import report as messages
+
     install_signal_handlers()
-    app()
+    try:
+        code = app(standalone_mode=False)
+    except Exception as exc:
+        if _is(exc, "NoArgsIsHelpError"):
+            exc.show()
+            code = exc.exit_code
+        elif _is(exc, "UsageError"):
+            ctx = getattr(exc, "ctx", None)
+            where = f"{ctx.command_path}: " if ctx is not None else ""
+            message = f"{where}{exc.format_message()} (see --help)"
+            if "--json" in sys.argv[1:]:
+                messages.print_json({"error": {"kind": "usage", "message": message, "field": None}})
+            messages.print_errors([message])
+            code = exc.exit_code
+        elif _is(exc, "Abort"):  # Ctrl-C outside a command (e.g. during start-up)
+            messages.print_errors(["interrupted (SIGINT)"])
+            code = 130
+        else:
+            raise
+    sys.exit(code if isinstance(code, int) else 0)
