@@ -22,6 +22,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from ..model.friction import stribeck_curve
+
 SCAN = 4001  # grid points per side before refinement
 
 
@@ -47,14 +49,10 @@ class EquilibriumSet:
         return max(abs(self.x1_min), abs(self.x1_max))
 
 
-def _stribeck(v, Fs, Fc, vs, beta):
-    return Fc + (Fs - Fc) * np.exp(-((np.abs(v) / vs) ** beta))
-
-
 def side_margin(v, side, k, r):
     """``m(v)`` of one side at ``|v| = v > 0``; ``side`` is (Fs, Fc, vs, b, beta)."""
     Fs, Fc, vs, _, beta = side
-    return k * v + r * _stribeck(v, Fs, Fc, vs, beta) - Fs
+    return k * v + r * stribeck_curve(v, Fs, Fc, vs, beta) - Fs
 
 
 def side_intervals(side, k, r):
@@ -148,7 +146,7 @@ def _max_abs_x1_block(J, L, n1, n2, bo, r, pos, neg, n_scan, iters):
         v_hi = np.maximum((Fs - r * Fc) / k, 0.0) * 1.01 + 1e-12
         s = np.linspace(0.0, 1.0, n_scan)[1:]
         v = v_hi[..., None] * s
-        m = k[..., None] * v + r[..., None] * _stribeck(v, Fs, Fc, vs, beta) - Fs
+        m = k[..., None] * v + r[..., None] * stribeck_curve(v, Fs, Fc, vs, beta) - Fs
         inside = m <= 0.0
         has = inside.any(axis=-1)
         last = n_scan - 2 - np.argmax(inside[..., ::-1], axis=-1)
@@ -156,7 +154,7 @@ def _max_abs_x1_block(J, L, n1, n2, bo, r, pos, neg, n_scan, iters):
         hi = lo + v_hi / (n_scan - 1)
         for _ in range(iters):
             mid = 0.5 * (lo + hi)
-            ok = k * mid + r * _stribeck(mid, Fs, Fc, vs, beta) - Fs <= 0.0
+            ok = k * mid + r * stribeck_curve(mid, Fs, Fc, vs, beta) - Fs <= 0.0
             lo = np.where(ok, mid, lo)
             hi = np.where(ok, hi, mid)
         best = np.maximum(best, np.where(has, lo, 0.0))

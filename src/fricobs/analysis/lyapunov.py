@@ -16,12 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.friction import stribeck_curve
 from .critical_gain import critical_gain
 
 
 def _g(v, side):
     Fs, Fc, vs, _, beta = side
-    return Fc + (Fs - Fc) * np.exp(-((np.abs(v) / vs) ** beta))
+    return stribeck_curve(v, Fs, Fc, vs, beta)
 
 
 def _side_values(v, pos, neg, fn):

@@ -57,6 +57,11 @@ def _pow_ratio(t, beta):
 # ---------------------------------------------------------------- Stribeck (2.2)
 
 
+def stribeck_curve(v, Fs, Fc, vs, beta):
+    """The Stribeck curve (2.2) on arrays (numpy; the analyses' vectorised form of :func:`stribeck`), Nm."""
+    return Fc + (Fs - Fc) * np.exp(-((np.abs(v) / vs) ** beta))
+
+
 @kernel
 def stribeck(v, p, off):
     """Stribeck curve (2.2), ``g(v) = Fc + (Fs - Fc) exp(-(|v|/vs)^beta)``, Nm."""
