@@ -182,6 +182,9 @@ def test_cli_continue_bad_usage_exits_2(args):
     assert result.exit_code == 2, result.output
 
 
-def test_cli_continue_refuses_the_nonsmooth_model():
-    result = CliRunner().invoke(app, ["continue"])  # the packaged default is the switch model
-    assert result.exit_code == 2
+def test_cli_continue_refuses_what_it_cannot_follow():
+    # non-smooth: the switch model is followed by shooting (tests/test_nonsmooth_branch.py), not in another
+    # parameter, and not with the exact event treatment (no continuous field to shoot on)
+    assert CliRunner().invoke(app, ["continue", "--param", "observer.L"]).exit_code == 2
+    assert CliRunner().invoke(app, ["continue", "--set", "friction.treatment=event", "--set", "friction.eta=~"]
+                              ).exit_code == 2

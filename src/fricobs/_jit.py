@@ -49,9 +49,14 @@ def jit(func):
 
 
 def kernel(func):
-    """Like :func:`jit`, for small model functions on the hot path: inlined into
-    their callers at numba's IR level, which removes the call and the
-    reference counting of the parameter array on every call."""
+    """Like :func:`jit`, for small functions on the hot path: inlined into their
+    callers at numba's IR level, which removes the call and the reference counting
+    of array arguments on every call.
+
+    Use it sparingly: every inlined call site is typed and lowered again, and a
+    cold compile grows with them. Scalar helpers off the hot paths stay
+    :func:`jit` (measured on the default command: 24 -> 13.5 CPU-s cold, the
+    same results to the bit and the same speed, ``bench/cold_start.py``)."""
     return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(func)
 
 

@@ -16,7 +16,7 @@ from .common import grow
 __all__ = ["ERR", "X2", "XH", "after_step", "locate", "poly_eval"]
 
 
-@kernel
+@jit
 def event_values(y, p, model, kinds, out):
     for k in range(kinds.shape[0]):
         out[k] = event_value(y, p, model, kinds[k])

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .._jit import kernel
+from .._jit import jit, kernel
 from ..params import BETA, EPS, ETA, FC, FS, NEG, POS, VS
 
 TWO_OVER_PI = 2.0 / math.pi
@@ -72,7 +72,7 @@ def stribeck(v, p, off):
     return p[off + FC] + (p[off + FS] - p[off + FC]) * math.exp(-s)
 
 
-@kernel
+@jit
 def stribeck_slope(v, p, off):
     """``dg/dv`` of (2.2) as printed in (A.1), Nms/rad; 0 at ``v = 0``.
 
@@ -123,7 +123,7 @@ def stribeck_pair(c, e, p, off):
     return Fc + dF * ec, Fc + dF * ec * (1.0 + em), dF * ec * ratio * ds_de
 
 
-@kernel
+@jit
 def stribeck_mean_slope(c, e, p, off):
     """``(g(c) - g(c - e)) / e`` for ``c`` and ``c - e`` on one side, no cancellation.
 
@@ -157,13 +157,13 @@ def same_side(c, a):
 # ------------------------------------------------------------ smooth model (3.1)
 
 
-@kernel
+@jit
 def smooth(v, p):
     """Smooth friction (3.1), ``f(v) = (2/pi) g(v) atan(eps v)``, Nm."""
     return TWO_OVER_PI * stribeck(v, p, side(v)) * math.atan(p[EPS] * v)
 
 
-@kernel
+@jit
 def smooth_slope(v, p):
     """``f'(v)`` of (3.1), see (3.11), Nms/rad."""
     off = side(v)
@@ -196,7 +196,7 @@ def smooth_mean_slope_and_value(c, e, p):
     return TWO_OVER_PI * (dg_de * at + g_a * datan_de), TWO_OVER_PI * g_c * at
 
 
-@kernel
+@jit
 def smooth_mean_slope(c, e, p):
     """``(f(c) - f(c - e)) / e`` of (3.1) without cancellation, Nms/rad.
 
@@ -208,25 +208,25 @@ def smooth_mean_slope(c, e, p):
 # ------------------------------------------------- non-smooth model (4.1)/(4.2)
 
 
-@kernel
+@jit
 def slip(v, p):
     """Slip friction ``g(v) sgn(v)`` of (4.1) for ``v != 0``, Nm."""
     return stribeck(v, p, side(v)) * sgn(v)
 
 
-@kernel
+@jit
 def slip_slope(v, p):
     """``d/dv [g(v) sgn(v)]`` for ``v != 0``, Nms/rad (negative: Stribeck)."""
     return stribeck_slope(v, p, side(v)) * sgn(v)
 
 
-@kernel
+@jit
 def static_level(direction, p):
     """Static level ``Fs`` in the direction ``sgn(direction)``, Nm."""
     return p[side(direction) + FS]
 
 
-@kernel
+@jit
 def nonsmooth(u, v, p):
     """Actual friction (4.1): ``sat(u)`` at ``Fs`` in stick, ``g(v) sgn(v)`` in slip."""
     if v == 0.0:
@@ -235,7 +235,7 @@ def nonsmooth(u, v, p):
     return slip(v, p)
 
 
-@kernel
+@jit
 def compensation(uc, v, p):
     """Compensation rule (4.2): ``Fs sgn(uc)`` at ``v = 0``, else ``g(v) sgn(v)``."""
     if v == 0.0:
@@ -243,7 +243,7 @@ def compensation(uc, v, p):
     return slip(v, p)
 
 
-@kernel
+@jit
 def switch(u, v, p):
     """Switch model (4.50) with band half-width ``eta``; stick means ``|u| <= Fs``."""
     if abs(v) > p[ETA]:
@@ -254,7 +254,7 @@ def switch(u, v, p):
     return level * sgn(u)
 
 
-@kernel
+@jit
 def switch_compensation(uc, v, p):
     """Compensation for the switch model (4.52)."""
     if abs(v) > p[ETA]:

@@ -107,7 +107,7 @@ XH = 1
 ERR = 2
 
 
-@kernel
+@jit
 def event_value(y, p, model, kind):
     """Value of event function ``kind``; closed loops: ``x2``, ``xh`` or ``e``; plant: ``x2``."""
     c = coords_of(model)
