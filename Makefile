@@ -54,5 +54,11 @@ thesis: $(VENV)/.installed
 	@start=$$(date +%s); for n in $(CHAPTERS); do $(REPRODUCE) --chapter $$n || exit 1; done; \
 	$(FRICOBS) report --out results && echo "make thesis: $$(( $$(date +%s) - start )) s"
 
+## experiments: virtual experiments of chapter 6 on the sampled-data loop, results/experiments/REPORT.md
+.PHONY: experiments
+experiments: $(VENV)/.installed
+	@start=$$(date +%s); $(BIN)/python -m fricobs.studies.sampled --out results/experiments \
+	&& echo "make experiments: $$(( $$(date +%s) - start )) s"
+
 clean:
 	rm -rf results build dist src/*.egg-info .pytest_cache .ruff_cache
