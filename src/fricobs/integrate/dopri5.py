@@ -57,9 +57,28 @@ def initial_step(t, y, f0, p, model, u, rtol, atol, order, hmax, stats):
     return min(100.0 * h0, h1, hmax)
 
 
+NWORK = 13  # rows of the work array: k1..k7, yt, y_new, err, scale, ybuf, y
+
+
+@jit
+def workspace(n, nev):
+    """Work arrays for :func:`integrate_in` (stages; dense-output coefficients; event values):
+    reuse them across many short runs, such as sample intervals."""
+    return np.empty((NWORK, n)), np.empty((5, n)), np.empty(max(nev, 1))
+
+
 @jit
 def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
               ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
+    """:func:`integrate_in` with work arrays of its own."""
+    work, coef, g_work = workspace(y0.shape[0], ev_kinds.shape[0])
+    return integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
+                        ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset, work, coef, g_work)
+
+
+@jit
+def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
+                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset, work, coef, g_work):
     """Integrate from ``(t0, y0)`` to ``t1`` or to the first event.
 
     Output: with ``dt_out > 0`` the grid points ``t_grid0 + k dt_out`` in
@@ -70,29 +89,22 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
     ``prog[0]`` is set to ``t_offset + t`` after every accepted step, so that
     another thread can show progress.
 
+    ``work``, ``coef``, ``g_work``: from :func:`workspace` (their contents on entry do not matter).
+
     Returns ``(status, t, y, h, nout, ts, ys, event_index)``; on ``DONE``, ``h`` is
     the step size the controller wanted before the last step was clipped to
     ``t1``, so that a run continued from there (the next sample interval)
     starts with it.
     """
     n = y0.shape[0]
-    y = y0.copy()
+    y = work[12]  # the state; returned, so callers that reuse ``work`` must copy it out first
+    for i in range(n):
+        y[i] = y0[i]
     t = t0
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    k5 = np.empty(n)
-    k6 = np.empty(n)
-    k7 = np.empty(n)
-    yt = np.empty(n)
-    y_new = np.empty(n)
-    err = np.empty(n)
-    scale = np.empty(n)
-    coef = np.empty((5, n))
-    ybuf = np.empty(n)
+    k1, k2, k3, k4, k5, k6, k7 = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
+    yt, y_new, err, scale, ybuf = work[7], work[8], work[9], work[10], work[11]
     nev = ev_kinds.shape[0]
-    g_new = np.empty(nev)
+    g_new = g_work[:nev]
     rhs(t, y, p, model, u, k1)
     stats[C.RHS] += 1
     span = t1 - t0

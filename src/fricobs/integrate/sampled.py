@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from .. import params as P
-from .._jit import jit
+from .._jit import jit, kernel
 from ..model import controller, observer
 from ..model import friction as fr
 from ..model.kernels import PLANT, PLANT_SLIP_NEG, PLANT_SLIP_POS, X2
@@ -50,14 +50,14 @@ DOPRI5 = 0
 RADAU5 = 1
 
 
-@jit
+@kernel
 def measure(x1, q, noise):
     """``y = q rint(x1 / q) + noise`` (``x1`` itself when ``q = 0``), rad."""
     y = q * np.rint(x1 / q) if q > 0.0 else x1
     return y + noise
 
 
-@jit
+@kernel
 def control(y, z, p):
     """Controller at one sample: ``(xh, uc, fc, u)`` from ``y`` and observer state ``z``.
 
@@ -74,7 +74,7 @@ def control(y, z, p):
     return xh, uc, fc, uc + p[P.R] * fc
 
 
-@jit
+@kernel
 def observer_update(z, y, xh, h, zoh, p):
     """``z_{k+1}``: exact zero-order-hold discretization of ``z' = -b4 z - (b1 + b4 L) y``
     (``zoh``) or explicit Euler on ``xh' = -b1 y - b4 xh`` (2.8) with ``y`` held."""
@@ -86,7 +86,7 @@ def observer_update(z, y, xh, h, zoh, p):
     return z + h * (-b1 * y - b4 * xh)
 
 
-@jit
+@kernel
 def _put(ts, ys, ks, nout, t, x1, x2, kmode):
     ts = C.grow(ts, nout + 1)
     ys = C.grow(ys, nout + 1)
@@ -98,17 +98,16 @@ def _put(ts, ys, ks, nout, t, x1, x2, kmode):
     return ts, ys, ks, nout + 1
 
 
-@jit
-def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog):
+@kernel
+def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog,
+              ev_kinds, ev_signs, no_kinds, no_signs, work, coef, g_work):
     """Integrate the plant over ``[t_k, t_k + span)`` with ``u`` held; ``x`` updated in place.
 
     Output rows (global time) go to ``ts, ys`` (x1, x2) with kernel modes in
-    ``ks``. Returns ``(status, h, nout, ts, ys, ks)``.
+    ``ks``. The event and work arrays are the caller's, reused for every
+    interval (allocating them per interval cost more than the integration).
+    Returns ``(status, h, nout, ts, ys, ks)``.
     """
-    ev_kinds = np.array([X2], dtype=np.int64)
-    ev_signs = np.empty(1)
-    no_kinds = np.zeros(0, dtype=np.int64)
-    no_signs = np.zeros(0)
     if p[P.MODEL] != P.EVENT:
         n0 = nout
         if method == RADAU5:
@@ -116,9 +115,9 @@ def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys,
                 x, 0.0, span, h, p, PLANT, u, rtol, atol, budget, dt_out, -t_k,
                 no_kinds, no_signs, ts, ys, nout, stats, prog, t_k)
         else:
-            status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate(
+            status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate_in(
                 x, 0.0, span, h, p, PLANT, u, rtol, atol, budget, dt_out, -t_k,
-                no_kinds, no_signs, ts, ys, nout, stats, prog, t_k)
+                no_kinds, no_signs, ts, ys, nout, stats, prog, t_k, work, coef, g_work)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n0, nout):
             ts[i] += t_k
@@ -150,9 +149,9 @@ def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys,
         if remaining <= 0:
             return C.TOO_MANY_STEPS, h, nout, ts, ys, ks
         n0 = nout
-        status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate(
+        status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate_in(
             x, 0.0, span - tau, h, p, model, u, rtol, atol, remaining, dt_out, -(t_k + tau),
-            ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_k + tau)
+            ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_k + tau, work, coef, g_work)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n0, nout):
             ts[i] += t_k + tau
@@ -184,6 +183,11 @@ def run(x0, xh0, n_samples, h_s, p, method, rtol, atol, max_steps, dt_out, zoh, 
     Returns ``(status, k, nout, ts, ys, ks)``: ``k`` is the last sample written.
     """
     x = x0.copy()
+    ev_kinds = np.array([X2], dtype=np.int64)
+    ev_signs = np.empty(1)
+    no_kinds = np.zeros(0, dtype=np.int64)
+    no_signs = np.zeros(0)
+    work, coef, g_work = dopri5.workspace(2, 1)
     y0 = measure(x[0], q, noise[0])
     z = xh0 - p[P.L] * y0
     u_prev = 0.0
@@ -215,7 +219,8 @@ def run(x0, xh0, n_samples, h_s, p, method, rtol, atol, max_steps, dt_out, zoh, 
             return C.OUTPUT_FULL, k, nout, ts, ys, ks
         span = (k + 1) * h_s - t_k
         status, h, nout, ts, ys, ks = _interval(x, span, min(h, span) if h > 0.0 else 0.0, u_applied, p, method,
-                                                rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog)
+                                                rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog,
+                                                ev_kinds, ev_signs, no_kinds, no_signs, work, coef, g_work)
         if status < 0:
             return status, k, nout, ts, ys, ks
         z = observer_update(z, y, xh, h_s, zoh, p)
