@@ -30,9 +30,13 @@ run: $(VENV)/.installed
 test: $(VENV)/.installed-dev
 	$(BIN)/python -m pytest -q
 
-## bench: fricobs against plain scipy.integrate.solve_ivp scripts, side by side
+## bench: fricobs against plain scipy.integrate.solve_ivp scripts, side by side (bench/RESULTS*.md)
 bench: $(VENV)/.installed-dev
 	$(BIN)/python bench/run.py
+	$(BIN)/python bench/sampled.py --output bench/RESULTS-sampled.md
+	$(BIN)/python bench/continuation.py --output bench/RESULTS-continuation.md
+	$(BIN)/python bench/sweep.py --output bench/RESULTS-sweep.md
+	$(BIN)/python bench/cold_start.py --output bench/RESULTS-cold-start.md
 
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests
