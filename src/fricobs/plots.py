@@ -377,10 +377,17 @@ def plot_projection(datas: list[dict]) -> Figure:
     left, right = fig.subplots(1, 2)
     cfgs = [config_of(d) for d in datas]
     flats = [_flat(c) for c in cfgs]
-    varying = sorted({k for f in flats for k in f if len({g.get(k) for g in flats}) > 1})
+    # parameters set in every run that differ between them; the sampling settings go in the tag
+    common = set.intersection(*(set(f) for f in flats))
+    varying = sorted(k for k in common if not k.startswith("sampling.") and len({f[k] for f in flats}) > 1)
     for i, data in enumerate(datas):
         y, xh, how = _measured(data)
-        label = ", ".join(f"{k.rpartition('.')[2]} = {_num(flats[i].get(k))}" for k in varying) or config_name(data)
+        label = ", ".join(f"{k.rpartition('.')[2]} = {_num(flats[i][k])}" for k in varying) or config_name(data)
+        smp = cfgs[i].get("sampling") or {}
+        if smp:
+            how = f"{_num(smp.get('rate'))} Hz" + "".join(
+                f", {name} {_num(smp[key])}" for key, name in (("quantization", "q"), ("noise", "noise"),
+                                                              ("delay", "delay")) if smp.get(key))
         label += f" ({how})"
         n = len(y)
         for ax, sel in ((left, slice(None)), (right, slice(3 * n // 4, None))):
