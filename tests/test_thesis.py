@@ -118,9 +118,39 @@ def test_html_report_is_self_contained_and_counts_match(reduced):
     assert thesis_report.summary_line(expected) in md
 
 
-def test_pending_rows_are_counted_apart():
-    ch = chapters.get(6)
-    pending = [c for c in ch.checks if c.pending]
-    assert pending and all("sampling" in c.pending for c in pending)
-    ch5 = chapters.get(5)
-    assert any("fricobs continue" in c.pending for c in ch5.checks)
+@pytest.fixture(scope="module")
+def reduced56(tmp_path_factory):
+    """Chapters 5 and 6, reduced (--quick): continuation, the non-smooth branch and the sampled-data runs."""
+    out = tmp_path_factory.mktemp("results56")
+    cli = CliRunner()
+    results = {}
+    for n in (5, 6):
+        res = cli.invoke(app, ["reproduce", "--chapter", str(n), "--out", str(out), "--quick", "--json"])
+        assert res.exit_code == 0, res.output
+        results[n] = json.loads(res.stdout)
+    return out, results
+
+
+@pytest.mark.parametrize("number", [5, 6])
+def test_no_row_of_chapters_5_and_6_is_pending(reduced56, number):
+    out, results = reduced56
+    ch = chapters.get(number)
+    assert not any(c.pending for c in ch.checks)
+    assert results[number]["counts"]["pending"] == 0
+    data = json.loads((out / f"chapter{number}" / "chapter.json").read_text())
+    _rows((out / f"chapter{number}" / "REPORT.md").read_text(), ch)
+    assert len(data["rows"]) == len(ch.checks)
+    assert all("UNEXPLAINED" not in r["note"] and r["note"] for r in data["rows"] if r["status"] == "disagree")
+    assert not any(r["fricobs"].startswith("error:") for r in data["rows"]), [r for r in data["rows"]
+                                                                               if r["fricobs"].startswith("error:")]
+    for fig in data["figures"]:
+        assert (out / f"chapter{number}" / fig["file"]).stat().st_size > 1000
+
+
+def test_table_5_2_folds_agree_in_the_reduced_run(reduced56):
+    out, _ = reduced56
+    rows = json.loads((out / "chapter5" / "chapter.json").read_text())["rows"]
+    folds = [r for r in rows if r["quantity"].startswith("r_Fold")]
+    assert len(folds) == 4 and all(r["status"] == "agree" for r in folds)
+    nonsmooth = [r for r in rows if "how close to r = 1" in r["quantity"]]
+    assert nonsmooth and nonsmooth[0]["status"] == "agree"

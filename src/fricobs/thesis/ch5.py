@@ -10,12 +10,24 @@ from . import figures
 from . import measures as M
 from .checks import Chapter, Check, Figure, Run, Value
 
-CONTINUE = "needs `fricobs continue` (limit-cycle continuation)"
 QUICK_BIF = ("sweep.initial_conditions.random.n=2", "simulation.t_end=60", "sweep.tail=20")
+
+UNROUNDED = ("friction.Fc=0.39385", "friction.vs=0.07525")  # Table 2.1's averages before rounding
 
 RUNS = (
     Run("table5.1", "table5.1.yaml", "analysis", options={"what": "stability"}),
     Run("table5.2", "table5.2.yaml", "analysis", options={"what": "stability"}),
+    # fricobs continue from the Hopf point through the fold (+2 points); folds confirmed by shooting
+    Run("table5.2-branch", "table5.2.yaml", "branch", options={"after_fold": 2, "stride": 10,
+                                                               "quick": {"confirm": False}},
+        caption="fricobs continue (Table 5.2)"),
+    Run("table5.2-unrounded", "table5.2.yaml", "branch", sets=UNROUNDED,
+        options={"after_fold": 1, "stride": 50, "confirm": False, "quick": None},
+        caption="as Table 5.2 with Table 2.1's unrounded averages Fc = 0.39385, vs = 0.07525"),
+    Run("fig5.2", "fig5.2.yaml", "branch", options={"after_fold": 25, "stride": 1, "at": [1.01], "confirm": False,
+                                                    "quick": {"after_fold": 3, "stride": 5}},
+        figures=(("branch", "Figure 5.2 (fricobs plot --kind branch)"),),
+        caption="branches I (eps = 1e4) and II (eps = 1e6) from the Hopf point past the fold"),
     Run("fig5.4", "fig5.4.yaml", "simulate", options={"tail": 20.0}, quick=("simulation.t_end=30",),
         figures=(("states", "Figure 5.4 (top, stable cycle)"), ("phase", "Figure 5.4, projection")),
         caption="smooth, eps = 1e4, L = 73.5, r = 1.01"),
@@ -36,6 +48,14 @@ RUNS = (
         figures=(("bifurcation", "Figure 5.9 (right), near r = 1"),)),
     Run("fig5.10", "fig5.10.yaml", "sweep", quick=QUICK_BIF + ("sweep.axes={compensation.r: [0.9, 1.0, 1.05]}",),
         figures=(("bifurcation", "Figure 5.10"),)),
+    # fricobs continue on the switch model: the stable cycles from r = 1.05 towards 1 by shooting
+    Run("fig5.9-branch", "fig5.9.yaml", "nonsmooth_branch", options={"r_start": 1.05},
+        figures=(("branch", "Figure 5.9, stable non-smooth branch (fricobs plot --kind branch)"),),
+        caption="shooting on x2 = 0, symmetric friction"),
+    Run("fig5.10-branch", "fig5.10.yaml", "nonsmooth_branch",
+        options={"r_start": 1.05, "probe": [2e-5, 1e-6], "quick": {"probe": []}},
+        figures=(("branch", "Figure 5.10, stable non-smooth branch (fricobs plot --kind branch)"),),
+        caption="shooting on x2 = 0, asymmetric friction"),
 )
 
 # Table 5.1 as printed: (L, eps, b4/L, r_b, omega, lambda3)
@@ -84,13 +104,178 @@ def _t51(i, col):
                  why=why)
 
 
+def _folds(br) -> list:
+    return br["attrs"]["special"].get("folds", [])
+
+
+def _fold(o, i):
+    br = o.branch("table5.2-branch", i)
+    f = _folds(br)[0]
+    detail = f"max x1 = {f['x1_max']:.3g} rad, T = {f['period']:.4g} s"
+    if "shooting_r" in f:
+        detail += f"; shooting {f['shooting_r']:.7f} (differs {f['methods_differ']:.0e})"
+    if not o.skipped("table5.2-unrounded"):
+        u = _folds(o.branch("table5.2-unrounded", i))[0]["r"]
+        detail += f"; unrounded Fc, vs: {u:.7f} ({(u - f['r']) * 1e6:+.1f}e-6)"
+    return Value(f["r"], shown=f"{f['r']:.7f}", detail=detail)
+
+
+FOLD_BASIS = ("within 1e-5 (the thesis prints 7 digits, but its Table 2.1 averages are rounded: Fc = 0.3939, "
+              "vs = 0.0753 for 0.39385, 0.07525, which alone moves r_Fold by a few 1e-6, see the unrounded value)")
+
+
 def _t52(i, fold: bool):
     n2, eps, rb, rf = TABLE_52[i]
     where = f"L = 73.5, n1 = 0.4, n2 = {n2}, eps = {eps}"
     if fold:
-        return Check("Table 5.2", f"r_Fold ({where})", rf, pending=CONTINUE)
+        return Check("Table 5.2", f"r_Fold ({where})", rf, lambda o: _fold(o, i), expect=float(rf), tol=1e-5,
+                     basis=FOLD_BASIS)
     return Check("Table 5.2", f"r_b ({where})", rb, lambda o: o.analysis("table5.2")[i].r_hopf, expect=float(rb),
                  tol=1.01e-5, basis=LAST)
+
+
+def _stable_part(br):
+    d = br["branch"]
+    return np.asarray(d["value"]), np.asarray(d["x1_max"]), np.asarray(d["stable"], bool)
+
+
+def _subcritical(o):
+    br = o.branch("fig5.2", 0)
+    h = br["attrs"]["special"]["hopf"][0]
+    v, a, st = _stable_part(br)
+    f = int(_folds(br)[0]["index"])
+    # the first point sits at the Hopf point itself (multipliers 1 to 1e-8: marginal), the rest up to the fold
+    ok = bool(h.get("subcritical")) and f > 1 and not st[1:f].any() and bool(a[0] < 1e-6 * a.max())
+    return Value(ok, detail=f"r_b = {h['r']:.6f}; the first cycle max x1 = {a[0]:.1e} rad at r - r_b = "
+                            f"{v[0] - h['r']:.1e}; {int((~st[1:f + 1]).sum())} unstable cycles from r_b down to the "
+                            f"fold at r = {v[f]:.5f} (max x1 {a[f]:.3g} rad), a multiplier outside the unit circle")
+
+
+def _fold_to_origin(o):
+    f4, f6 = (_folds(o.branch("fig5.2", i))[0] for i in (0, 1))
+    ok = 1.0 < f6["r"] < f4["r"] < 1.001 and f6["x1_max"] < f4["x1_max"]
+    return Value(ok, detail=f"(r_Fold - 1, max x1) = ({f4['r'] - 1:.2e}, {f4['x1_max']:.2e}) for eps = 1e4, "
+                            f"({f6['r'] - 1:.2e}, {f6['x1_max']:.2e}) for eps = 1e6")
+
+
+def _eps6_from_hopf(o):
+    br = o.branch("fig5.2", 1)
+    h = br["attrs"]["special"]["hopf"][0]
+    v, a, st = _stable_part(br)
+    return Value(bool(a[0] < 1e-6 * a.max() and not st[0]),
+                 shown="yes" if a[0] < 1e-6 * a.max() else "no",
+                 detail=f"from r_b = {h['r']:.6f} (max x1 = {a[0]:.1e} rad) through the fold at "
+                        f"{_folds(br)[0]['r']:.7f}, {len(v)} points; worst trivial-multiplier error "
+                        f"{np.max(br['branch']['trivial_error']):.1e}")
+
+
+def _no_more(o):
+    parts, ok = [], True
+    for i, eps in ((0, "1e4"), (1, "1e6")):
+        br = o.branch("fig5.2", i)
+        v, a, st = _stable_part(br)
+        kinds = [k.decode() if isinstance(k, bytes) else str(k) for k in br["special"]["kind"]]
+        others = [k for k in kinds if k not in ("hopf", "fold")]
+        f = _folds(br)[0]
+        after = v[int(f["index"]) + 1:]
+        ok &= not others and bool(st[int(f["index"]) + 1:].all())
+        parts.append(f"eps = {eps}: {len(after)} stable points from r_Fold to r = {after.max():.5f} "
+                     f"(max x1 {a.max():.3g} rad), special points {', '.join(sorted(set(kinds)))}")
+    return Value(bool(ok), detail="; ".join(parts))
+
+
+def _at101(o):
+    return o.branch("fig5.2", 0).get("at")
+
+
+def _smoothing(o):
+    at = _at101(o)
+    eps = o.cfg("fig5.2", 0).friction.eps
+    out = []
+    for j in range(len(at["value"])):
+        x = np.asarray(at["x"][j])
+        fx2 = float(eps * np.max(np.abs(x[:, 1])))
+        fxh = float(eps * np.max(np.abs(x[:, 2])))
+        out.append((bool(at["stable"][j]), fx2, fxh, float(np.max(np.abs(x[:, 0]))), float(at["period"][j]),
+                    float(at["leading"][j])))
+    return out
+
+
+def _unstable_101(o):
+    cyc = [c for c in _smoothing(o) if not c[0]]
+    if not cyc:
+        return Value(False, shown="no unstable cycle at r = 1.01 on the branch")
+    _, fx2, fxh, amp, T, lead = cyc[0]
+    stable = [c for c in _smoothing(o) if c[0]]
+    ref = f"; the stable cycle: eps max|x2| = {stable[0][1]:.3g}" if stable else ""
+    atan = 2 / np.pi * np.arctan(max(fx2, fxh))
+    return Value(fx2 < 10 and fxh < 10, detail=f"unstable (|mu| = {lead:.3g}), max|x1| = {amp:.2e} rad, "
+                 f"T = {T:.4g} s; eps max|x2| = {fx2:.3g}, eps max|xh| = {fxh:.3g} (|2/pi atan| up to {atan:.2f})"
+                 f"{ref}")
+
+
+def _stable_101(o):
+    cyc = [c for c in _smoothing(o) if c[0]]
+    if not cyc:
+        return Value(None, shown="the branch did not reach r = 1.01 on its stable side")
+    _, _, _, amp, T, lead = cyc[0]
+    sim = o.sim("fig5.4").steady
+    ok = sim.period is not None and abs(T - sim.period) < 1e-3 * T and abs(amp - sim.x1_max_abs) < 1e-3 * amp
+    return Value(bool(ok), detail=f"branch: max|x1| = {amp:.5g} rad, T = {T:.5g} s, |mu| = {lead:.2g}; simulation: "
+                                  f"{sim.x1_max_abs:.5g} rad, T = {sim.period or float('nan'):.5g} s")
+
+
+def _ns(o, name):
+    d = o.branch(name)["branch"]
+    return (np.asarray(d["value"]), np.asarray(d["x1_max"]), np.asarray(d["stable"], bool),
+            np.asarray(d["multipliers"]), o.branch(name)["attrs"]["branch"]["stop"])
+
+
+def _ns_closest(o, name):
+    v, a, st, mu, stop = _ns(o, name)
+    gap = float(v.min() - 1.0)
+    return Value(gap <= 1.0001e-5, shown=f"r - 1 = {gap:.2g}", detail=f"{len(v)} cycles from r = {v.max():g}, "
+                 f"max|x1| = {a[np.argmin(v)]:.2g} rad there; stopped: {stop}")
+
+
+def _ns_stable(o, name):
+    v, a, st, mu, stop = _ns(o, name)
+    mod = np.hypot(mu[..., 0], mu[..., 1])
+    return Value(bool(st.all() and np.all(mod < 1.0)), detail=f"{int(st.sum())} of {len(st)} stable; largest "
+                 f"non-trivial |mu| = {mod.max():.2g}")
+
+
+def _ns_shrinks(o):
+    v, a, st, mu, stop = _ns(o, "fig5.9-branch")
+    order = np.argsort(v)
+    small = order[: max(2, len(order) // 2)]
+    slope = float(np.polyfit(np.log(v[small] - 1.0), np.log(a[small]), 1)[0])
+    return Value(bool(np.all(np.diff(a[order]) > 0)), detail=f"max|x1| from {a[order[-1]]:.3g} rad (r - 1 = "
+                 f"{v[order[-1]] - 1:.2g}) to {a[order[0]]:.2g} rad (r - 1 = {v[order[0]] - 1:.2g}); near r = 1 "
+                 f"max|x1| ~ (r - 1)^{slope:.2f}")
+
+
+def _ns_asym(o):
+    br = o.branch("fig5.10-branch")
+    v, a, st, mu, stop = _ns(o, "fig5.10-branch")
+    k = int(np.argmin(v))
+    text = f"followed to r - 1 = {v[k] - 1:.2g} with max|x1| = {a[k]:.3g} rad (at r - 1 = 0.05: {a[np.argmax(v)]:.3g})"
+    probe = br.get("probe")
+    shrinks = a[k] < 0.1 * a[np.argmax(v)]
+    if probe is not None and len(probe["offset"]):
+        cls = [c.decode() if isinstance(c, bytes) else str(c) for c in probe["classification"]]
+        text += "; simulated from that cycle: " + ", ".join(
+            f"r - 1 = {d:.0e}: {c}" + (f" max|x1| = {m:.4g}" if c in M.OSCILLATING else "")
+            for d, c, m in zip(probe["offset"], cls, probe["x1_max_abs"], strict=True))
+        osc = [m for d, c, m in zip(probe["offset"], cls, probe["x1_max_abs"], strict=True) if c in M.OSCILLATING]
+        shrinks = shrinks and all(m < 0.1 * a[np.argmax(v)] for m in osc)
+    return Value(bool(shrinks), detail=text)
+
+
+WHY_ASYM = ("with the asymmetric friction of Table 2.1 at L = 73.5 (< L_c = 94.4) the stable cycle does not shrink: it "
+            "keeps max|x1| of about 0.16 rad while r - 1 falls by three decades and then vanishes at finite size "
+            "(the loop rests at r - 1 = 1e-6), a jump in the diagram rather than the symmetric case's branch into "
+            "(1, 0); the thesis's diagram (steps in r far above 1e-4) cannot show where its cycles end")
 
 
 def _decreasing(seq) -> bool:
@@ -218,17 +403,27 @@ CHECKS = (
           lambda o: Value(all(s.r_hopf > 1 for s in o.analysis("table5.1")), detail="every row"), expect=True),
     *(_t52(i, fold) for i in range(4) for fold in (False, True)),
     Check("Figure 5.2", "Hopf bifurcation at r_b is subcritical (eps = 1e4): unstable cycles born", "yes",
-          pending=CONTINUE),
+          _subcritical, expect=True, basis="fricobs continue from r_b: cycles shrink to zero at r_b, Floquet "
+          "multipliers along the branch"),
     Check("Figure 5.2", "the unstable branch folds into stable cycles close to r = 1; fold -> (1, 0) as eps grows",
-          "yes", pending=CONTINUE),
-    Check("Figure 5.3", "no further bifurcations on the stable branch", "yes", pending=CONTINUE),
+          "yes", _fold_to_origin, expect=True),
+    Check("Figure 5.2", "eps = 1e6 (branch II) followed from the Hopf point",
+          "no ('could not be followed until the Hopf bifurcation point')", _eps6_from_hopf,
+          basis="the thesis expects 'a similar scenario as for branch I': the relative arclength metric follows "
+                "cycles of any size, and branch II is subcritical like I"),
+    Check("Figure 5.3", "no further bifurcations on the stable branch", "yes", _no_more, expect=True,
+          basis="no period-doubling or torus point, every point past the fold stable"),
     Check("Figure 5.4", "r = 1.01, eps = 1e4: a stable limit cycle", "yes",
           lambda o: Value(o.sim("fig5.4").steady.classification == "periodic",
                           detail=f"T = {o.sim('fig5.4').steady.period or float('nan'):.4g} s, max|x1| = "
                                  f"{o.sim('fig5.4').steady.x1_max_abs:.3g} rad"), expect=True,
           basis="simulated from [0.05, 0, 0]"),
     Check("Figure 5.4", "r = 1.01: the coexisting unstable cycle, friction only in the smoothing region", "yes",
-          pending=CONTINUE),
+          _unstable_101, expect=True, basis="the branch's cycle at r = 1.01 (Newton-corrected there); smoothing "
+          "region: |v| < 10/eps for v = x2 and xh, where friction and compensation are Fs (2/pi) atan(eps v) with the "
+          "Stribeck curve flat (|v| << vs); the thesis's '|2/pi atan(eps v)| << 1' is loose: the atan reaches 0.86"),
+    Check("Figure 5.4", "r = 1.01: the branch's stable cycle is the simulated one (top)", "yes", _stable_101,
+          expect=True, basis="max|x1| and period within 0.1 %"),
     Check("Figure 5.5", "r = 0.9: max(xh*) of (5.10) decreases with increasing L", "yes",
           lambda o: Value(_decreasing(_eq_widths(o)[1]), detail=", ".join(
               f"L={L:g}: {w:.3g}" for L, w in zip(*_eq_widths(o), strict=True))), expect=True),
@@ -258,10 +453,24 @@ CHECKS = (
           lambda o: _at_one(o, "fig5.9"), expect=True),
     Check("Figure 5.9", "stable cycles exist down to r = 1 + 1e-5", "followed until r = 1 + 1e-5", _zoom, expect=True,
           basis="brute force at r - 1 = 1e-5 ... 1e-2"),
+    Check("Figure 5.9", "how close to r = 1 the stable non-smooth branch is followed", "r = 1 + 1e-5",
+          lambda o: _ns_closest(o, "fig5.9-branch"), expect=True,
+          basis="fricobs continue (shooting on x2 = 0, tolerances 1e-12/1e-14) gets at least as close"),
+    Check("Figure 5.9", "no unstable limit cycles: every cycle on the non-smooth branch is stable",
+          "yes ('no unstable limit cycles could be found')", lambda o: _ns_stable(o, "fig5.9-branch"), expect=True,
+          basis="Floquet multipliers of the return map (finite-difference Jacobian)"),
+    Check("Figure 5.9", "the non-smooth stable cycles shrink to (1, 0) as r -> 1", "yes (figure 5.9, right)",
+          _ns_shrinks, expect=True),
     Check("Figure 5.10", "asymmetric: r < 1 only rest states", "yes", lambda o: _under_rest(o, "fig5.10"), expect=True),
     Check("Figure 5.10", "asymmetric: r > 1 a stable limit cycle", "yes", lambda o: _over_cycles(o, "fig5.10"),
           expect=True),
     Check("Figure 5.10", "asymmetric: the equilibrium set is asymmetric", "yes", _asym_set, expect=True),
+    Check("Figure 5.10", "asymmetric: how close to r = 1 the stable non-smooth branch is followed", "not stated",
+          lambda o: _ns_closest(o, "fig5.10-branch"), basis="fricobs continue (shooting); see the next row"),
+    Check("Figure 5.10", "asymmetric: every cycle on the non-smooth branch is stable", "yes (as figure 5.9)",
+          lambda o: _ns_stable(o, "fig5.10-branch"), expect=True),
+    Check("Figure 5.10", "asymmetric: the stable cycles shrink to (1, 0) as r -> 1, as in the symmetric case",
+          "yes ('comparable with the symmetrical case')", _ns_asym, expect=True, why=WHY_ASYM),
     Check("Figure 5.10", "asymmetric, r = 1 (L = 73.5 < L_c = 94.4): steady state", "not discussed",
           lambda o: Value(sorted(set(_bif(o, "fig5.10").get(1.0, {"classes": ["not swept"]})["classes"])) or None),
           basis="L < L_c: the set (4.38) is not empty, so states may stick off the origin"),
@@ -286,7 +495,36 @@ def _fig55(o, path):
                                "Figure 5.5: where (5.10) holds for xh > 0, r = 0.9, per L")
 
 
+def _fig52(o, path):
+    brs = o.branches("fig5.2")
+    figures.branch_overlay(brs, [f"eps = {b['cfg'].friction.eps:g} ({'I' if i == 0 else 'II'})"
+                                 for i, b in enumerate(brs)], path,
+                           "Figure 5.2: branches of limit cycles from the Hopf point r_b, n2 = 0.02, L = 73.5")
+
+
+def _fig54(o, path):
+    at = _at101(o)
+    if at is None:
+        raise ValueError("the branch has no cycles at r = 1.01")
+    figures.cycles_at(at, o.cfg("fig5.2", 0), path, "Figure 5.4: the cycles of branch I at r = 1.01 (eps = 1e4)")
+
+
+def _fig59(o, path):
+    brute = {r: v["amp"] for r, v in _bif(o, "fig5.9-zoom").items() if v["amp"] > 0}
+    figures.nonsmooth_branches([o.branch("fig5.9-branch"), o.branch("fig5.10-branch")],
+                               ["non-smooth, symmetric (figure 5.9)", "non-smooth, asymmetric (figure 5.10)"], path,
+                               "Figures 5.9/5.10 (right): stable cycles towards r = 1 by shooting",
+                               smooth=o.branches("fig5.2"), smooth_labels=["smooth eps = 1e4", "smooth eps = 1e6"],
+                               brute=brute)
+
+
 FIGURES = (
+    Figure("fig5.2-branches", "Figure 5.2", "max x1 of the cycles against r (solid stable, dashed unstable; "
+           "circles folds, squares Hopf points; black: the origin); fricobs continue", _fig52),
+    Figure("fig5.4-cycles", "Figure 5.4", "the stable and the unstable cycle of branch I at r = 1.01: x1, x2, e over "
+           "one period and f(x2) over the cycle's velocities", _fig54),
+    Figure("fig5.9-branch", "Figures 5.9, 5.10 (right)", "max|x1| of the stable non-smooth cycles against r - 1 "
+           "(shooting), the smooth branches and brute-force simulations", _fig59),
     Figure("fig5.5-curves", "Figure 5.5", "(b + L J) xh + r g(xh) against xh > 0 and F_s; bars: the set (5.10)",
            _fig55),
     Figure("fig5.7-overlay", "Figure 5.7", "solutions for r = 0.9 projected on x2 = 0 with the equilibrium set",

@@ -1,14 +1,20 @@
-"""Chapter 6: experimental results (figures 6.1, 6.2 simulated; the virtual experiments 6.3-6.8 pending)."""
+"""Chapter 6: experimental results (figures 6.1, 6.2 simulated; figures 6.3-6.8 as virtual experiments)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from .. import config
+from ..analysis import equilibria
 from . import figures
 from . import measures as M
 from .checks import Chapter, Check, Figure, Run, Value
 
-SAMPLING = "needs sampling: (the sampled-data engine, DESIGN.md section 7)"
+Q = 3.835e-5  # the setup's encoder count, rad (configs/thesis/fig6.3-6.8.yaml)
+R3 = ("sweep.axes={compensation.r: [1.0, 1.01, 1.05]}",)
+R2 = ("sweep.axes={compensation.r: [1.01, 1.05]}",)
+CONT = ("sampling=null",)
+QUICK_V = ("simulation.t_end=60", "sweep.tail=30")
 EVENT = ("friction.treatment=event", "friction.eta=null")
 ONE_B = ("friction.positive.b=0.0809", "friction.negative.b=0.0809")
 QUICK_SIM = ("simulation.t_end=60", "sweep.tail=30")
@@ -28,6 +34,27 @@ RUNS = (
         figures=(("coexistence", "Figure 6.1, attractors (one viscous coefficient)"),)),
     Run("fig6.2", "fig6.2.yaml", "simulate", options={"tail": 90.0}, quick=("simulation.t_end=60",),
         figures=(("states", "Figure 6.2 (right)"),), caption="asymmetric friction, L = 10, r = 1.01"),
+    # the virtual experiments: the sampled-data loop (1 kHz, zoh observer, encoder count 3.835e-5 rad)
+    Run("fig6.3", "fig6.3.yaml", "simulate", options={"tail": 90.0}, quick=("simulation.t_end=60",),
+        figures=(("states", "Figure 6.3 (left), virtual"),), caption="sampled loop, L = 10, r = 1.01"),
+    Run("fig6.4", "fig6.4.yaml", "simulate", sets=R3, quick=QUICK_V, caption="sampled loop, L = 35"),
+    Run("fig6.4-continuous", "fig6.4.yaml", "simulate", sets=R2 + CONT, quick=QUICK_V,
+        caption="continuous loop (5.7), L = 35"),
+    Run("fig6.5", "fig6.5.yaml", "simulate", sets=R3, quick=QUICK_V,
+        figures=(("states", "Figure 6.5 (left), virtual"),), caption="sampled loop, L = 100"),
+    Run("fig6.5-continuous", "fig6.5.yaml", "simulate", sets=R2 + CONT, quick=QUICK_V,
+        caption="continuous loop (5.7), L = 100"),
+    Run("fig6.5-unquantized", "fig6.5.yaml", "simulate",
+        sets=("sweep.axes={compensation.r: [1.01]}", "sampling.quantization=0"), quick=QUICK_V,
+        caption="sampled loop without quantization, L = 100, r = 1.01"),
+    Run("fig6.6", "fig6.6.yaml", "simulate", quick=("simulation.t_end=30", "sweep.tail=10"),
+        caption="sampled loop, L = 95, r = 0.8"),
+    Run("fig6.7", "fig6.7.yaml", "simulate", quick=("simulation.t_end=30", "sweep.tail=10"),
+        caption="sampled loop, L = 95, r = 0"),
+    Run("fig6.8", "fig6.8.yaml", "sweep", quick=("sweep.axes={compensation.r: [0.8, 0.9, 1.0, 1.05, 1.1]}",
+                                                 "sweep.initial_conditions.random.n=2", "simulation.t_end=60",
+                                                 "sweep.tail=20"),
+        figures=(("bifurcation", "Figure 6.8, virtual"),), caption="sampled loop, L = 95"),
 )
 
 
@@ -86,6 +113,137 @@ def _covers(o):
     return Value(bool(small) and big >= max(small), detail=f"{big:.3g} against " + ", ".join(f"{a:.3g}" for a in small))
 
 
+def _s(o, name, i=0) -> M.Sampled:
+    return M.sampled(o.samples(name, i), o.tail(name) or 30.0, Q)
+
+
+def _r(o, name, i):
+    return o.cfg(name, i).compensation.r
+
+
+def _index(o, name, r):
+    return next(i for i in range(len(o.paths(name))) if abs(_r(o, name, i) - r) < 1e-12)
+
+
+def _osc_like(o, name, cont, i_s, i_c):
+    s, c = _s(o, name, i_s), o.sim(cont, i_c).steady
+    ratio = s.amplitude / c.x1_max_abs if c.x1_max_abs else float("nan")
+    return s, c, ratio
+
+
+def _fig63(o):
+    s, c, ratio = _osc_like(o, "fig6.3", "fig6.2", 0, 0)
+    return Value(s.moving and abs(ratio - 1) < 0.15, detail=f"sampled: y in [{s.y_min:.3g}, {s.y_max:.3g}] rad over "
+                 f"the tail; continuous r = 1.01 cycle: max|x1| = {c.x1_max_abs:.3g} rad (ratio {ratio:.3f})")
+
+
+def _oscillates(o, name, rs):
+    parts, ok = [], True
+    for r in rs:
+        s = _s(o, name, _index(o, name, r))
+        ok &= s.moving
+        parts.append(f"r = {r:g}: y in [{s.y_min:.3g}, {s.y_max:.3g}] rad")
+    return Value(bool(ok), detail="; ".join(parts))
+
+
+def _l35_shift(o):
+    parts = []
+    for r in (1.01, 1.05):
+        s = _s(o, "fig6.4", _index(o, "fig6.4", r))
+        c = o.sim("fig6.4-continuous", _index(o, "fig6.4-continuous", r)).steady
+        parts.append(f"r = {r:g}: sampled max|y| = {s.amplitude:.3g}, continuous max|x1| = {c.x1_max_abs:.3g} rad")
+    return Value("the sampled r = 1.01 run stays with the continuous r = 1.01 cycle", detail="; ".join(parts))
+
+
+def _exact100(o):
+    s = _s(o, "fig6.5", _index(o, "fig6.5", 1.0))
+    return Value(s.moving, shown="no" if not s.moving else "yes",
+                 detail=f"rests at y = {s.y_final:.3g} rad (x1 = {s.x1_final:.2g} rad, {abs(s.x1_final) / Q:.2f} "
+                        f"counts) from x0 = [0.001, 0.001, 0.002]")
+
+
+WHY_EXACT = ("the virtual plant has exactly the friction the compensation assumes (r = 1): at L = 100 > L_c+ = 94.4 "
+             "the sampled (1 kHz), quantized (3.835e-5 rad) loop comes to rest within a count, so sampling and the "
+             "encoder alone do not sustain the oscillation; the thesis attributes its measured oscillation to the "
+             "imperfect friction model, and over-compensation reproduces it (next row: r = 1.01, 1.05 oscillate)")
+
+
+def _asym100(o):
+    parts, ok = [], True
+    for r in (1.01, 1.05):
+        s = _s(o, "fig6.5", _index(o, "fig6.5", r))
+        ok &= s.moving and abs(s.y_max + s.y_min) > 0.1 * s.amplitude
+        parts.append(f"r = {r:g}: y in [{s.y_min:.3g}, {s.y_max:.3g}] rad")
+    return Value(bool(ok), detail="; ".join(parts))
+
+
+def _rough(o):
+    rows = [("fig6.3", 0, 10.0), ("fig6.4", _index(o, "fig6.4", 1.01), 35.0), ("fig6.5", _index(o, "fig6.5", 1.01),
+                                                                              100.0)]
+    vals = [(_s(o, n, i), L) for n, i, L in rows]
+    rough = [s.rough for s, _ in vals]
+    base = _s(o, "fig6.5-unquantized").rough
+    return Value(bool(np.all(np.diff(rough) > 0) and rough[-1] > 10 * base),
+                 detail="; ".join(f"L = {L:g}: {s.rough:.2g} rad/s = {s.rough / (L * Q):.2f} L q (step rms "
+                                  f"{s.step:.2g})" for s, L in vals) + f"; L = 100 without quantization: {base:.1g}")
+
+
+def _line(cfg):
+    return -(cfg.observer_b() + cfg.observer.L * cfg.plant.J + cfg.controller.n2) / cfg.controller.n1
+
+
+def _rest_on_line(o, name):
+    sims = o.sims(name)
+    eq = equilibria.equilibrium_set(sims[0].cfg)
+    at_rest = [s.steady.classification in ("rest_set", "rest_origin") for s in sims]
+    stats = [_s(o, name, i) for i in range(len(sims))]
+    k = _line(sims[0].cfg)
+    off = max(abs(st.y_final - k * st.xh_final) for st in stats)
+    outside = sum(not (eq.x1_min - Q <= st.x1_final <= eq.x1_max + Q) for st in stats)
+    return Value(all(at_rest) and outside == 0 and off < 2 * Q,
+                 detail=f"{sum(at_rest)} of {len(sims)} at rest; x1 in [{min(st.x1_final for st in stats):.3g}, "
+                        f"{max(st.x1_final for st in stats):.3g}] rad, the set (5.8)-(5.10) [{eq.x1_min:.3g}, "
+                        f"{eq.x1_max:.3g}]; {outside} outside; measured y from the line (5.9) at most {off / Q:.2f} "
+                        "counts")
+
+
+def _r0_larger(o):
+    e8 = max(abs(_s(o, "fig6.6", i).x1_final) for i in range(len(o.paths("fig6.6"))))
+    e0 = max(abs(_s(o, "fig6.7", i).x1_final) for i in range(len(o.paths("fig6.7"))))
+    s8 = equilibria.equilibrium_set(o.cfg("fig6.6")).x1_max_abs
+    s0 = equilibria.equilibrium_set(o.cfg("fig6.7")).x1_max_abs
+    return Value(bool(e0 > 2 * e8), detail=f"largest |x1| at rest: r = 0: {e0:.3g} rad, r = 0.8: {e8:.3g} rad; "
+                                           f"the sets' max|x1*|: {s0:.3g} and {s8:.3g} rad")
+
+
+def _bif68(o):
+    return M.per_value(o.sweep("fig6.8"), "compensation.r")
+
+
+def _err_decreases(o):
+    d = _bif68(o)
+    under = {r: v for r, v in d.items() if r < 1 and not v["amp"]}
+    errs = [max((abs(x) for x in v["x1_rest"]), default=0.0) for v in under.values()]
+    base = o.sweep("fig6.8")["base"]
+    bound = [equilibria.equilibrium_set(config.override(base, {"compensation.r": r})).x1_max_abs for r in under]
+    return Value(bool(len(bound) > 1 and np.all(np.diff(bound) < 0) and errs[-1] < errs[0]),
+                 detail=", ".join(f"r = {r:g}: {e:.3g}" for r, e in list(zip(under, errs, strict=True))[:: max(
+                     1, len(errs) // 5)]) + f" rad (largest |x1| at rest of the sampled states; the set's bound "
+                                            f"from {bound[0]:.3g} to {bound[-1]:.3g})")
+
+
+def _onset(o):
+    d = _bif68(o)
+    osc = [r for r, v in d.items() if v["amp"] > 0]
+    rest = [r for r, v in d.items() if r < (min(osc) if osc else 9) and v["amp"] == 0]
+    amps = [d[r]["amp"] for r in osc]
+    ok = bool(osc) and min(osc) > 1.0 and all(d[r]["amp"] > 0 for r in d if r > min(osc)) and bool(
+        np.all(np.diff(amps) > 0))
+    return Value(ok, detail=(f"rest up to r = {max(rest):g}, " if rest else "") + (
+        f"oscillation from r = {min(osc):g}: max|x1| " + ", ".join(f"{a:.3g}" for a in amps) if osc else
+        "no oscillation"))
+
+
 CHECKS = (
     Check("Figure 6.1", "L = 10, r = 1, asymmetric friction: distinct limit cycles (24 random initial states)",
           "2 ('two coexisting limit cycles')", lambda o: _count(o, "fig6.1-attractors"), expect=2, why=_why_two,
@@ -105,17 +263,32 @@ CHECKS = (
     Check("Figure 6.2", "its projection spans both r = 1 cycles (max|x1| at least theirs)", "yes", _covers,
           expect=True),
     Check("Figure 6.3", "virtual experiment L = 10: persistent oscillation like the r = 1.01 cycle", "yes",
-          pending=SAMPLING),
-    Check("Figure 6.4", "virtual experiment L = 35: oscillation, closer to r = 1.05 than to r = 1.01", "yes",
-          pending=SAMPLING),
-    Check("Figure 6.5", "virtual experiment L = 100 > L_c: still oscillates (noisy), asymmetric about x1 = 0", "yes",
-          pending=SAMPLING),
+          _fig63, expect=True, basis="sampled loop at r = 1.01: the measured y keeps moving; its max|y| within 15 % "
+          "of the continuous r = 1.01 cycle's max|x1| (figure 6.2)"),
+    Check("Figure 6.3", "the estimate xh is jagged, more so as L grows (L = 10, 35, 100; r = 1.01)", "yes",
+          _rough, expect=True, basis="rms of the second differences of xh_k over the tail (the sample-to-sample "
+          "jaggedness; one count changes xh by about L q), against the same loop without quantization"),
+    Check("Figure 6.4", "virtual experiment L = 35: the sampled loop oscillates (r = 1.01 and 1.05)", "yes",
+          lambda o: _oscillates(o, "fig6.4", (1.01, 1.05)), expect=True),
+    Check("Figure 6.4", "L = 35: the measurement is closer to r = 1.05 than to r = 1.01", "yes", _l35_shift,
+          basis="the virtual plant has no friction-model error beyond r, so it cannot shift; it shows that sampling "
+                "and quantization do not cause the shift the thesis needed (the setup's friction does)"),
+    Check("Figure 6.5", "L = 100 > L_c, r = 1 (exact friction model): the sampled, quantized loop oscillates",
+          "yes (measured: 'still exhibits persistent oscillatory behaviour')", _exact100, expect=True, why=WHY_EXACT),
+    Check("Figure 6.5", "L = 100, r = 1.01 and 1.05: persistent oscillation, asymmetric about x1 = 0", "yes",
+          _asym100, expect=True, basis="y keeps moving; |max y + min y| > 10 % of max|y|"),
     Check("Figure 6.6", "virtual experiment L = 95, r = 0.8: rests in the equilibrium set, on the line (5.9)", "yes",
-          pending=SAMPLING),
+          lambda o: _rest_on_line(o, "fig6.6"), expect=True,
+          basis="8 initial states; in (5.8)-(5.10) within one count, measured y on (5.9) within 2 counts"),
     Check("Figure 6.7", "virtual experiment r = 0: steady-state error much larger than for r = 0.8", "yes",
-          pending=SAMPLING),
-    Check("Figure 6.8", "virtual bifurcation diagram: error decreases with r until oscillation is born, then the "
-          "amplitude grows", "yes", pending=SAMPLING),
+          _r0_larger, expect=True, basis="largest |x1| at rest over the 8 initial states, more than twice"),
+    Check("Figure 6.7", "r = 0: the states rest in the equilibrium set, on the line (5.9)", "yes (figure 6.7)",
+          lambda o: _rest_on_line(o, "fig6.7"), expect=True),
+    Check("Figure 6.8", "virtual bifurcation diagram: the steady-state error decreases as r rises to the onset", "yes",
+          _err_decreases, expect=True, basis="the equilibrium set's bound falls with r and the largest rest |x1| "
+          "with it (random initial states do not reach the bound)"),
+    Check("Figure 6.8", "persistent oscillation is born (at r just above 1 here), then its amplitude grows with r",
+          "yes", _onset, expect=True, basis="sweep with sampling on; the onset r > 1 (exact model)"),
 )
 
 
@@ -138,7 +311,51 @@ def _fig62(o, path):
     figures.phase_overlay(sims, labels, path, "Figure 6.2 (left): the r = 1.01 cycle and the r = 1 cycles", after=after)
 
 
+def _projection(o, path, pairs, title):
+    curves = []
+    for name, i in pairs:
+        r = _r(o, name, i)
+        if o.cfg(name, i).sampling is not None:
+            smp = o.samples(name, i)
+            curves.append((smp["y"], smp["x"][:, 2], f"virtual experiment, r = {r:g} (sampled, quantized)", False))
+        else:
+            x = o.sim(name, i).x
+            curves.append((x[:, 0], x[:, 2], f"continuous (5.7), r = {r:g}", True))
+    figures.projection(curves, path, title)
+
+
+def _fig63p(o, path):
+    _projection(o, path, [("fig6.3", 0), ("fig6.2", 0)], "Figure 6.3 (right), virtual: L = 10")
+
+
+def _fig64p(o, path):
+    _projection(o, path, [("fig6.4", _index(o, "fig6.4", 1.01)), ("fig6.4", _index(o, "fig6.4", 1.05)),
+                          ("fig6.4-continuous", 0), ("fig6.4-continuous", 1)], "Figure 6.4 (right), virtual: L = 35")
+
+
+def _fig65p(o, path):
+    _projection(o, path, [("fig6.5", i) for i in range(len(o.paths("fig6.5")))]
+                + [("fig6.5-continuous", 0), ("fig6.5-continuous", 1)], "Figure 6.5 (right), virtual: L = 100")
+
+
+def _fig6x(o, path, name, title):
+    sims = o.sims(name)
+    figures.phase_overlay(sims, [f"x0 = {_x0(s)}" for s in sims], path, title,
+                          eq_set=equilibria.equilibrium_set(sims[0].cfg), zoom=0.1)
+
+
 FIGURES = (
+    Figure("fig6.3-projection", "Figure 6.3 (right)", "virtual experiment (sampled, quantized) against the "
+           "continuous r = 1.01 cycle, projection on x2 = 0 (as fricobs plot --kind projection)", _fig63p),
+    Figure("fig6.4-projection", "Figure 6.4 (right)", "L = 35: sampled runs at r = 1.01, 1.05 against the continuous "
+           "cycles", _fig64p),
+    Figure("fig6.5-projection", "Figure 6.5 (right)", "L = 100: sampled runs at r = 1, 1.01, 1.05 against the "
+           "continuous cycles", _fig65p),
+    Figure("fig6.6-overlay", "Figure 6.6", "sampled loop, L = 95, r = 0.8, eight initial states on x2 = 0, with the "
+           "equilibrium set on the line (5.9)",
+           lambda o, p: _fig6x(o, p, "fig6.6", "Figure 6.6 (virtual): r = 0.8, L = 95")),
+    Figure("fig6.7-overlay", "Figure 6.7", "as figure 6.6 with r = 0 (no compensation)",
+           lambda o, p: _fig6x(o, p, "fig6.7", "Figure 6.7 (virtual): r = 0, L = 95")),
     Figure("fig6.1-overlay", "Figure 6.1 (bottom)", "projection on x2 = 0 (t >= 60 s) of the solutions from both "
            "initial states, with Table 2.1's two viscous coefficients and with one", _fig61),
     Figure("fig6.2-overlay", "Figure 6.2 (left)", "the r = 1.01 cycle against the two r = 1 cycles on x2 = 0", _fig62),
@@ -146,5 +363,6 @@ FIGURES = (
 
 CHAPTER = Chapter(6, "Experimental results (virtual counterparts)", RUNS, CHECKS, FIGURES,
                   intro="Figures 6.1 and 6.2 are simulations of (5.7) with the asymmetric friction of Table 2.1; "
-                        "figures 6.3-6.8 are measurements, whose virtual counterparts (the sampled-data loop with the "
-                        "encoder's resolution, configs/thesis/fig6.3-6.8.yaml) wait for the sampling engine.")
+                        "figures 6.3-6.8 are measurements, compared here with their virtual counterparts: the "
+                        "sampled-data loop (1 kHz, zoh observer, the encoder's 3.835e-5 rad; configs/thesis/"
+                        "fig6.3-6.8.yaml) against the continuous loop (5.7).")

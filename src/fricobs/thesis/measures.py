@@ -245,3 +245,37 @@ def _plain(value):
     if isinstance(value, bytes):
         return value.decode()
     return value.item() if hasattr(value, "item") else value
+
+
+# ------------------------------------------------------------------ sampled-data runs (chapter 6)
+
+
+@dataclass
+class Sampled:
+    """What the virtual experiment 'measures' over the last ``tail`` seconds of its samples."""
+
+    y_min: float  # measured (quantized) position, rad
+    y_max: float
+    moving: bool  # the measured position changes by more than one count over the tail
+    rough: float  # rms of the second differences of xh_k (the sample-to-sample jaggedness), rad/s
+    step: float  # rms of the first differences of xh_k, rad/s
+    y_final: float
+    xh_final: float
+    x1_final: float
+    count: float  # the encoder's count, rad
+
+    @property
+    def amplitude(self) -> float:
+        return max(abs(self.y_min), abs(self.y_max))
+
+
+def sampled(samples: dict, tail: float, count: float) -> Sampled:
+    """:class:`Sampled` of a run's ``samples`` group (t, x = [x1, x2, xh] at t_k, y)."""
+    t, x, y = np.asarray(samples["t"]), np.asarray(samples["x"]), np.asarray(samples["y"])
+    late = t >= t[-1] - tail
+    xh = x[late, 2]
+    d1, d2 = np.diff(xh), np.diff(xh, 2)
+    yl = y[late]
+    rms = lambda d: float(np.sqrt(np.mean(d**2))) if d.size else 0.0  # noqa: E731
+    return Sampled(float(yl.min()), float(yl.max()), bool(np.ptp(yl) > 1.5 * max(count, 1e-300)), rms(d2), rms(d1),
+                   float(y[-1]), float(x[-1, 2]), float(x[-1, 0]), count)

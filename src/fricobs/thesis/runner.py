@@ -56,9 +56,24 @@ def load(run: Run, quick: bool, where: Path | None = None) -> Loaded:
     return Loaded(base, spec, spec.points(base))
 
 
-def run_key(run: Run, loaded: Loaded) -> str:
+def options(run: Run, quick: bool) -> dict:
+    """The run's options, with ``options['quick']`` (a dict of replacements) merged in for ``--quick``."""
+    opts = {k: v for k, v in run.options.items() if k != "quick"}
+    if quick and isinstance(run.options.get("quick"), dict):
+        opts.update(run.options["quick"])
+    return opts
+
+
+def skipped(run: Run, quick: bool) -> bool:
+    """A run marked ``options={'quick': None}`` is left out of ``--quick`` (its checks say so)."""
+    return quick and "quick" in run.options and run.options["quick"] is None
+
+
+def run_key(run: Run, loaded: Loaded, quick: bool = False) -> str:
     data = {"kind": run.kind, "config_yaml": loaded.base.to_yaml(), "spec": loaded.spec.canonical(loaded.base),
             "options": run.options}
+    if "quick" in run.options:  # the options differ between --quick and the full run
+        data["options"] = options(run, quick)
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
 
 
@@ -109,9 +124,17 @@ class Outputs:
     def tail(self, name: str) -> float | None:
         return self.run(name).options.get("tail", self.loaded(name).spec.tail)
 
+    def options(self, name: str) -> dict:
+        return options(self.run(name), self.quick)
+
+    def skipped(self, name: str) -> bool:
+        return skipped(self.run(name), self.quick)
+
     def paths(self, name: str) -> list[Path]:
         run, ld = self.run(name), self.loaded(name)
-        if run.kind == "simulate" and len(ld.points) > 1:
+        if skipped(run, self.quick):
+            return []
+        if run.kind in PER_POINT and len(ld.points) > 1:
             return [self.folder / f"{name}-{i}.h5" for i in range(len(ld.points))]
         if run.kind == "analysis":
             return []
@@ -131,6 +154,11 @@ class Outputs:
                        steady, path)
 
         return self._memoized(("sim", name, i), make)
+
+    def samples(self, name: str, i: int = 0) -> dict:
+        """The ``samples`` group (sampled-data runs: t, x = [x1, x2, xh] at t_k, y, u, ...) of a simulation."""
+        return self._memoized(("samples", name, i),
+                              lambda: results.read(self.paths(name)[i])["groups"]["samples"]["data"])
 
     def sims(self, name: str) -> list[Sim]:
         return [self.sim(name, i) for i in range(len(self.loaded(name).points))]
@@ -177,11 +205,38 @@ class Outputs:
 
         return self._memoized(("analysis", name), make)
 
+    def branch(self, name: str, i: int = 0) -> dict:
+        """A stored branch (``fricobs continue``): ``{group: data}``, ``attrs`` ({group: attributes, JSON decoded})
+        and ``cfg`` (the point's config)."""
+
+        def make():
+            got = results.read(self.paths(name)[i])["groups"]
+            out = {g: v["data"] for g, v in got.items()}
+            out["attrs"] = {g: {k: _json(v) for k, v in got[g]["attrs"].items()} for g in got}
+            out["cfg"] = self.cfg(name, i)
+            return out
+
+        return self._memoized(("branch", name, i), make)
+
+    def branches(self, name: str) -> list[dict]:
+        return [self.branch(name, i) for i in range(len(self.paths(name)))]
+
     def group(self, name: str, group: str) -> dict:
         return self._memoized(("group", name, group), lambda: results.read(self.paths(name)[0])["groups"][group])
 
 
+def _json(value):
+    if isinstance(value, str) and value[:1] in "[{":
+        try:
+            return json.loads(value)
+        except ValueError:
+            return value
+    return value
+
+
 # ------------------------------------------------------------------ executing runs
+
+PER_POINT = ("simulate", "branch")  # one file per point of the config (a sweep config's axes expanded)
 
 
 def _cache(folder: Path) -> dict:
@@ -213,7 +268,7 @@ def _fresh(out: Outputs, run: Run, key: str, cache: dict) -> bool:
 
 def _sha(out: Outputs, run: Run, path: Path) -> str:
     paths = out.paths(run.name)
-    cfg = out.cfg(run.name, paths.index(path)) if run.kind == "simulate" else out.loaded(run.name).base
+    cfg = out.cfg(run.name, paths.index(path)) if run.kind in PER_POINT else out.loaded(run.name).base
     return hashlib.sha256(cfg.to_yaml().encode()).hexdigest()
 
 
@@ -229,6 +284,11 @@ def execute(out: Outputs, run: Run, workers: int | None) -> None:
     elif run.kind == "sweep":
         _sweep(out.paths(run.name)[0], ld, workers, command)
         out.folder.joinpath(f"{run.name}.attractors.json").unlink(missing_ok=True)  # re-simulated on demand
+    elif run.kind == "branch":
+        for i, path in enumerate(out.paths(run.name)):
+            _branch(path, ld.config(i), out.options(run.name), command)
+    elif run.kind == "nonsmooth_branch":
+        _nonsmooth_branch(out.paths(run.name)[0], ld.base, out.options(run.name), command)
     elif run.kind == "lyapunov":
         from ..analysis.lyapunov import regions
 
@@ -258,6 +318,85 @@ def _sweep(path: Path, ld: Loaded, workers: int | None, command: str) -> None:
         table.write_markdown(path.with_suffix(".md"), f"{command}: {path.name} ({len(table)} points)")
 
     sweep_runner.run(base, spec, path, workers=workers, fresh=True, consolidate=consolidate)
+
+
+def _branch(path: Path, cfg: config.Config, opts: dict, command: str) -> None:
+    """``fricobs continue`` from the Hopf point: the branch through its fold and ``after_fold`` points beyond,
+    plus the cycles at each parameter value in ``opts['at']`` (group ``at``, Newton-corrected there)."""
+    from ..analysis.continuation import branch as B
+    from ..analysis.continuation import driver
+
+    settings = B.Settings(max_points=opts.get("max_points", 150), intervals=opts.get("intervals", 32),
+                          stop_after_folds=1, points_after_fold=opts.get("after_fold", 2))
+    res = driver.run(cfg, "compensation.r", "hopf", settings, confirm=opts.get("confirm", True))
+    groups, attrs = res.tables(opts.get("stride", 5))
+    attrs["branch"]["messages"] = res.messages + res.branch.log
+    at = _cycles_at(res, opts.get("at", ()))
+    if at:
+        groups["at"] = at
+    results.write_branch(path, cfg, groups, attrs, command)
+
+
+def _cycles_at(res, values, samples: int = 400) -> dict:
+    """The branch's cycles at the given parameter values: the nearest point's orbit corrected by Newton."""
+    import dataclasses
+
+    import numpy as np
+
+    from ..analysis.continuation import collocation as col
+    from ..analysis.continuation import floquet
+
+    pts, system = res.branch.points, res.branch.system
+    v = np.array([p.value for p in pts])
+    rows = {"value": [], "period": [], "stable": [], "leading": [], "trivial_error": [], "x": [], "near": []}
+    for a in values:
+        for i in np.nonzero((v[:-1] - a) * (v[1:] - a) <= 0.0)[0]:
+            j = int(i if abs(v[i] - a) <= abs(v[i + 1] - a) else i + 1)
+            try:
+                orbit, _ = col.correct(system, dataclasses.replace(pts[j].orbit, value=float(a)))
+            except col.NewtonFailure:
+                continue
+            prob = col.Problem(system, orbit.tau, orbit.m)
+            mult = floquet.multipliers(prob.monodromy(orbit, 2))
+            rows["value"].append(float(a))
+            rows["period"].append(orbit.T)
+            rows["stable"].append(mult.stable)
+            rows["leading"].append(abs(mult.leading))
+            rows["trivial_error"].append(mult.trivial_error)
+            rows["x"].append(orbit(np.linspace(0.0, 1.0, samples)))
+            rows["near"].append(j)
+    if not rows["value"]:
+        return {}
+    out = {k: np.array(val) for k, val in rows.items()}
+    out["tau"] = np.linspace(0.0, 1.0, samples)
+    return out
+
+
+def _nonsmooth_branch(path: Path, cfg: config.Config, opts: dict, command: str) -> None:
+    """``fricobs continue`` on the switch model: stable cycles from r_start towards 1 by shooting; then
+    ``opts['probe']``: simulations at r = 1 + d from the last cycle's section state (group ``probe``)."""
+    import numpy as np
+
+    from ..analysis.continuation import nonsmooth
+
+    res = nonsmooth.run(cfg, r_start=opts.get("r_start", 1.05))
+    groups, attrs = res.tables()
+    probe = opts.get("probe", ())
+    if probe and res.branch.points:
+        last = res.branch.points[-1]
+        x0 = [float(last.z[0]), 0.0, float(-last.z[1])]
+        rows = {"offset": [], "classification": [], "x1_max_abs": [], "period": []}
+        for d in probe:
+            c = config.override(cfg, {"compensation.r": 1.0 + d, "simulation.x0": x0,
+                                      "simulation.t_end": opts.get("probe_t_end", 300.0)})
+            exp = experiment.run(c, tail=opts.get("probe_tail", 100.0), detail=False)
+            rows["offset"].append(d)
+            rows["classification"].append(exp.steady.classification)
+            rows["x1_max_abs"].append(exp.steady.x1_max_abs)
+            rows["period"].append(exp.steady.period if exp.steady.period else float("nan"))
+        groups["probe"] = {k: np.array(v, dtype=object if k == "classification" else float) for k, v in rows.items()}
+        attrs["probe"] = {"x0": x0, "from_r": last.r}
+    results.write_branch(path, cfg, groups, attrs, command)
 
 
 def draw(out: Outputs, run: Run, redraw: bool) -> list[dict]:
@@ -316,7 +455,12 @@ def run_chapter(chapter: Chapter, out_root: Path, quick: bool = False, force: bo
     runs, figures = [], []
     for run in chapter.runs:
         t1 = time.perf_counter()
-        key = run_key(run, out.loaded(run.name))
+        if skipped(run, quick):
+            runs.append({"name": run.name, "config": run.config, "kind": run.kind, "cached": False, "wall_s": 0.0,
+                         "skipped": True})
+            notify(f"  {run.name:28s} {run.kind:9s} skipped (--quick)")
+            continue
+        key = run_key(run, out.loaded(run.name), quick)
         cached = _fresh(out, run, key, cache)
         if not cached:
             execute(out, run, workers)
