@@ -217,3 +217,17 @@ def test_real_process_usage_errors_are_one_line_and_exit_2(tmp_path, args):
     assert proc.stderr.startswith("error: ") and proc.stderr.count("\n") == 1, proc.stderr
     assert "Traceback" not in proc.stderr and "Usage:" not in proc.stderr
     assert json.loads(proc.stdout)["error"]["kind"] == "usage"
+
+
+def test_steps_below_the_resolution_of_local_time_start_a_new_chunk():
+    """Tight tolerances on the switch band (L = 35, figure 4.7's oscillation) need steps near 1e-13 s,
+    below the resolution of t = 70 s: this failed there ("step size fell below the floating-point
+    resolution of t"); the engine now goes on in a new chunk of local time from the last step."""
+    cfg = config.loads(FIG413_YAML, "c.yaml", ["observer.L=35", "simulation.x0=[0.001, 0.001, 0.002]",
+                                               "simulation.t_end=100", "simulation.rtol=1e-12",
+                                               "simulation.atol=1e-14"])
+    tr = engine.simulate(cfg)
+    assert tr.t[-1] == 100.0 and np.all(np.diff(tr.t) > 0)
+    # the same motion as at the default tolerances, to their accuracy (the oscillation persists)
+    loose = engine.simulate(config.override(cfg, {"simulation.rtol": 1e-10, "simulation.atol": 1e-12}))
+    assert np.max(np.abs(tr.x[tr.t > 50, 0])) == pytest.approx(np.max(np.abs(loose.x[loose.t > 50, 0])), rel=1e-3)

@@ -339,6 +339,11 @@ def simulate(cfg, progress=None, detail: bool = True) -> Trajectory:
             if status == C.DONE and t_stop < sim.t_end:
                 origin = t_stop  # next chunk: local time restarts at 0, keeping its resolution
                 continue
+            if status == C.STEP_TOO_SMALL and tl > 0.0:
+                # the step fell below the resolution of the local time: go on in a new chunk from here
+                # (its local time starts at 0 again; a step that fails there too is a real failure)
+                origin = t
+                continue
             if status == C.EVENT and restart and restarts < MAX_RESTARTS:
                 # thesis section 3.6: stop at e = 0, restart from the last point before it
                 # with a fresh (very small) starting step; if that makes no progress the

@@ -701,7 +701,7 @@ def plot_coexistence(data: dict) -> Figure:
     return fig
 
 
-def _stability_runs(x: np.ndarray, y: np.ndarray, stable: np.ndarray):
+def stability_runs(x: np.ndarray, y: np.ndarray, stable: np.ndarray):
     """Pieces of a branch of one stability each, joined at the change points."""
     start = 0
     for i in range(1, len(x) + 1):
@@ -722,11 +722,11 @@ def plot_branch(data: dict) -> Figure:
     fig = _new_figure(12.0, 4.2)
     axes = fig.subplots(1, 3)
     for ax, y, log in ((axes[0], a, False), (axes[1], a, True), (axes[2], T, False)):
-        for xs, ys, stable in _stability_runs(v, y, st):
+        for xs, ys, stable in stability_runs(v, y, st):
             ax.plot(xs, ys, color="C0", ls="-" if stable else "--", lw=1.4)
         if "values" in origin and y is a and not log:
             ov, os_ = np.asarray(origin["values"]), np.asarray(origin["stable"])
-            for xs, ys, stable in _stability_runs(ov, np.zeros_like(ov), os_):
+            for xs, ys, stable in stability_runs(ov, np.zeros_like(ov), os_):
                 ax.plot(xs, ys, color="k", ls="-" if stable else "--", lw=1.0)
         kinds = [k.decode() if isinstance(k, bytes) else str(k) for k in sp.get("kind", [])]
         for k, sv, sx, sT in zip(kinds, sp.get("value", []), sp.get("x1_max", []), sp.get("period", []),

@@ -75,16 +75,6 @@ def equilibrium_curves(cfgs, sets, path, title: str):
         plots.save(fig, path)
 
 
-def _runs(x, y, stable):
-    """Pieces of one stability each (joined at the change points)."""
-    start = 0
-    for i in range(1, len(x) + 1):
-        if i == len(x) or stable[i] != stable[start]:
-            stop = min(i + 1, len(x))
-            yield x[start:stop], y[start:stop], bool(stable[start])
-            start = i
-
-
 def branch_overlay(branches, labels, path, title: str, zoom: tuple[float, float] = (0.9995, 1.012)):
     """Figure 5.2: max x1 of several branches against r (solid stable, dashed unstable), the origin (III) on the
     r axis, folds and Hopf points marked; panels: the whole branch, near r = 1 (the folds), log scale."""
@@ -95,7 +85,7 @@ def branch_overlay(branches, labels, path, title: str, zoom: tuple[float, float]
             d = br["branch"]
             v, a, st = np.asarray(d["value"]), np.asarray(d["x1_max"]), np.asarray(d["stable"], bool)
             for ax in axes:
-                for i, (xs, ys, stable) in enumerate(_runs(v, a, st)):
+                for i, (xs, ys, stable) in enumerate(plots.stability_runs(v, a, st)):
                     ax.plot(xs, ys, color=f"C{k}", ls="-" if stable else "--", lw=1.3, label=label if i == 0 else None)
                 for f in br["attrs"]["special"].get("folds", []):
                     ax.plot([f["r"]], [f["x1_max"]], "o", color=f"C{k}", ms=6)
@@ -104,7 +94,7 @@ def branch_overlay(branches, labels, path, title: str, zoom: tuple[float, float]
         origin = branches[0].get("origin")
         if origin is not None:
             ov, os_ = np.asarray(origin["values"]), np.asarray(origin["stable"], bool)
-            for xs, ys, stable in _runs(ov, np.zeros_like(ov), os_):
+            for xs, ys, stable in plots.stability_runs(ov, np.zeros_like(ov), os_):
                 axes[0].plot(xs, ys, color="k", ls="-" if stable else "--", lw=1.0)
         axes[0].set_title("branches (I, II) and the origin (III)")
         axes[1].set_xlim(*zoom)
