@@ -59,8 +59,16 @@ def build():
     return base, spec
 
 
-def run_fricobs(base, spec, folder: Path, label: str, **kw) -> dict:
-    out = folder / f"{label}.h5"
+def run_fricobs(base, spec, folder: Path, label: str, repeats: int = 1, **kw) -> dict:
+    """Best (lowest total) of ``repeats`` runs of the whole sweep, each into a fresh output."""
+    runs = [_run_once(base, spec, folder, label, k, **kw) for k in range(max(repeats, 1))]
+    best = min(runs, key=lambda r: r["total"])
+    assert all(r["csv"] == best["csv"] for r in runs)  # the same table every time
+    return best
+
+
+def _run_once(base, spec, folder: Path, label: str, k: int, **kw) -> dict:
+    out = folder / f"{label}-{k}.h5"
 
     def consolidate(table):
         attrs = {"axes": table.axes, "spec": spec.canonical(base), "points": len(table), "failed": table.failed}
@@ -100,6 +108,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scipy-points", type=int, default=10, help="points of the scipy loop to time (default 10)")
     ap.add_argument("--no-dask", action="store_true", help="skip the Dask LocalCluster run")
+    ap.add_argument("--repeats", type=int, default=2, help="runs per executor; the best total is reported (default 2)")
     ap.add_argument("--output", type=Path, help="also write the Markdown report here")
     args = ap.parse_args(argv)
 
@@ -107,10 +116,10 @@ def main(argv=None) -> int:
     rows = []
     with tempfile.TemporaryDirectory(prefix="fricobs-bench-") as tmp:
         folder = Path(tmp)
-        rows.append(run_fricobs(base, spec, folder, "in-process", workers=1))
-        rows.append(run_fricobs(base, spec, folder, "pool-2", workers=2))
+        rows.append(run_fricobs(base, spec, folder, "in-process", args.repeats, workers=1))
+        rows.append(run_fricobs(base, spec, folder, "pool-2", args.repeats, workers=2))
         if not args.no_dask:
-            rows.append(run_fricobs(base, spec, folder, "dask-local-2", workers=2, scheduler="local"))
+            rows.append(run_fricobs(base, spec, folder, "dask-local-2", args.repeats, workers=2, scheduler="local"))
     identical = all(r["csv"] == rows[0]["csv"] for r in rows)
     per_point, picks = run_scipy(base, spec, args.scipy_points)
     scipy_total = per_point * rows[0]["n"]
@@ -123,7 +132,7 @@ def main(argv=None) -> int:
              + ", ".join(f"{k} {v}" for k, v in one["classes"].items()) + ".",
              f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
              f"{platform.python_version()}. Total = the whole `runner.run` call (lock, journal, executor start, "
-             "points, HDF5 + CSV + Markdown).", "",
+             f"points, HDF5 + CSV + Markdown), best of {args.repeats} runs per executor.", "",
              "| executor | workers | total [s] | start-up [s] | points [s] | points/s | speed-up vs 1 worker | "
              "vs scipy loop |",
              "|---|---:|---:|---:|---:|---:|---:|---:|"]

@@ -304,3 +304,18 @@ def test_watching_progress_does_not_change_the_result(treatment):
     assert np.array_equal(watched.t, plain.t) and np.array_equal(watched.x, plain.x)
     assert np.array_equal(watched.e, plain.e)
     assert seen and all(0.0 <= s <= 60.0 for s in seen)
+
+
+def test_summary_runs_keep_only_the_classification_window_with_the_same_result():
+    """Sweep points (detail=False) store rows only from the chunk holding the tail on: the steps
+    and the steady state are the same as with every row kept."""
+    from fricobs import experiment
+
+    cfg = config.loads(FIG413_YAML, "c.yaml", ["simulation.t_end=400", "compensation.r=1.05", "observer.L=73.5"])
+    full = experiment.run(cfg, tail=50.0)
+    lean = experiment.run(cfg, tail=50.0, detail=False)
+    assert lean.steady == full.steady and lean.steady.classification == "periodic"
+    assert lean.trajectory.stats == full.trajectory.stats
+    assert len(lean.trajectory.t) < 0.5 * len(full.trajectory.t)
+    tail = full.trajectory.t > 256.0  # the third chunk (256-384 s) holds the tail start, 350 s
+    np.testing.assert_array_equal(lean.trajectory.x[1:], full.trajectory.x[tail])

@@ -29,6 +29,7 @@ KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate}
 assert tuple(KERNELS) == METHODS
 
 MAX_RESTARTS = 100_000  # e = 0 restarts of the estimate-coordinate strategy (section 3.6)
+NO_OUTPUT = 1e300  # an output grid step beyond any run: no rows
 CHUNK_SPAN = 128.0
 """Seconds of time per kernel call. Each call integrates in local time from its chunk's start,
 so the step size keeps the resolution of a small t: at t = 1e5 s the spacing of doubles (1.5e-11 s)
@@ -269,12 +270,14 @@ def torques_along(ys, p, coords, modes) -> np.ndarray:
     return out
 
 
-def simulate(cfg, progress=None, detail: bool = True) -> Trajectory:
+def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = None) -> Trajectory:
     """Run the experiment ``cfg``; raise :class:`RunError` if the solver fails.
 
     ``detail=False`` (sweep points) skips what only figures and result files need: the
     torques along the trajectory (NaN) and the recorded modes (all 0), and runs in the
-    calling thread (no signal watching).
+    calling thread (no signal watching). ``keep_from`` (s): the smooth and switch models
+    keep output rows only from the chunk of time that contains it on (and the first row);
+    the steps and the rows after it are the same.
     """
     check(cfg)
     sim = cfg.simulation
@@ -284,6 +287,7 @@ def simulate(cfg, progress=None, detail: bool = True) -> Trajectory:
         return _simulate_sampled(cfg, method, treatment, progress, detail)
     if treatment == "event":
         return _simulate_event(cfg, progress, detail)
+    keep_from = None if keep_from is None or keep_from <= 0.0 else float(keep_from)
     p = P.from_config(cfg)
     coords = internal_coordinates(cfg, p)
     kernel = KERNELS[method]
@@ -327,8 +331,11 @@ def simulate(cfg, progress=None, detail: bool = True) -> Trajectory:
             if budget <= 0:
                 return C.TOO_MANY_STEPS, t, y, restarts
             n0 = nout
+            # chunks that end before keep_from write no rows (an output grid beyond any time): the
+            # steps are the same, the rows a caller does not need are never stored
+            dt_call = dt_out if keep_from is None or t_stop > keep_from else NO_OUTPUT
             status, tl, y, h, nout, ts, ys, k_ev = kernel(
-                y, t - origin, t_stop - origin, h, pk, model, 0.0, sim.rtol, sim.atol, budget, dt_out, -origin,
+                y, t - origin, t_stop - origin, h, pk, model, 0.0, sim.rtol, sim.atol, budget, dt_call, -origin,
                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, origin,
             )
             if origin != 0.0:

@@ -64,5 +64,8 @@ def run(cfg, progress=None, tail: float | None = None, detail: bool = True) -> E
     Raises :class:`fricobs.errors.RunError` when the solver fails and
     :class:`fricobs.errors.UserError` for settings the engine refuses.
     """
-    traj = engine.simulate(cfg, progress=progress, detail=detail)
+    t_end = cfg.simulation.t_end
+    window = 0.5 * t_end if tail is None else min(float(tail), t_end)
+    # without detail only the classification's window is needed: rows before it are not stored
+    traj = engine.simulate(cfg, progress=progress, detail=detail, keep_from=None if detail else t_end - window)
     return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail))
