@@ -314,6 +314,15 @@ DEFAULT_NAME = "default.yaml"
 DEFAULT_SOURCE = f"{DEFAULT_NAME} (packaged default)"
 
 
+def project_configs(sub: str) -> Path:
+    """``configs/<sub>`` of the project: in the working directory, else beside the source tree
+    (an editable install, as ``make`` sets up)."""
+    here = Path("configs") / sub
+    if here.is_dir():
+        return here
+    return Path(__file__).resolve().parents[2] / "configs" / sub
+
+
 def default_config_text() -> str:
     return resources.files("fricobs").joinpath("configs", DEFAULT_NAME).read_text()
 

@@ -189,11 +189,8 @@ def verdict(classification: str, t, x1, tail: float | None, q: float = Q) -> str
 
 
 def config_dir() -> Path:
-    """``configs/experiments``: in the working directory, else beside the source tree (editable install)."""
-    here = Path("configs/experiments")
-    if here.is_dir():
-        return here
-    return Path(__file__).resolve().parents[3] / "configs" / "experiments"
+    """``configs/experiments`` (:func:`fricobs.config.project_configs`)."""
+    return config.project_configs("experiments")
 
 
 @dataclass

@@ -24,11 +24,8 @@ COMMAND = "fricobs reproduce"
 
 
 def config_dir() -> Path:
-    """``configs/thesis``: in the working directory, else beside the source tree (an editable install)."""
-    here = Path("configs/thesis")
-    if here.is_dir():
-        return here
-    return Path(__file__).resolve().parents[3] / "configs" / "thesis"
+    """``configs/thesis`` (:func:`fricobs.config.project_configs`)."""
+    return config.project_configs("thesis")
 
 
 @dataclass
