@@ -15,6 +15,8 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from ._format import fmt
+
 # no emoji codes (":b:" in a user's --map text is not a letter B), no highlighting
 out = Console(highlight=False, emoji=False)
 err = Console(stderr=True, highlight=False, emoji=False)
@@ -42,16 +44,6 @@ def print_errors(lines: list[str]) -> None:
         err.print(f"[bold red]error:[/] {escape(line)}", markup=True, soft_wrap=True)
 
 
-def fmt(x, digits: int = 6) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    if isinstance(x, float):
-        return f"{x:.{digits}g}"
-    return str(x)
-
-
 def critical_gain_table(res, cfg) -> None:
     pos, neg = cfg.friction.sides()
     table = Table(title=f"Critical observer gain (3.13): {cfg.name} ({res.model})")
@@ -76,33 +68,56 @@ def critical_gain_table(res, cfg) -> None:
     out.print(f"[{colour}]{res.verdict}[/]")
 
 
-@contextlib.contextmanager
-def progress_bar(t_end: float, enabled: bool = True, delay: float = 1.0):
-    """Yield a callback ``progress(t)``; a bar appears on stderr after ``delay`` s."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+class _LazyBar:
+    """A rich progress bar on stderr that appears on its first :meth:`start` and is stopped at the end."""
 
+    def __init__(self):
+        self.bar = None
+        self.task = None
+
+    def start(self, *columns, **task) -> None:
+        from rich.progress import Progress
+
+        self.bar = Progress(*columns, console=err, transient=True)
+        self.bar.start()
+        self.task = self.bar.add_task("", **task)
+
+    def update(self, **values) -> None:
+        self.bar.update(self.task, **values)
+
+
+@contextlib.contextmanager
+def _lazy_bar(enabled: bool, make_update):
+    """Yield ``make_update(bar)`` (None when disabled), and stop the bar if it was started."""
     if not enabled:
         yield None
         return
-    start = time.perf_counter()
-    state = {}
-
-    def update(t: float) -> None:
-        if "bar" not in state:
-            if time.perf_counter() - start < delay:
-                return
-            bar = Progress(TextColumn("simulating"), BarColumn(), TextColumn("t = {task.completed:.3g} s"),
-                           TimeElapsedColumn(), console=err, transient=True)
-            bar.start()
-            state["bar"] = bar
-            state["task"] = bar.add_task("sim", total=t_end)
-        state["bar"].update(state["task"], completed=min(t, t_end))
-
+    holder = _LazyBar()
     try:
-        yield update
+        yield make_update(holder)
     finally:
-        if "bar" in state:
-            state["bar"].stop()
+        if holder.bar is not None:
+            holder.bar.stop()
+
+
+def progress_bar(t_end: float, enabled: bool = True, delay: float = 1.0):
+    """A context yielding a callback ``progress(t)``; a bar appears on stderr after ``delay`` s."""
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+
+    start = time.perf_counter()
+
+    def make(holder):
+        def update(t: float) -> None:
+            if holder.bar is None:
+                if time.perf_counter() - start < delay:
+                    return
+                holder.start(TextColumn("simulating"), BarColumn(), TextColumn("t = {task.completed:.3g} s"),
+                             TimeElapsedColumn(), total=t_end)
+            holder.update(completed=min(t, t_end))
+
+        return update
+
+    return _lazy_bar(enabled, make)
 
 
 def simulation_table(res: dict, cfg) -> None:
@@ -186,41 +201,27 @@ def lyapunov_summary(payload: dict, cfg) -> None:
     out.print(f"written {payload['output']}" + (f" and {payload['figure']}" if payload.get("figure") else ""))
 
 
-@contextlib.contextmanager
 def sweep_progress_bar(enabled: bool = True):
-    """Yield a callback ``progress(done, total)``: points done, rate and ETA on stderr."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
+    """A context yielding a callback ``progress(done, total)``: points done, rate and ETA on stderr."""
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    if not enabled:
-        yield None
-        return
-    state = {}
+    def make(holder):
+        state = {}
 
-    def update(done: int, total: int) -> None:
-        if "bar" not in state:
-            bar = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("points"),
-                           TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TextColumn("ETA"),
-                           TimeRemainingColumn(), console=err, transient=True)
-            bar.start()
-            state.update(bar=bar, task=bar.add_task("sweep", total=total, completed=done, rate=""),
-                         start=time.perf_counter(), first=done)
-            return
-        elapsed = time.perf_counter() - state["start"]
-        rate = (done - state["first"]) / elapsed if elapsed > 0 else 0.0
-        state["bar"].update(state["task"], completed=done, rate=f"{rate:.3g} points/s")
+        def update(done: int, total: int) -> None:
+            if holder.bar is None:
+                holder.start(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(), TextColumn("points"),
+                             TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TextColumn("ETA"),
+                             TimeRemainingColumn(), total=total, completed=done, rate="")
+                state.update(start=time.perf_counter(), first=done)
+                return
+            elapsed = time.perf_counter() - state["start"]
+            rate = (done - state["first"]) / elapsed if elapsed > 0 else 0.0
+            holder.update(completed=done, rate=f"{rate:.3g} points/s")
 
-    try:
-        yield update
-    finally:
-        if "bar" in state:
-            state["bar"].stop()
+        return update
+
+    return _lazy_bar(enabled, make)
 
 
 def sweep_summary(payload: dict, counts: dict) -> None:
@@ -236,30 +237,21 @@ def sweep_summary(payload: dict, counts: dict) -> None:
     out.print(table)
 
 
-@contextlib.contextmanager
 def continuation_progress_bar(max_points: int, parameter: str, enabled: bool = True):
-    """Yield a callback ``progress(points, value)`` for ``fricobs continue``: a bar on stderr."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    """A context yielding a callback ``progress(points, value)`` for ``fricobs continue``: a bar on stderr."""
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 
-    if not enabled:
-        yield None
-        return
-    state = {}
+    def make(holder):
+        def update(points: int, value: float) -> None:
+            if holder.bar is None:
+                holder.start(TextColumn("continuation"), BarColumn(), MofNCompleteColumn(), TextColumn("points"),
+                             TextColumn(f"{escape(parameter)} = {{task.fields[value]}}"), TimeElapsedColumn(),
+                             total=max_points, value="")
+            holder.update(completed=points, value=f"{value:.9g}")
 
-    def update(points: int, value: float) -> None:
-        if "bar" not in state:
-            bar = Progress(TextColumn("continuation"), BarColumn(), MofNCompleteColumn(), TextColumn("points"),
-                           TextColumn(f"{escape(parameter)} = {{task.fields[value]}}"), TimeElapsedColumn(),
-                           console=err, transient=True)
-            bar.start()
-            state.update(bar=bar, task=bar.add_task("continue", total=max_points, value=""))
-        state["bar"].update(state["task"], completed=points, value=f"{value:.9g}")
+        return update
 
-    try:
-        yield update
-    finally:
-        if "bar" in state:
-            state["bar"].stop()
+    return _lazy_bar(enabled, make)
 
 
 def continuation_table(payload: dict, cfg) -> None:

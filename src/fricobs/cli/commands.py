@@ -56,13 +56,12 @@ def simulate(
                                         "(same stem, .png).")] = False,
 ):
     """Simulate the closed loop; write HDF5 and print a summary."""
-    from .. import engine, experiment, results
+    from .. import experiment, results
 
     conf = load_config(cfg, set_)
     out_path = check_output(output or Path("results") / f"{conf.name}.h5", (".h5", ".hdf5"), inputs=(cfg,))
     if plot_:
         check_output(out_path.with_suffix(".png"), (".png",), inputs=(cfg,), what="--plot")
-    engine.check_output_size(conf)
     with report.progress_bar(conf.simulation.t_end, enabled=not json_out) as progress:
         run = experiment.run(conf, progress=progress)
     command_line = "fricobs " + " ".join(sys.argv[1:])

@@ -28,8 +28,8 @@ import numpy as np
 
 from .. import params as P
 from .._jit import jit
+from ..model import controller, loop
 from ..model import friction as fr
-from ..model import loop
 from ..model.kernels import LOOP_MODES
 from ..modes import KERNEL_STICK as STICK
 from . import common as C
@@ -48,9 +48,8 @@ STICK_SAMPLES = 64  # grid in xh on which the break-away condition is bracketed
 
 @jit
 def _u_stick(x1, xh, p):
-    """Input torque ``u`` in stick (x2 = 0) with the compensation rule (4.2)."""
-    uc = -p[P.N1] * x1 - p[P.N2] * xh
-    return uc + p[P.R] * fr.compensation(uc, xh, p)
+    """Input torque ``u`` in stick (x2 = 0): the controller block's, compensation rule (4.2)."""
+    return controller.torque(x1, xh, p)[2]
 
 
 @jit

@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import params as P
 from .._jit import jit, kernel
-from ..model import controller, observer
+from ..model import controller, observer, plant
 from ..model import friction as fr
 from ..model.kernels import PLANT, PLANT_SLIP_NEG, PLANT_SLIP_POS, X2
 from ..modes import KERNEL_CONTINUOUS, KERNEL_STICK
@@ -239,7 +239,5 @@ def plant_friction(ys, modes, us, p, out):
         elif modes[i] == PLANT_SLIP_POS or modes[i] == PLANT_SLIP_NEG:
             s = 1.0 if modes[i] == PLANT_SLIP_POS else -1.0
             out[i] = s * fr.stribeck_branch(x2, p, P.POS if s > 0.0 else P.NEG, s)
-        elif p[P.MODEL] == P.SMOOTH:
-            out[i] = fr.smooth(x2, p)
         else:
-            out[i] = fr.switch(u, x2, p)
+            out[i] = plant.friction(x2, u, p)

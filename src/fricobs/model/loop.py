@@ -315,10 +315,8 @@ def loop_torques(y, p, coords, mode):
     elif mode > 0:
         sx, sh = mode_signs(mode)
         uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
-    else:  # stick: x2 = 0, friction balances u (4.1)
-        uc = controller.pd(x1, xh, p)
-        fc = fr.compensation(uc, xh, p)
-        u = uc + p[R] * fc
+    else:  # stick (event treatment): x2 = 0, friction balances u (4.1)
+        uc, fc, u = controller.torque(x1, xh, p)
         f = fr.nonsmooth(u, 0.0, p)
     return uc, u, f, fc
 

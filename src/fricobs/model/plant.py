@@ -19,7 +19,7 @@ between samples with ``u`` held.
 from __future__ import annotations
 
 from .._jit import kernel
-from ..params import ETA, FS, MODEL, NEG, POS, SMOOTH, VS, B, J
+from ..params import ETA, MODEL, NEG, POS, SMOOTH, VS, B, J
 from . import friction as fr
 
 NSTATES = 2
@@ -90,4 +90,4 @@ def slip_jacobian(t, x, p, u, s, out):
 
 def stuck(u, p) -> bool:
     """Whether a plant at rest (x2 = 0) stays stuck under torque ``u`` (4.1)."""
-    return bool(abs(u) <= p[(POS if u >= 0.0 else NEG) + FS])
+    return bool(abs(u) <= fr.static_level(u, p))

@@ -16,6 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from .._format import fmt
+
 STATUSES = ("agree", "disagree", "new", "pending")
 
 
@@ -107,17 +109,6 @@ class Chapter:
     intro: str = ""
 
 
-def fmt(value, digits: int = 6) -> str:
-    """A value as a table cell: yes/no for booleans, ``digits`` significant digits for numbers."""
-    if value is None:
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        return f"{value:.{digits}g}"
-    return str(value)
 
 
 def compare(check: Check, value) -> bool:

@@ -94,7 +94,7 @@ class ReturnMap:
         return np.array([y2[0], y2[2]]), t1 + t2, rows
 
 
-def _jacobian(pmap: ReturnMap, z, fz, scale):
+def _jacobian(pmap: ReturnMap, z, scale):
     jac = np.empty((2, 2))
     for j in range(2):
         d = FD_STEP * max(abs(z[j]), scale[j])
@@ -116,11 +116,11 @@ def cycle(cfg, r: float, z0, tol: float = 1e-6, max_iter: int = 12) -> CyclePoin
         g = fz - z
         res = float(np.max(np.abs(g) / scale))
         if res < tol:
-            jac = _jacobian(pmap, z, fz, scale)
+            jac = _jacobian(pmap, z, scale)
             _, T, rows = pmap(z, record=True)
             return CyclePoint(r, z, T, float(np.max(np.abs(rows[:, 0]))), float(np.max(np.abs(rows[:, 1]))),
                               np.linalg.eigvals(jac), it, res)
-        jac = _jacobian(pmap, z, fz, scale)
+        jac = _jacobian(pmap, z, scale)
         try:
             dz = np.linalg.solve(jac - np.eye(2), -g)
         except np.linalg.LinAlgError:
