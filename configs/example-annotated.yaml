@@ -90,8 +90,10 @@ simulation:
   # Optional, defaults 1e-10 and 1e-12 (the thesis integrates with TOL = 1e-12, section 3.6).
   rtol: 1.0e-10
   atol: 1.0e-12
-  # method: integrator. auto (default) picks by stiffness: dopri5 (explicit Dormand-Prince 5(4))
-  # or radau5 (implicit Radau IIA order 5, for the stiff smooth model with large eps).
+  # method: integrator. auto (default) picks by stiffness and tolerance: dop853 (explicit
+  # Dormand-Prince 8(5,3), at rtol <= 1e-9), dopri5 (explicit Dormand-Prince 5(4), looser rtol,
+  # the event treatment and sampled-data runs) or radau5 (implicit Radau IIA order 5, for the
+  # stiff smooth model with large eps).
   method: auto
   # coordinates: state in which the equations are integrated. error (default) uses [x1, x2, e]
   # with e = x2 - xh (3.6), which keeps e = 0 exactly invariant and follows tiny |e| without
@@ -100,8 +102,8 @@ simulation:
   # output_dt: optional output sampling interval, s; > 0. Omitted or null: every accepted step.
   output_dt: null
   # max_steps: step budget of the integrator, a positive integer; a run that needs more steps
-  # fails (exit code 1). Optional, default 5000000.
-  max_steps: 5000000
+  # fails (exit code 1). Optional; null (default): 2000 per second of t_end, at least 5000000.
+  max_steps: null
   # error_accuracy: relative | absolute (default relative). Only matters where the engine
   # integrates w = log|e| (smooth model, r = 1, one viscous coefficient, e(0) != 0):
   # relative gives log|e| the tolerances, so e keeps a relative accuracy of about atol however

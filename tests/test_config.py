@@ -307,7 +307,7 @@ RANGE_CASES = [
     ("output_dt zero", "  atol: 1.0e-12", "  atol: 1.0e-12\n  output_dt: 0", "  output_dt:", "simulation.output_dt",
      "greater than 0"),
     ("method unknown", "  atol: 1.0e-12", "  atol: 1.0e-12\n  method: rk4", "  method:", "simulation.method",
-     "'auto', 'dopri5' or 'radau5'"),
+     "'auto', 'dopri5', 'radau5' or 'dop853'"),
     ("coordinates unknown", "  atol: 1.0e-12", "  atol: 1.0e-12\n  coordinates: polar", "  coordinates:",
      "simulation.coordinates", "'error' or 'estimate'"),
     ("model unknown", "  model: nonsmooth", "  model: coulomb", "  model:", "friction.model",
@@ -893,7 +893,7 @@ def valid_config(draw):
         "compensation": {"r": draw(non_negative)},
         "simulation": {"t_end": draw(positive), "x0": draw(st.lists(finite, min_size=3, max_size=3)),
                        "rtol": draw(unit_open), "atol": draw(unit_open),
-                       "method": draw(st.sampled_from(["auto", "dopri5", "radau5"])),
+                       "method": draw(st.sampled_from(["auto", "dopri5", "radau5", "dop853"])),
                        "coordinates": draw(st.sampled_from(["error", "estimate"])),
                        "output_dt": draw(positive)}
         | ({"max_steps": draw(st.integers(1, 10**12))} if draw(st.booleans()) else {}),

@@ -98,9 +98,11 @@ def test_log_error_coordinates_follow_e_far_below_machine_precision():
                      "simulation.t_end=10", "simulation.rtol=1e-11", "simulation.atol=1e-11"]
     a = run(*sets)
     b = run(*sets, "simulation.method=radau5")
-    assert a.solver["internal_coordinates"] == "log-error" and a.method == "dopri5"
+    c = run(*sets, "simulation.method=dopri5")
+    assert a.solver["internal_coordinates"] == "log-error" and a.method == "dop853"
     assert a.log10_abs_e[-1] < -1000
     assert a.log10_abs_e[-1] == pytest.approx(b.log10_abs_e[-1], rel=1e-6)
+    assert c.log10_abs_e[-1] == pytest.approx(b.log10_abs_e[-1], rel=1e-6)
     assert np.allclose(a.x[-1], b.x[-1], atol=1e-7)
     assert np.all(np.sign(a.e[a.e != 0]) == np.sign(a.e[0]))
 
@@ -256,11 +258,13 @@ def test_stiff_eps_1e6_two_methods_agree(L):
     """Figs. 3.6/3.10 (eps = 1e6, fast eigenvalue near -1.3e7) at rtol = atol = 1e-12, over the transient."""
     sets = SMOOTH + ["friction.eps=1e6", f"observer.L={L}", "simulation.x0=[0.092, 0.073, 0.030]",
                      "simulation.t_end=1.0", "simulation.rtol=1e-12", "simulation.atol=1e-12"]
-    a = run(*sets)  # dopri5 in log-error coordinates
+    a = run(*sets)  # dop853 in log-error coordinates
     b = run(*sets, "simulation.method=radau5")  # radau5 in log-error coordinates
-    assert a.method == "dopri5" and b.method == "radau5"
-    assert np.allclose(a.x[-1], b.x[-1], rtol=0, atol=1e-9)
-    assert a.log10_abs_e[-1] == pytest.approx(b.log10_abs_e[-1], rel=1e-8)
+    c = run(*sets, "simulation.method=dopri5")
+    assert a.method == "dop853" and b.method == "radau5" and c.method == "dopri5"
+    for other in (b, c):
+        assert np.allclose(a.x[-1], other.x[-1], rtol=0, atol=1e-9)
+        assert a.log10_abs_e[-1] == pytest.approx(other.log10_abs_e[-1], rel=1e-8)
 
 
 @pytest.mark.parametrize("treatment", [[], EVENT], ids=["switch", "event"])
@@ -287,10 +291,14 @@ def test_error_accuracy_absolute_matches_relative_on_the_physical_state():
     assert np.allclose(ab.x[-1], rel.x[-1], rtol=0, atol=1e-10)
     assert ab.stats["steps"] < rel.stats["steps"]
     assert np.all(np.sign(ab.e) == np.sign(rel.e[0]))
-    # while |e| is above atol both follow it closely
-    big = np.abs(rel.e) > 1e-9
-    t_big = rel.t[big]
-    assert np.allclose(np.interp(t_big, ab.t, ab.log10_abs_e), rel.log10_abs_e[big], atol=1e-3)
+    # while |e| is above atol both follow it closely: compared on one output grid (the dense output
+    # of each run, so no interpolation between the two runs' steps)
+    grid = ["simulation.output_dt=0.002"]
+    rel_g, ab_g = run(*sets, *grid), run(*sets, *grid, "simulation.error_accuracy=absolute")
+    assert np.array_equal(rel_g.t, ab_g.t)
+    big = np.abs(rel_g.e) > 1e-9
+    assert np.count_nonzero(big) > 20
+    assert np.allclose(ab_g.log10_abs_e[big], rel_g.log10_abs_e[big], atol=1e-3)
 
 
 @pytest.mark.parametrize("treatment", [[], EVENT], ids=["switch", "event"])

@@ -17,7 +17,7 @@ import pytest
 from typer.testing import CliRunner
 
 from conftest import FIG413_YAML
-from fricobs import _files, config, engine
+from fricobs import _files, config, engine, experiment
 from fricobs.cli import app
 from fricobs.errors import RunError
 
@@ -151,6 +151,28 @@ def test_limit_cycle_runs_past_the_time_resolution_of_a_global_clock():
     assert np.all(np.diff(tr.t) > 0)
 
 
+def test_limit_cycle_on_an_output_grid_is_periodic_with_the_every_step_period():
+    """On a 0.05 s output grid the x2 = 0 section is spoiled by the stick/slip kink (and grid
+    aliasing fakes three periods); the mid-level section of x1 gives the period of the run that keeps
+    every step. Oracle: the every-step run's x2 = 0 section (about 2e4 rows per period)."""
+    sets = ["compensation.r=1.05", "observer.L=73.5", "simulation.t_end=300"]
+    every = experiment.run(config.loads(FIG413_YAML, "c.yaml", sets), tail=100.0).steady
+    grid = experiment.run(config.loads(FIG413_YAML, "c.yaml", [*sets, "simulation.output_dt=0.05"]), tail=100.0)
+    assert every.classification == grid.steady.classification == "periodic"
+    assert len(grid.trajectory.t) == 6001
+    # the grid's return times come from a cubic Hermite interpolant of x1: error O(dt^4) ~ 1e-6 s here
+    assert grid.steady.period == pytest.approx(every.period, rel=1e-6)
+
+
+def test_default_step_budget_grows_with_t_end():
+    """The default budget lets a limit cycle (about 240 steps per second) run to 1e5 s; an explicit
+    max_steps is kept as given."""
+    sim = config.loads(FIG413_YAML, "c.yaml", ["simulation.t_end=1e5"]).simulation
+    assert sim.max_steps is None and sim.step_budget >= 240 * 1e5 * 4
+    assert config.loads(FIG413_YAML, "c.yaml", []).simulation.step_budget == config.DEFAULT_MIN_STEPS
+    assert config.loads(FIG413_YAML, "c.yaml", ["simulation.max_steps=7"]).simulation.step_budget == 7
+
+
 # ------------------------------------------------------------------ inputs and messages
 
 
@@ -227,7 +249,9 @@ def test_steps_below_the_resolution_of_local_time_start_a_new_chunk():
                                                "simulation.t_end=100", "simulation.rtol=1e-12",
                                                "simulation.atol=1e-14"])
     tr = engine.simulate(cfg)
-    assert tr.t[-1] == 100.0 and np.all(np.diff(tr.t) > 0)
+    # steps below the spacing of doubles near t = 76 s (1.4e-14 s) can share one global time value:
+    # the output times never decrease, and the run ends at t_end
+    assert tr.t[-1] == 100.0 and np.all(np.diff(tr.t) >= 0)
     # the same motion as at the default tolerances, to their accuracy (the oscillation persists)
     loose = engine.simulate(config.override(cfg, {"simulation.rtol": 1e-10, "simulation.atol": 1e-12}))
     assert np.max(np.abs(tr.x[tr.t > 50, 0])) == pytest.approx(np.max(np.abs(loose.x[loose.t > 50, 0])), rel=1e-3)

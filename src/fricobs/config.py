@@ -229,6 +229,13 @@ class Compensation(_Section):
     r: NonNegFloat = Field(1.0, description="compensation scale, -")
 
 
+DEFAULT_MIN_STEPS = 5_000_000
+DEFAULT_STEPS_PER_SECOND = 2_000.0
+"""Default step budget: a limit cycle of the switch model at the default tolerances takes about 240
+accepted steps per second (r = 1.05, L = 73.5), so a run to t_end = 1e5 s has an eightfold margin,
+and a run that chatters is still stopped."""
+
+
 class Simulation(_Section):
     """Initial state and solver settings."""
 
@@ -239,8 +246,9 @@ class Simulation(_Section):
     method: MethodName = "auto"
     coordinates: Literal["error", "estimate"] = "error"
     output_dt: PosFloat | None = Field(None, description="output sampling, s; none: every accepted step")
-    max_steps: int = Field(5_000_000, gt=0, le=10**12, description="step budget (accepted steps of the whole run); "
-                           "the run fails beyond it")
+    max_steps: int | None = Field(
+        None, gt=0, le=10**12, description="step budget (accepted steps of the whole run), the run fails beyond "
+        f"it; default: {DEFAULT_STEPS_PER_SECOND:g} per second of t_end, at least {DEFAULT_MIN_STEPS:g}")
     max_output_mb: PosFloat | None = Field(
         None, description="refuse a run whose output would exceed this many MB (default 1024), before it starts")
     error_accuracy: Literal["relative", "absolute"] = Field(
@@ -248,6 +256,13 @@ class Simulation(_Section):
         description="where e is integrated as log|e|: 'relative' keeps e's relative accuracy far below atol; "
         "'absolute' gives e atol + rtol |e| like every other state (faster)",
     )
+
+    @property
+    def step_budget(self) -> int:
+        """``max_steps``, or the default budget for ``t_end``."""
+        if self.max_steps is not None:
+            return self.max_steps
+        return int(min(max(DEFAULT_MIN_STEPS, DEFAULT_STEPS_PER_SECOND * self.t_end), 10**12))
 
     @field_validator("x0")
     @classmethod

@@ -20,12 +20,12 @@ from . import modes
 from . import params as P
 from .errors import RunError, UserError
 from .integrate import common as C
-from .integrate import dopri5, events, hybrid, radau5, sampled
+from .integrate import dop853, dopri5, events, hybrid, radau5, sampled
 from .model import kernels
 from .model import loop as system
 from .names import METHODS
 
-KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate}
+KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate, "dop853": dop853.integrate}
 assert tuple(KERNELS) == METHODS
 
 MAX_RESTARTS = 100_000  # e = 0 restarts of the estimate-coordinate strategy (section 3.6)
@@ -133,20 +133,32 @@ def to_states(ys, coords, p):
         return x, e, np.log10(np.abs(e))
 
 
+TIGHT_RTOL = 1e-9
+"""``method: auto`` takes the 8th-order pair (DOP853) at ``rtol`` up to this, the 5th-order one
+(DOPRI5) above it: at the thesis's tolerances (1e-10 to 1e-12) DOP853 takes 3-6 times fewer steps
+and is more accurate on every bench case, the switch model included (``make bench``)."""
+
+
 def choose_method(cfg) -> str:
     """``simulation.method``, with ``auto`` resolved by model and coordinates.
 
     Smooth model: Radau IIA (stiff atan layer), except in log-error
     coordinates, where the layer drops out of the equations once ``|e|`` is
-    small and Dormand-Prince needs several times fewer right-hand sides.
-    Non-smooth model: Dormand-Prince.
+    small and an explicit pair needs several times fewer right-hand sides.
+    Non-smooth model (switch treatment) and log-error coordinates: DOP853 at
+    tight tolerances (``rtol <= TIGHT_RTOL``), else Dormand-Prince 5(4). The event
+    treatment and sampled-data runs step with Dormand-Prince 5(4) between switches
+    and samples.
     """
     method = cfg.simulation.method
     if method != "auto":
         return method
-    if cfg.friction.model != "smooth":
+    explicit = "dop853" if cfg.simulation.rtol <= TIGHT_RTOL else "dopri5"
+    if cfg.sampling is not None:
         return "dopri5"
-    return "dopri5" if internal_coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
+    if cfg.friction.model != "smooth":
+        return "dopri5" if cfg.friction.treatment == "event" else explicit
+    return explicit if internal_coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
 
 
 DEFAULT_MAX_OUTPUT_MB = 1024.0
@@ -197,8 +209,12 @@ def check(cfg) -> None:
             f"atol = {sim.atol:g} is not <= eta/10 = {fr.eta / 10:g} (thesis section 4.6: TOL << eta); "
             "loose tolerances make the band chatter"
         )
-    if choose_method(cfg) == "radau5" and fr.model == "nonsmooth" and fr.treatment == "event":
+    method = choose_method(cfg)
+    if method != "dopri5" and fr.model == "nonsmooth" and fr.treatment == "event":
         raise UserError(f"{cfg.source}: simulation.method: the event treatment runs with dopri5 (or auto)")
+    if method == "dop853" and cfg.sampling is not None:
+        raise UserError(f"{cfg.source}: simulation.method: sampled-data runs step the plant with dopri5 or radau5 "
+                        "(or auto)")
 
 
 def _empty_buffers(n=3):
@@ -327,7 +343,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         t_last = -1.0
         while True:
             t_stop = sim.t_end if origin + CHUNK_SPAN >= sim.t_end else origin + CHUNK_SPAN
-            budget = sim.max_steps - int(stats[C.STEPS])
+            budget = sim.step_budget - int(stats[C.STEPS])
             if budget <= 0:
                 return C.TOO_MANY_STEPS, t, y, restarts
             n0 = nout
@@ -413,7 +429,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
     call(np.array([1e-3, 1e-3, 1e-3]), 1e-6, 10)
     compile_s = time.perf_counter() - t0
     ((status, t, y, nout, ts, ys, ks), stats, counts), wall = run_timed(
-        lambda: call(y0, sim.t_end, sim.max_steps), prog, progress, threaded=detail)
+        lambda: call(y0, sim.t_end, sim.step_budget), prog, progress, threaded=detail)
     if status < 0:
         raise RunError(f"{cfg.source}: event treatment failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
     ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
@@ -469,7 +485,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     call(np.array([1e-3, 1e-3]), 2, 10, np.zeros(3))
     compile_s = time.perf_counter() - t0
     ((status, k, nout, ts, ys, ks), smp_rows, stats), wall = run_timed(
-        lambda: call(x0, n, sim.max_steps, noise), prog, progress, threaded=detail)
+        lambda: call(x0, n, sim.step_budget, noise), prog, progress, threaded=detail)
     if status < 0:
         raise RunError(f"{cfg.source}: sampled loop ({method}) failed at t = {k * h_s:.6g} s: "
                        f"{C.STATUS_MESSAGES[status]}")

@@ -1,5 +1,5 @@
 """Steady-state classification of a trajectory: at rest (origin or an
-equilibrium set), periodic (Poincare section x2 = 0, downward), unresolved."""
+equilibrium set), periodic (Poincare section x2 = 0 downward, or x1 at its mid-level), unresolved."""
 
 from __future__ import annotations
 
@@ -34,6 +34,61 @@ def _section(t, x1, x2):
     return t[s] + w * (t[s + 1] - t[s]), x1[s] + w * (x1[s + 1] - x1[s])
 
 
+def _level_section(t, x1, x2, level):
+    """Downward crossings of x1 = ``level``: times and x2 there.
+
+    Between two rows, x1 is the cubic Hermite interpolant of x1 and its
+    derivative x2 at both ends (error O(dt^4)), so a coarse output grid
+    (``simulation.output_dt``) still gives return times to a small fraction of
+    the grid step, and x2 there is the cubic through the four rows around the
+    crossing. Both are smooth there: the friction kink is at x2 = 0, where x1
+    turns, not where it passes its mid-level.
+    """
+    s = np.nonzero((x1[:-1] > level) & (x1[1:] <= level))[0]
+    dt = t[s + 1] - t[s]
+    a, b = x1[s] - level, x1[s + 1] - level
+    da, db = x2[s] * dt, x2[s + 1] * dt
+    # Hermite basis in theta on [0, 1]: value p(theta) and slope p'(theta) (per unit theta)
+    th = a / (a - b)
+    for _ in range(8):  # Newton from the linear guess; the cubic is monotone enough near the root
+        h00 = (1 + 2 * th) * (1 - th) ** 2
+        h10 = th * (1 - th) ** 2
+        h01 = th**2 * (3 - 2 * th)
+        h11 = th**2 * (th - 1)
+        val = h00 * a + h10 * da + h01 * b + h11 * db
+        slope = (6 * th**2 - 6 * th) * a + (3 * th**2 - 4 * th + 1) * da + (6 * th - 6 * th**2) * b \
+            + (3 * th**2 - 2 * th) * db
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(slope != 0.0, val / slope, 0.0)
+        th = np.clip(th - step, 0.0, 1.0)
+    tc = t[s] + th * dt
+    # x2 there: the cubic through the four rows around the crossing (x2 is smooth there too)
+    j = np.clip(s - 1, 0, max(len(t) - 4, 0))
+    vc = np.zeros(len(s))
+    if len(t) >= 4:
+        for m in range(4):
+            w = np.ones(len(s))
+            for q in range(4):
+                if q != m:
+                    w *= (tc - t[j + q]) / (t[j + m] - t[j + q])
+            vc += w * x2[j + m]
+    return tc, vc
+
+
+def _periodic(tc, xc, scale):
+    """``(k, mean period)`` if the section returns ``(tc, xc)`` repeat every k crossings (the
+    smallest k of 1..4), else ``(5, None)``."""
+    for k in (1, 2, 3, 4):  # orbits that cross the section k times per period
+        if len(tc) < 2 * k + 2:
+            break
+        periods = tc[k:] - tc[:-k]
+        points = xc[k:] - xc[:-k]
+        T = float(np.mean(periods))
+        if np.ptp(periods) <= PERIOD_RTOL * T and np.max(np.abs(points)) <= PERIOD_RTOL * max(scale, 1e-300):
+            return k, T
+    return 5, None
+
+
 def classify(t, x, e, tail: float | None = None) -> SteadyState:
     """Classify the last ``tail`` seconds (default: the second half) of a run."""
     t_end = float(t[-1])
@@ -46,13 +101,16 @@ def classify(t, x, e, tail: float | None = None) -> SteadyState:
     if x2.size and np.max(np.abs(x2)) <= REST_VELOCITY and np.ptp(x1) <= REST_POSITION:
         kind = "rest_origin" if abs(x[-1, 0]) <= REST_POSITION else "rest_set"
         return SteadyState(kind, steady_state_error=abs(float(x[-1, 0])), period=None, **common)
-    tc, xc = _section(t[sel], x1, x2)
-    for k in (1, 2, 3, 4):  # orbits that cross the section k times per period
-        if len(tc) < 2 * k + 2:
-            break
-        periods = tc[k:] - tc[:-k]
-        points = xc[k:] - xc[:-k]
-        T = float(np.mean(periods))
-        if np.ptp(periods) <= PERIOD_RTOL * T and np.max(np.abs(points)) <= PERIOD_RTOL * max(x1_max, 1e-300):
-            return SteadyState("periodic", steady_state_error=None, period=T, **common)
+    # two sections: x2 = 0 (downward), exact for outputs that keep every step, and the mid-level of
+    # x1 (downward), which a coarse output grid resolves (the stick/slip kink at x2 = 0 spoils
+    # interpolation there, and grid aliasing can fake a multiple of the period); the one that
+    # repeats after fewer crossings wins, x2 = 0 on a tie
+    k, T = _periodic(*_section(t[sel], x1, x2), x1_max)
+    if k > 1 and x1.size:
+        tc, vc = _level_section(t[sel], x1, x2, 0.5 * (np.max(x1) + np.min(x1)))
+        k_level, T_level = _periodic(tc, vc, float(np.max(np.abs(x2))))
+        if k_level < k:
+            T = T_level
+    if T is not None:
+        return SteadyState("periodic", steady_state_error=None, period=T, **common)
     return SteadyState("unresolved", steady_state_error=None, period=None, **common)

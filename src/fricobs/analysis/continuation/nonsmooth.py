@@ -69,7 +69,7 @@ class ReturnMap:
         self.model = kernels.loop_model(loop.ERROR)
         # tight by default: the thesis used TOL = 1e-13 (section 5.2); P's noise sets how small a cycle converges
         self.rtol, self.atol = rtol, atol
-        self.max_steps = cfg.simulation.max_steps
+        self.max_steps = cfg.simulation.step_budget
         self.t_max = cfg.simulation.t_end
 
     def _to_crossing(self, y, sign: float, record: bool):
