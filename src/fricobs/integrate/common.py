@@ -56,7 +56,11 @@ def grow(buf, n):
         return buf
     cap = max(2 * buf.shape[0], n)
     new = np.empty((cap,) + buf.shape[1:], dtype=buf.dtype)
-    new[: buf.shape[0]] = buf
+    # element by element over the flat buffers (both C-contiguous): a slice assignment would
+    # compile numba's shape-mismatch error formatting into every kernel that grows a buffer
+    old_flat, new_flat = buf.reshape(buf.size), new.reshape(new.size)
+    for i in range(buf.size):
+        new_flat[i] = old_flat[i]
     return new
 
 

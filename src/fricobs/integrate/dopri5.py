@@ -45,11 +45,15 @@ def initial_step(t, y, f0, p, model, u, rtol, atol, order, hmax, stats):
     d1 = C.rms_norm(f0, scale)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
     h0 = min(h0, hmax)
-    y1 = y + h0 * f0
+    y1 = np.empty(n)
+    for i in range(n):  # loops, not array expressions (which compile numba's shape-error formatting)
+        y1[i] = y[i] + h0 * f0[i]
     f1 = np.empty(n)
     rhs(t + h0, y1, p, model, u, f1)
     stats[C.RHS] += 1
-    d2 = C.rms_norm(f1 - f0, scale) / h0
+    for i in range(n):
+        f1[i] -= f0[i]
+    d2 = C.rms_norm(f1, scale) / h0
     if max(d1, d2) <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:

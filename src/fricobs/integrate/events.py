@@ -113,14 +113,16 @@ def after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new, yb
             ys = grow(ys, nout + 1)
             poly_eval((tg - t) / h, coef, ybuf)
             ts[nout] = tg
-            ys[nout, :] = ybuf
+            for i in range(ybuf.shape[0]):
+                ys[nout, i] = ybuf[i]
             nout += 1
             kk += 1.0
     elif k_ev < 0:
         ts = grow(ts, nout + 1)
         ys = grow(ys, nout + 1)
         ts[nout] = t_new
-        ys[nout, :] = y_new
+        for i in range(y_new.shape[0]):
+            ys[nout, i] = y_new[i]
         nout += 1
     if k_ev >= 0:
         poly_eval(theta_ev, coef, ybuf)

@@ -127,7 +127,8 @@ def _put(ts, ys, ks, nout, t, y, kmode):
     ys = C.grow(ys, nout + 1)
     ks = C.grow(ks, nout + 1)
     ts[nout] = t
-    ys[nout, :] = y
+    for i in range(y.shape[0]):
+        ys[nout, i] = y[i]
     ks[nout] = kmode
     return ts, ys, ks, nout + 1
 
