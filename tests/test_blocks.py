@@ -157,3 +157,22 @@ def test_model_codes_are_distinct_and_decode():
     for c in (loop.ERROR, loop.ESTIMATE, loop.LOGERR):
         assert kernels.coords_of(kernels.loop_model(c, 3)) == c
     assert kernels.coords_of(kernels.PLANT) == -1
+
+
+def test_kernels_need_no_blas_and_scipy_linalg_still_imports():
+    """fricobs._jit runs numba's BLAS probe with SciPy's BLAS hidden (0.24 s of every warm command):
+    a simulation and a monodromy matrix (the kernels' linear algebra) run without it, and
+    scipy.linalg imports normally afterwards."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from fricobs import config, engine\n"
+        "engine.simulate(config.load(None, []))\n"
+        "assert 'scipy.linalg.cython_blas' not in sys.modules, 'BLAS imported'\n"
+        "import scipy.linalg\n"
+        "assert abs(scipy.linalg.det([[2.0, 0.0], [0.0, 3.0]]) - 6.0) < 1e-12\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]

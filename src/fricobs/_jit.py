@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 import numba
@@ -41,6 +42,28 @@ def _configure_cache() -> None:
 
 
 _configure_cache()
+
+
+def _skip_blas_probe() -> None:
+    """Let numba register its NumPy implementations without importing SciPy's BLAS.
+
+    On the first compile or cache load numba imports ``numba.np.arraymath``, which imports
+    ``scipy.linalg.cython_blas`` (0.24 s, a quarter of a warm command) only to learn whether
+    ``np.dot`` and ``np.linalg`` can be compiled. fricobs kernels use neither (their linear
+    algebra is :func:`fricobs.integrate.common.lu_factor` and ``lu_solve``), so the probe is run
+    here with that module hidden; SciPy's own ``scipy.linalg`` imports as usual afterwards.
+    A kernel that used ``np.dot`` would fail to compile with numba's "scipy 0.16+ is required".
+    """
+    if "scipy.linalg.cython_blas" in sys.modules or "numba.np.arraymath" in sys.modules:
+        return
+    sys.modules["scipy.linalg.cython_blas"] = None  # an import of it raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401  (runs the probe now, finding no BLAS)
+    finally:
+        del sys.modules["scipy.linalg.cython_blas"]
+
+
+_skip_blas_probe()
 
 
 def jit(func):

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..._jit import jit
+from ...integrate.common import lu_factor, lu_solve
 from ...model.kernels import jacobian, rhs
 
 
@@ -125,6 +126,9 @@ def monodromy(Y, h, T, p, model, Lr, a_radau, b_radau, substeps, out):
     A = np.empty((s, n, n))
     M = np.zeros((s * n, s * n))
     rhs_ = np.zeros((s * n, n))
+    piv = np.empty(s * n, np.int64)
+    bcol = np.empty(s * n)
+    K = np.empty((s * n, n))
     Phi = np.eye(n)
     for j in range(N):
         hs = h[j] / substeps
@@ -152,7 +156,18 @@ def monodromy(Y, h, T, p, model, Lr, a_radau, b_radau, substeps, out):
                         for b in range(n):
                             acc += A[st, a, b] * Phi[b, col]
                         rhs_[st * n + a, col] = acc
-            K = np.linalg.solve(M, rhs_)
+            # LU with partial pivoting (no LAPACK: the compiled code needs no BLAS, see fricobs._jit)
+            if not lu_factor(M, piv):
+                for a in range(n):
+                    for b in range(n):
+                        out[a, b] = np.nan
+                return
+            for c in range(n):
+                for r in range(s * n):
+                    bcol[r] = rhs_[r, c]
+                lu_solve(M, piv, bcol)
+                for r in range(s * n):
+                    K[r, c] = bcol[r]
             for st in range(s):
                 for a in range(n):
                     for col in range(n):
