@@ -76,7 +76,10 @@ class Trajectory:
 
     @property
     def transitions(self) -> int:
-        """Number of stick/slip mode changes along the output."""
+        """Number of stick/slip mode changes along the whole output (a streamed run, which keeps only
+        its tail here, counted them as its rows passed)."""
+        if "transitions" in self.extra:
+            return int(self.extra["transitions"])
         return int(np.count_nonzero(np.diff(self.mode.astype(np.int64))))
 
     @property
@@ -286,7 +289,62 @@ def torques_along(ys, p, coords, modes) -> np.ndarray:
     return out
 
 
-def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = None) -> Trajectory:
+COLUMNS = ("t", "x", "e", "log10_abs_e", "u", "uc", "friction", "compensation", "mode")
+"""The per-row columns of a :class:`Trajectory`, as a sink of :func:`simulate` receives them."""
+
+
+def trajectory_columns(traj: Trajectory) -> dict[str, np.ndarray]:
+    return {name: getattr(traj, name) for name in COLUMNS}
+
+
+class _Stream:
+    """Rows of a run with a sink: each finished block goes to ``sink.write(columns)`` (the
+    :data:`COLUMNS` of a Trajectory, values as an in-memory run has them); only the first row and
+    the rows from ``keep_from`` on (all without it) stay in memory. Counts rows and mode changes."""
+
+    def __init__(self, sink, keep_from: float | None, convert):
+        self.sink, self.keep_from, self.convert = sink, keep_from, convert
+        self.kept: list[dict] = []
+        self.rows = 0
+        self.transitions = 0
+        self.last_t = -np.inf
+        self.last_mode = None
+        self.seconds = 0.0  # spent converting and writing (not integration time)
+
+    def push(self, ts, ys) -> None:
+        if len(ts) == 0:
+            return
+        t0 = time.perf_counter()
+        cols = self.convert(np.array(ts), ys)  # t copied: the kernel's buffer is reused
+        self.sink.write(cols)
+        mode = cols["mode"].astype(np.int64)
+        self.transitions += int(np.count_nonzero(np.diff(mode)))
+        if self.last_mode is not None and mode[0] != self.last_mode:
+            self.transitions += 1
+        self.last_mode = mode[-1]
+        sel = np.ones(len(ts), bool) if self.keep_from is None else cols["t"] >= self.keep_from
+        if self.rows == 0:
+            sel[0] = True
+        if sel.all():
+            self.kept.append(cols)
+        elif sel.any():
+            self.kept.append({k: v[sel] for k, v in cols.items()})  # a copy: the block is not held
+        self.rows += len(ts)
+        self.last_t = float(cols["t"][-1])
+        self.seconds += time.perf_counter() - t0
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The kept rows, joined column by column (each column's blocks are freed as it is joined)."""
+        out = {}
+        for k in COLUMNS:
+            parts = [b.pop(k) for b in self.kept]
+            out[k] = parts[0] if len(parts) == 1 else np.concatenate(parts)
+            del parts
+        self.kept = []
+        return out
+
+
+def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = None, sink=None) -> Trajectory:
     """Run the experiment ``cfg``; raise :class:`RunError` if the solver fails.
 
     ``detail=False`` (sweep points) skips what only figures and result files need: the
@@ -294,15 +352,25 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     calling thread (no signal watching). ``keep_from`` (s): the smooth and switch models
     keep output rows only from the chunk of time that contains it on (and the first row);
     the steps and the rows after it are the same.
+
+    ``sink``: an object whose ``write(columns)`` receives the run's rows block by block (one per
+    kernel call; :data:`COLUMNS`, values bit-identical to a run without a sink), in the calling
+    thread or the worker of :func:`run_timed`. Every row goes to the sink (``detail`` is
+    implied); the returned Trajectory holds only the first row and the rows from ``keep_from``
+    on (all without ``keep_from``), and ``extra`` has ``transitions`` (mode changes over all
+    rows) and ``rows`` (rows written). The event treatment and sampled runs are computed in
+    memory and written as one block.
     """
     check(cfg)
+    if sink is not None:
+        detail = True
     sim = cfg.simulation
     method = choose_method(cfg)
     treatment = "smooth" if cfg.friction.model == "smooth" else cfg.friction.treatment
     if cfg.sampling is not None:
-        return _simulate_sampled(cfg, method, treatment, progress, detail)
+        return _write_whole(_simulate_sampled(cfg, method, treatment, progress, detail), sink)
     if treatment == "event":
-        return _simulate_event(cfg, progress, detail)
+        return _write_whole(_simulate_event(cfg, progress, detail), sink)
     keep_from = None if keep_from is None or keep_from <= 0.0 else float(keep_from)
     p = P.from_config(cfg)
     coords = internal_coordinates(cfg, p)
@@ -334,6 +402,19 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     stats = np.zeros(C.NSTATS, np.int64)
     prog = np.zeros(1)
     row_limit = max_rows(cfg)
+    stream = None
+    if sink is not None:
+        # a margin against the rounding of t (classify's window starts at t[-1] - tail)
+        keep = None if keep_from is None else keep_from - 1e-6 * sim.t_end
+
+        def convert(ts_block, ys_block):
+            tq = torques_along(ys_block, pk, coords, np.zeros(len(ts_block), np.int64))
+            x, e, log10_e = to_states(ys_block, coords, p)
+            return {"t": ts_block, "x": x, "e": e, "log10_abs_e": log10_e, "u": tq[:, 1], "uc": tq[:, 0],
+                    "friction": tq[:, 2], "compensation": tq[:, 3],
+                    "mode": _modes_continuous(x, tq[:, 1], p, treatment)}
+
+        stream = _Stream(sink, keep, convert)
 
     def work():
         nonlocal ts, ys, nout, ev_kinds, ev_signs
@@ -349,15 +430,20 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
             n0 = nout
             # chunks that end before keep_from write no rows (an output grid beyond any time): the
             # steps are the same, the rows a caller does not need are never stored
-            dt_call = dt_out if keep_from is None or t_stop > keep_from else NO_OUTPUT
+            # (with a sink every row is written: its rows are streamed, not stored)
+            dt_call = dt_out if stream is not None or keep_from is None or t_stop > keep_from else NO_OUTPUT
             status, tl, y, h, nout, ts, ys, k_ev = kernel(
                 y, t - origin, t_stop - origin, h, pk, model, 0.0, sim.rtol, sim.atol, budget, dt_call, -origin,
                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, origin,
             )
             if origin != 0.0:
                 ts[n0:nout] += origin
-            if nout > row_limit:  # checked per chunk: memory stays within the limit plus one chunk
+            if nout + (stream.rows if stream is not None else 0) > row_limit:
+                # checked per chunk: memory (or the streamed file) stays within the limit plus one chunk
                 return C.OUTPUT_FULL, origin + tl, y, restarts
+            if stream is not None:  # this call's rows are final: to the sink, and the buffers are reused
+                stream.push(ts[:nout], ys[:nout])
+                nout = 0
             t = t_stop if status == C.DONE else origin + tl
             if status == C.DONE and t_stop < sim.t_end:
                 origin = t_stop  # next chunk: local time restarts at 0, keeping its resolution
@@ -384,22 +470,39 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         status = C.DONE if t >= sim.t_end else status
     if status < 0:
         raise RunError(f"{cfg.source}: {method} failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
-    ts, ys = ts[:nout], ys[:nout]
-    if ts[-1] < sim.t_end:  # grid output: close with the end point
-        ts = np.append(ts, t)
-        ys = np.vstack([ys, y])
-    tq = torques_along(ys, pk, coords, np.zeros(len(ts), np.int64)) if detail else np.full((len(ts), 4), np.nan)
-    x, e, log10_e = to_states(ys, coords, p)
+    streamed = {}
+    if stream is not None:
+        wall -= stream.seconds  # wall_s is the integration alone, as without a sink
+        if stream.last_t < sim.t_end:  # grid output: close with the end point
+            stream.push(np.array([t]), np.array(y, float).reshape(1, -1))
+        cols = stream.columns()
+        streamed = {"transitions": stream.transitions, "rows": stream.rows}
+    else:
+        ts, ys = ts[:nout], ys[:nout]
+        if ts[-1] < sim.t_end:  # grid output: close with the end point
+            ts = np.append(ts, t)
+            ys = np.vstack([ys, y])
+        tq = torques_along(ys, pk, coords, np.zeros(len(ts), np.int64)) if detail else np.full((len(ts), 4), np.nan)
+        x, e, log10_e = to_states(ys, coords, p)
+        cols = {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, "uc": tq[:, 0], "u": tq[:, 1], "friction": tq[:, 2],
+                "compensation": tq[:, 3],
+                "mode": _modes_continuous(x, tq[:, 1], p, treatment) if detail else np.zeros(len(ts), np.int8)}
     return Trajectory(
-        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
-        mode=_modes_continuous(x, tq[:, 1], p, treatment) if detail else np.zeros(len(ts), np.int8),
+        **cols,
         method=method, coordinates=sim.coordinates,
         treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt,
         stats=dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True)), status=int(status),
         message=C.STATUS_MESSAGES.get(int(status), ""), wall_s=wall, compile_s=compile_s, restarts=restarts,
         extra={"internal_coordinates": {v: k for k, v in system.COORDINATES.items()}[coords],
-               "error_accuracy": sim.error_accuracy if coords == system.LOGERR else "n/a"},
+               "error_accuracy": sim.error_accuracy if coords == system.LOGERR else "n/a", **streamed},
     )
+
+
+def _write_whole(traj: Trajectory, sink) -> Trajectory:
+    """With a sink: a run computed in memory (event treatment, sampled loop) as one block."""
+    if sink is not None:
+        sink.write(trajectory_columns(traj))
+    return traj
 
 
 def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:

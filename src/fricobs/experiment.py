@@ -55,17 +55,23 @@ class Experiment:
         }
 
 
-def run(cfg, progress=None, tail: float | None = None, detail: bool = True) -> Experiment:
+def run(cfg, progress=None, tail: float | None = None, detail: bool = True, sink=None) -> Experiment:
     """Simulate ``cfg`` and classify its last ``tail`` seconds (default: the second half).
 
     ``detail=False`` (sweep points): no torques or modes along the trajectory (see
     :func:`fricobs.engine.simulate`); the steady state is the same.
+
+    ``sink`` (e.g. :class:`fricobs.results.SimulationWriter`): every row of the run goes to it
+    block by block, and the trajectory keeps only the first row and the classification's window
+    (full torques and modes); the summary is the same as without a sink.
 
     Raises :class:`fricobs.errors.RunError` when the solver fails and
     :class:`fricobs.errors.UserError` for settings the engine refuses.
     """
     t_end = cfg.simulation.t_end
     window = 0.5 * t_end if tail is None else min(float(tail), t_end)
-    # without detail only the classification's window is needed: rows before it are not stored
-    traj = engine.simulate(cfg, progress=progress, detail=detail, keep_from=None if detail else t_end - window)
+    # without detail only the classification's window is needed: rows before it are not stored;
+    # with a sink they are written there and not kept
+    keep_from = None if detail and sink is None else t_end - window
+    traj = engine.simulate(cfg, progress=progress, detail=detail, keep_from=keep_from, sink=sink)
     return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail))

@@ -6,8 +6,11 @@ when complete, so a crash never leaves a truncated file under the final name.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
+import threading
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -15,7 +18,7 @@ import h5py
 import numpy as np
 
 from . import __version__, modes
-from ._files import atomic_path
+from ._files import atomic_path, deferred_signals, remove_stale
 
 TRAJECTORY_DATASETS = ("t", "x", "e", "log10_abs_e", "u", "uc", "friction", "compensation", "mode")
 
@@ -56,18 +59,136 @@ def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
         for name in TRAJECTORY_DATASETS:
             data = getattr(traj, name)
             g.create_dataset(name, data=data, compression="gzip", compression_opts=4, shuffle=True)
-        g["x"].attrs["columns"] = json.dumps(["x1", "x2", "xh"])
-        g["mode"].attrs["names"] = json.dumps({str(k): v for k, v in modes.NAMES.items()})
-        units = {"t": "s", "x": "rad, rad/s, rad/s", "e": "rad/s", "u": "Nm", "uc": "Nm", "friction": "Nm",
-                 "compensation": "Nm"}
-        for name, unit in units.items():
-            g[name].attrs["units"] = unit
-        _set_attrs(f.create_group("solver"), traj.solver)
-        _set_attrs(f.create_group("summary"), summary)
-        if traj.samples is not None:
-            _write_samples(f.create_group("samples"), traj.samples, traj.extra.get("sampling", {}))
+        _trajectory_attrs(g)
+        _finish_simulation(f, traj, summary)
 
     return atomic_write(path, fill)
+
+
+def _trajectory_attrs(g) -> None:
+    g["x"].attrs["columns"] = json.dumps(["x1", "x2", "xh"])
+    g["mode"].attrs["names"] = json.dumps({str(k): v for k, v in modes.NAMES.items()})
+    units = {"t": "s", "x": "rad, rad/s, rad/s", "e": "rad/s", "u": "Nm", "uc": "Nm", "friction": "Nm",
+             "compensation": "Nm"}
+    for name, unit in units.items():
+        g[name].attrs["units"] = unit
+
+
+def _finish_simulation(f, traj, summary: dict) -> None:
+    _set_attrs(f.create_group("solver"), traj.solver)
+    _set_attrs(f.create_group("summary"), summary)
+    if traj.samples is not None:
+        _write_samples(f.create_group("samples"), traj.samples, traj.extra.get("sampling", {}))
+
+
+class SimulationWriter:
+    """Stream one simulation into its result file: the ``sink`` of :func:`fricobs.engine.simulate`.
+
+    Use it as a context manager around the run, then call :meth:`finish`::
+
+        with results.SimulationWriter(path, cfg, command) as sink:
+            run = experiment.run(cfg, sink=sink)
+            sink.finish(run.trajectory, run.summary)
+
+    The trajectory goes block by block (:meth:`write`) into resizable chunked datasets of the
+    temporary file beside ``path`` (the name :func:`fricobs._files.atomic_path` uses; signals act
+    normally while solving); :meth:`finish` adds the root attributes, ``solver``, ``summary`` (and
+    ``samples``) and renames the file into place, with SIGINT / SIGTERM held back meanwhile.
+    Leaving the block without :meth:`finish` (an error, a signal) removes the temporary file; a
+    previous file under ``path`` is untouched. Datasets, dtypes and values are those of
+    :func:`write_simulation` for the same run.
+    """
+
+    ROWS_PER_CHUNK = 16384  # HDF5 chunk: 128 kB of a float column, 384 kB of x
+
+    def __init__(self, path, cfg, command: str):
+        self.path = Path(path)
+        self.cfg, self.command = cfg, command
+        self.tmp = self.path.parent / f".{self.path.name}.tmp-{os.getpid()}"
+        self.rows = 0  # rows received
+        self._written = 0  # rows in the file
+        self._pending: list[dict] = []
+        self._pending_rows = 0
+        self._file = None
+        self._done = False
+        self._lock = threading.Lock()  # write() runs in the engine's worker thread
+
+    def __enter__(self) -> SimulationWriter:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale(self.path.parent, self.path.name)
+        self._file = h5py.File(self.tmp, "w")
+        self._file.create_group("trajectory")
+        return self
+
+    def write(self, block: dict) -> None:
+        """Append rows: ``block`` maps each of :data:`TRAJECTORY_DATASETS` to an array of the same length.
+
+        Rows are written in whole HDF5 chunks (each compressed once); fewer wait here until
+        :meth:`finish`, so at most one chunk of rows (about 1.3 MB) is held beyond the block."""
+        with self._lock:
+            if self._file is None:
+                raise RuntimeError(f"{self.path}: the result file is closed")
+            self._pending.append({name: np.asarray(block[name]) for name in TRAJECTORY_DATASETS})
+            self._pending_rows += len(block["t"])
+            self.rows += len(block["t"])
+            if self._pending_rows >= self.ROWS_PER_CHUNK:
+                self._flush(self._pending_rows // self.ROWS_PER_CHUNK * self.ROWS_PER_CHUNK)
+
+    def _flush(self, n: int) -> None:
+        """Write the first ``n`` pending rows (the lock is held)."""
+        cols = {name: np.concatenate([b[name] for b in self._pending]) if len(self._pending) > 1
+                else self._pending[0][name] for name in TRAJECTORY_DATASETS}
+        g = self._file["trajectory"]
+        d = None
+        for name, data in cols.items():
+            if name not in g:  # created from the first rows: their dtype and row shape
+                shape = data.shape[1:]
+                g.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape), dtype=data.dtype,
+                                 chunks=(self.ROWS_PER_CHUNK, *shape), compression="gzip", compression_opts=4,
+                                 shuffle=True)
+            d = g[name]
+            d.resize(self._written + n, axis=0)
+            d[self._written:] = data[:n]
+        self._written += n
+        rest = self._pending_rows - n
+        self._pending = [{name: data[n:].copy() for name, data in cols.items()}] if rest else []
+        self._pending_rows = rest
+        # drop the h5py handles while the lock is held: freeing one takes h5py's own lock, and a
+        # worker thread that did so after an abort could be stopped by the exit holding it (a hang)
+        del g, d
+
+    def finish(self, traj, summary: dict) -> Path:
+        """Complete the file (attributes, solver, summary) and rename it to ``path``."""
+        with atomic_path(self.path) as tmp:
+            with self._lock:
+                if self._pending_rows:
+                    self._flush(self._pending_rows)
+                f = self._file
+                _trajectory_attrs(f["trajectory"])
+                _root_attrs(f, self.cfg, self.command, "simulation")
+                _finish_simulation(f, traj, summary)
+                f.close()
+                self._file = None
+            if Path(tmp) != self.tmp:
+                os.replace(self.tmp, tmp)
+        self._done = True
+        return self.path
+
+    def abort(self) -> None:
+        """Close and remove the temporary file (the previous file under ``path`` stays)."""
+        with deferred_signals():
+            with self._lock:
+                if self._file is not None:
+                    with contextlib.suppress(Exception):
+                        self._file.close()
+                    self._file = None
+            with contextlib.suppress(FileNotFoundError):
+                self.tmp.unlink()
+
+    def __exit__(self, *exc) -> bool:
+        if not self._done:
+            self.abort()
+        return False
 
 
 SAMPLE_UNITS = {"t": "s", "x": "rad, rad/s, rad/s", "y": "rad", "u": "Nm", "u_applied": "Nm", "uc": "Nm",

@@ -62,12 +62,15 @@ def simulate(
     out_path = check_output(output or Path("results") / f"{conf.name}.h5", (".h5", ".hdf5"), inputs=(cfg,))
     if plot_:
         check_output(out_path.with_suffix(".png"), (".png",), inputs=(cfg,), what="--plot")
-    with report.progress_bar(conf.simulation.t_end, enabled=not json_out) as progress:
-        run = experiment.run(conf, progress=progress)
     command_line = "fricobs " + " ".join(sys.argv[1:])
-    path = results.write_simulation(out_path, run.trajectory, conf, run.summary, command_line)
+    # the trajectory streams into the result's temporary file chunk by chunk (memory stays bounded by a
+    # chunk and the classification's window); renamed into place only when the run and the file are done
+    with results.SimulationWriter(out_path, conf, command_line) as sink:
+        with report.progress_bar(conf.simulation.t_end, enabled=not json_out) as progress:
+            run = experiment.run(conf, progress=progress, sink=sink)
+        path = sink.finish(run.trajectory, run.summary)
     payload = run.as_json(str(path))
-    if plot_:
+    if plot_:  # drawn from the written file (every row), not from the run's kept window
         from .. import plots
 
         payload["figure"] = str(plots.plot(path, "states", path.with_suffix(".png")).output)
