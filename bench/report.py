@@ -109,10 +109,12 @@ def verdict(f: Run, s: Run | None, target: float, refs: dict, atol: float, ladde
     if not fast:
         why.append(f"speed {speed} < {target:g}x")
     if not acc:
-        why.append(f"less accurate: {note}")
+        why.append(f"less accurate at the case's tolerance: {note}")
         for rung in ladder:
             if rung.time_s is not None and acc_ok(rung, s, refs, atol)[0]:
                 r2 = s.time_s / rung.time_s
+                if r2 >= target:
+                    mark = "met at matched accuracy"
                 why.append(f"as accurate at rtol={rung.extra['rtol']:g}, atol={rung.extra['atol']:g}: "
                            f"{fmt_ratio(r2)} ({'met' if r2 >= target else 'missed'})")
                 break
@@ -213,7 +215,9 @@ def render(info, date, args, budget, total, comp, sum_lines, sections, cost_line
         "\"met\" needs both the speed ratio and equal or better accuracy: fricobs's error at every check time "
         "at most max(scipy's error, the reference's own uncertainty, the requested atol). \"Fastest scipy\" is the "
         "fastest method that reached t_end (status 0). When fricobs is less accurate at the case's tolerance, the "
-        "ratio of the loosest tighter-tolerance fricobs run that is as accurate is given too.",
+        "ratio of the loosest tighter-tolerance fricobs run that is as accurate is given too; \"met at "
+        "matched accuracy\" means that run reaches the target (the fair comparison: the same accuracy for "
+        "both).",
         "",
         *sum_lines,
         "",
