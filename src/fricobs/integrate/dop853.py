@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from .._jit import jit
+from .._jit import jit, kernel
 from ..model.kernels import error_weights, rhs
 from . import common as C
 from .dopri5 import initial_step
@@ -111,6 +111,10 @@ _fill(D, 3, {
     12: -43.53345659001114, 13: 96.32455395918828, 14: -39.17726167561544, 15: -149.72683625798564,
 })
 B = A[12, :12].copy()
+# stage s combines stage 0 and stages FIRST[s] .. s - 1 (the coefficients between are zero)
+FIRST = np.array([0, 1, 1, 2, 2, 3, 3, 3, 3, 3, 3, 3, 5, 6, 5, 5])
+assert all(not A[s, 1:FIRST[s]].any() for s in range(1, 16))
+assert not (B[1:5].any() or E5[1:5].any() or E3[1:5].any() or E5[12] or E3[12] or D[:, 1:5].any())
 # step-size factor limits of Hairer's dop853 (fac1 = 0.333, fac2 = 6, safe = 0.9): an 8th-order
 # error estimate grows fast, so a step is allowed to grow less per step than in dopri5
 SAFETY, FAC_MIN, FAC_MAX = 0.9, 1.0 / 3.0, 6.0
@@ -119,19 +123,20 @@ ORDER = 7  # of the error estimate, for the step-size exponent
 DEGREE = 7  # of the dense output polynomial
 
 
-@jit
+@kernel
 def _stage(s, t, h, y, K, yt, p, model, u):
     """``K[s] = f(t + c_s h, y + h sum_j a_sj K[j])``."""
     n = y.shape[0]
+    first = FIRST[s]
     for i in range(n):
-        acc = 0.0
-        for j in range(s):
+        acc = A[s, 0] * K[0, i]
+        for j in range(first, s):
             acc += A[s, j] * K[j, i]
         yt[i] = y[i] + h * acc
     rhs(t + NODES[s] * h, yt, p, model, u, K[s])
 
 
-@jit
+@kernel
 def _dense(t, h, y, y_new, K, yt, p, model, u, coef):
     """Monomial coefficients (``coef[k]`` of ``theta^k``) of the 7th-order dense output.
 
@@ -149,8 +154,8 @@ def _dense(t, h, y, y_new, K, yt, p, model, u, coef):
         F[1] = h * K[0, i] - dy
         F[2] = 2.0 * dy - h * (K[0, i] + K[12, i])
         for r in range(4):
-            acc = 0.0
-            for j in range(16):
+            acc = D[r, 0] * K[0, i]
+            for j in range(5, 16):  # columns 1-4 of D are zero
                 acc += D[r, j] * K[j, i]
             F[3 + r] = h * acc
         # P(theta), built from the innermost factor out; P <- theta P or (1 - theta) P, then + F_k
@@ -197,8 +202,8 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
         for s in range(1, N_STAGES):
             _stage(s, t, h, y, K, yt, p, model, u)
         for i in range(n):
-            acc = 0.0
-            for j in range(N_STAGES):
+            acc = B[0] * K[0, i]
+            for j in range(5, N_STAGES):  # b_1 .. b_4 are zero
                 acc += B[j] * K[j, i]
             y_new[i] = y[i] + h * acc
         rhs(t + h, y_new, p, model, u, K[12])
@@ -208,9 +213,9 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
         e5 = 0.0
         e3 = 0.0
         for i in range(n):
-            a5 = 0.0
-            a3 = 0.0
-            for j in range(13):
+            a5 = E5[0] * K[0, i]
+            a3 = E3[0] * K[0, i]
+            for j in range(5, 12):  # the other weights of both estimates are zero
                 a5 += E5[j] * K[j, i]
                 a3 += E3[j] * K[j, i]
             e5 += (a5 / scale[i]) ** 2
