@@ -82,6 +82,23 @@ def step_guard(steps, max_steps, t, h, t1):
 
 
 @kernel
+def control_step(en, h, y_new, exponent, safety, fac_min, fac_max):
+    """Step-size control of the explicit pairs after a step with error norm ``en``.
+
+    Returns ``(accepted, h_next)``: a step whose error is not finite because ``y_new`` overflowed
+    is retried at a quarter of ``h``; ``en > 1`` shrinks by ``safety en^-exponent`` (at least
+    ``fac_min``); an accepted step grows by that factor, within ``[fac_min, fac_max]``
+    (``fac_max`` is 1 right after a rejection).
+    """
+    if not np.isfinite(en) and not all_finite(y_new):
+        return False, h * 0.25
+    if en > 1.0:
+        return False, h * max(fac_min, safety * en**-exponent)
+    fac = safety * en**-exponent if en > 0.0 else fac_max
+    return True, h * min(fac_max, max(fac_min, fac))
+
+
+@kernel
 def lu_factor(a, piv):
     """In-place LU with partial pivoting of a small square ``a`` (real or complex).
 

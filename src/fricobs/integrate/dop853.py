@@ -222,15 +222,10 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
             e3 += (a3 / scale[i]) ** 2
         den = e5 + 0.01 * e3
         en = abs(h) * e5 / math.sqrt(den * n) if den > 0.0 else 0.0
-        if not np.isfinite(en):
-            if not C.all_finite(y_new):
-                stats[C.REJECTED] += 1
-                h *= 0.25
-                facmax = 1.0
-                continue
-        if en > 1.0:
+        accepted, h_next = C.control_step(en, h, y_new, 1.0 / (ORDER + 1), SAFETY, FAC_MIN, facmax)
+        if not accepted:
             stats[C.REJECTED] += 1
-            h *= max(FAC_MIN, SAFETY * en ** (-1.0 / (ORDER + 1)))
+            h = h_next
             facmax = 1.0
             continue
         stats[C.STEPS] += 1
@@ -256,6 +251,5 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
             return C.NOT_FINITE, t, y, h, nout, ts, ys, -1
         if last:
             return C.DONE, t, y, max(h, h_wanted), nout, ts, ys, -1
-        fac = SAFETY * en ** (-1.0 / (ORDER + 1)) if en > 0.0 else facmax
-        h *= min(facmax, max(FAC_MIN, fac))
+        h = h_next
         facmax = FAC_MAX

@@ -146,15 +146,10 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
             err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
         error_weights(y, y_new, rtol, atol, scale, model, p)
         en = C.rms_norm(err, scale)
-        if not np.isfinite(en):
-            if not C.all_finite(y_new):
-                stats[C.REJECTED] += 1
-                h *= 0.25
-                facmax = 1.0
-                continue
-        if en > 1.0:
+        accepted, h_next = C.control_step(en, h, y_new, 0.2, SAFETY, FAC_MIN, facmax)
+        if not accepted:
             stats[C.REJECTED] += 1
-            h *= max(FAC_MIN, SAFETY * en**-0.2)
+            h = h_next
             facmax = 1.0
             continue
         # accepted: dense output y(theta) = r0 + theta (r1 + (1-theta) (r2 + theta (r3 + (1-theta) r4)))
@@ -185,6 +180,5 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
             return C.NOT_FINITE, t, y, h, nout, ts, ys, -1
         if last:
             return C.DONE, t, y, max(h, h_wanted), nout, ts, ys, -1
-        fac = SAFETY * en**-0.2 if en > 0.0 else facmax
-        h *= min(facmax, max(FAC_MIN, fac))
+        h = h_next
         facmax = FAC_MAX
