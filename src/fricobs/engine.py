@@ -23,7 +23,7 @@ from .integrate import common as C
 from .integrate import dop853, dopri5, events, hybrid, radau5, sampled
 from .model import kernels
 from .model import loop as system
-from .names import METHODS
+from .names import METHODS, TRAJECTORY_COLUMNS
 
 KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate, "dop853": dop853.integrate}
 assert tuple(KERNELS) == METHODS
@@ -289,7 +289,7 @@ def torques_along(ys, p, coords, modes) -> np.ndarray:
     return out
 
 
-COLUMNS = ("t", "x", "e", "log10_abs_e", "u", "uc", "friction", "compensation", "mode")
+COLUMNS = TRAJECTORY_COLUMNS
 """The per-row columns of a :class:`Trajectory`, as a sink of :func:`simulate` receives them."""
 
 

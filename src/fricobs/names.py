@@ -9,3 +9,7 @@ METHODS = ("dopri5", "radau5", "dop853")
 
 MethodName = Literal["auto", "dopri5", "radau5", "dop853"]
 assert MethodName.__args__ == ("auto", *METHODS)  # one list: keep the Literal in step
+
+TRAJECTORY_COLUMNS = ("t", "x", "e", "log10_abs_e", "u", "uc", "friction", "compensation", "mode")
+"""Per-row columns of a simulated trajectory: the engine's Trajectory fields and the datasets of
+the result file's ``trajectory`` group."""

@@ -19,8 +19,9 @@ import numpy as np
 
 from . import __version__, modes
 from ._files import atomic_path, deferred_signals, remove_stale
+from .names import TRAJECTORY_COLUMNS
 
-TRAJECTORY_DATASETS = ("t", "x", "e", "log10_abs_e", "u", "uc", "friction", "compensation", "mode")
+TRAJECTORY_DATASETS = TRAJECTORY_COLUMNS  # one dataset per per-row column of a trajectory
 
 
 def _root_attrs(f, cfg, command: str, kind: str) -> None:
