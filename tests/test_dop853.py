@@ -97,3 +97,30 @@ def test_dense_output_on_a_grid_matches_the_closed_form():
     np.testing.assert_allclose(ys, exact_slip(ts), rtol=5e-11, atol=5e-11)
     # the extra stages are counted: at most 12 per attempted step plus 3 per step with output, plus 2 to start
     assert stats[C.RHS] <= 12 * (stats[C.STEPS] + stats[C.REJECTED]) + 3 * stats[C.STEPS] + 2
+
+
+def test_a_stage_that_overflows_is_rejected_not_taken_as_exact():
+    """Figure 5.10's asymmetric friction, r = 1 + 2e-5 from the last cycle of its non-smooth
+    branch (the thesis runner's probe): a trial step's stages overflowed, the blended error norm
+    became NaN and was read as an exact step, and the run stopped at t = 198.8 s with a non-finite
+    state. It now runs to the end, periodic like dopri5."""
+    from fricobs import config, experiment
+
+    yaml_text = """
+plant: {J: 0.026}
+friction:
+  model: nonsmooth
+  treatment: switch
+  eta: 1.0e-9
+  positive: {Fs: 0.5735, Fc: 0.3990, vs: 0.0688, b: 0.0828, beta: 1}
+  negative: {Fs: 0.5123, Fc: 0.3887, vs: 0.0817, b: 0.0790, beta: 1}
+controller: {n1: 0.4, n2: 0.02}
+observer: {L: 73.5}
+compensation: {r: 1.00002}
+simulation: {t_end: 300, x0: [0.1640165828739714, 0.0, -0.0009801259263602317], rtol: 1.0e-10, atol: 1.0e-12}
+"""
+    runs = {m: experiment.run(config.loads(yaml_text, "f510.yaml", [f"simulation.method={m}"]), tail=100.0,
+                              detail=False) for m in ("dop853", "dopri5")}
+    assert runs["dop853"].trajectory.t[-1] == 300.0
+    assert runs["dop853"].steady.classification == runs["dopri5"].steady.classification == "periodic"
+    assert runs["dop853"].steady.period == pytest.approx(runs["dopri5"].steady.period, rel=1e-6)

@@ -221,7 +221,10 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
             e5 += (a5 / scale[i]) ** 2
             e3 += (a3 / scale[i]) ** 2
         den = e5 + 0.01 * e3
-        en = abs(h) * e5 / math.sqrt(den * n) if den > 0.0 else 0.0
+        if den > 0.0:
+            en = abs(h) * e5 / math.sqrt(den * n)
+        else:  # 0: an exact step; NaN (a stage overflowed): rejected below, not taken as exact
+            en = 0.0 if den == 0.0 else np.nan
         accepted, h_next = C.control_step(en, h, y_new, 1.0 / (ORDER + 1), SAFETY, FAC_MIN, facmax)
         if not accepted:
             stats[C.REJECTED] += 1
