@@ -90,10 +90,10 @@ simulation:
   # Optional, defaults 1e-10 and 1e-12 (the thesis integrates with TOL = 1e-12, section 3.6).
   rtol: 1.0e-10
   atol: 1.0e-12
-  # method: integrator. auto (default) picks by stiffness and tolerance: dop853 (explicit
-  # Dormand-Prince 8(5,3), at rtol <= 1e-9), dopri5 (explicit Dormand-Prince 5(4), looser rtol,
-  # the event treatment and sampled-data runs) or radau5 (implicit Radau IIA order 5, for the
-  # stiff smooth model with large eps).
+  # method: integrator. auto (default) picks by model, stiffness and tolerance: dopri5 (explicit
+  # Dormand-Prince 5(4): the non-smooth model, sampled-data runs), dop853 (explicit Dormand-Prince
+  # 8(5,3): where the smooth model is integrated as log|e|, at rtol <= 1e-9) or radau5 (implicit
+  # Radau IIA order 5, for the stiff smooth model with large eps).
   method: auto
   # coordinates: state in which the equations are integrated. error (default) uses [x1, x2, e]
   # with e = x2 - xh (3.6), which keeps e = 0 exactly invariant and follows tiny |e| without

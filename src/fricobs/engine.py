@@ -137,9 +137,9 @@ def to_states(ys, coords, p):
 
 
 TIGHT_RTOL = 1e-9
-"""``method: auto`` takes the 8th-order pair (DOP853) at ``rtol`` up to this, the 5th-order one
-(DOPRI5) above it: at the thesis's tolerances (1e-10 to 1e-12) DOP853 takes 3-6 times fewer steps
-and is more accurate on every bench case, the switch model included (``make bench``)."""
+"""``method: auto`` takes the 8th-order pair (DOP853) in log-error coordinates at ``rtol`` up to
+this, the 5th-order one (DOPRI5) above it: at the thesis's tolerances (1e-10 to 1e-12) DOP853 takes
+3-5 times fewer steps there and is more accurate (``make bench``)."""
 
 
 def choose_method(cfg) -> str:
@@ -148,10 +148,13 @@ def choose_method(cfg) -> str:
     Smooth model: Radau IIA (stiff atan layer), except in log-error
     coordinates, where the layer drops out of the equations once ``|e|`` is
     small and an explicit pair needs several times fewer right-hand sides.
-    Non-smooth model (switch treatment) and log-error coordinates: DOP853 at
-    tight tolerances (``rtol <= TIGHT_RTOL``), else Dormand-Prince 5(4). The event
-    treatment and sampled-data runs step with Dormand-Prince 5(4) between switches
-    and samples.
+    In log-error coordinates DOP853 at tight tolerances (``rtol <= TIGHT_RTOL``), else
+    Dormand-Prince 5(4). Non-smooth model: Dormand-Prince 5(4). DOP853 is faster and more
+    accurate on the bench's switch cases too, but its longer steps cross the thin stick band
+    (eta = 1e-9) differently: the smallest cycles of figure 5.9 (r - 1 <= 1e-4, max|x1| about
+    1e-3 rad) come to rest with it and the non-smooth branch's shooting stops earlier (``make
+    thesis``), so the band model keeps the thesis's kind of integrator. The event treatment and
+    sampled-data runs step with Dormand-Prince 5(4) between switches and samples.
     """
     method = cfg.simulation.method
     if method != "auto":
@@ -160,7 +163,7 @@ def choose_method(cfg) -> str:
     if cfg.sampling is not None:
         return "dopri5"
     if cfg.friction.model != "smooth":
-        return "dopri5" if cfg.friction.treatment == "event" else explicit
+        return "dopri5"
     return explicit if internal_coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
 
 

@@ -74,4 +74,4 @@ def run(cfg, progress=None, tail: float | None = None, detail: bool = True, sink
     # with a sink they are written there and not kept
     keep_from = None if detail and sink is None else t_end - window
     traj = engine.simulate(cfg, progress=progress, detail=detail, keep_from=keep_from, sink=sink)
-    return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail))
+    return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail, grid=bool(cfg.simulation.output_dt)))

@@ -89,8 +89,12 @@ def _periodic(tc, xc, scale):
     return 5, None
 
 
-def classify(t, x, e, tail: float | None = None) -> SteadyState:
-    """Classify the last ``tail`` seconds (default: the second half) of a run."""
+def classify(t, x, e, tail: float | None = None, grid: bool = False) -> SteadyState:
+    """Classify the last ``tail`` seconds (default: the second half) of a run.
+
+    ``grid``: the rows are an output grid (``simulation.output_dt``), not every accepted step;
+    periodicity is then also tested on the mid-level section of x1, which a coarse grid resolves.
+    """
     t_end = float(t[-1])
     tail = 0.5 * (t_end - float(t[0])) if tail is None else min(float(tail), t_end - float(t[0]))
     sel = t >= t_end - tail
@@ -101,12 +105,12 @@ def classify(t, x, e, tail: float | None = None) -> SteadyState:
     if x2.size and np.max(np.abs(x2)) <= REST_VELOCITY and np.ptp(x1) <= REST_POSITION:
         kind = "rest_origin" if abs(x[-1, 0]) <= REST_POSITION else "rest_set"
         return SteadyState(kind, steady_state_error=abs(float(x[-1, 0])), period=None, **common)
-    # two sections: x2 = 0 (downward), exact for outputs that keep every step, and the mid-level of
-    # x1 (downward), which a coarse output grid resolves (the stick/slip kink at x2 = 0 spoils
-    # interpolation there, and grid aliasing can fake a multiple of the period); the one that
-    # repeats after fewer crossings wins, x2 = 0 on a tie
+    # the section x2 = 0 (downward), accurate where every step is kept (steps are small at the
+    # stick/slip kink); on an output grid also the mid-level of x1 (downward): the kink spoils
+    # interpolation at x2 = 0 and grid aliasing can fake a multiple of the period there. The one
+    # that repeats after fewer crossings wins, x2 = 0 on a tie
     k, T = _periodic(*_section(t[sel], x1, x2), x1_max)
-    if k > 1 and x1.size:
+    if grid and k > 1 and x1.size:
         tc, vc = _level_section(t[sel], x1, x2, 0.5 * (np.max(x1) + np.min(x1)))
         k_level, T_level = _periodic(tc, vc, float(np.max(np.abs(x2))))
         if k_level < k:

@@ -146,9 +146,9 @@ class Outputs:
         def make():
             path = self.paths(name)[i]
             tr = results.read(path)["groups"]["trajectory"]["data"]
-            steady = classify(tr["t"], tr["x"], tr["e"], tail=self.tail(name))
-            return Sim(tr["t"], tr["x"], tr["e"], tr["log10_abs_e"], tr["u"], tr["mode"], self.cfg(name, i),
-                       steady, path)
+            cfg = self.cfg(name, i)
+            steady = classify(tr["t"], tr["x"], tr["e"], tail=self.tail(name), grid=bool(cfg.simulation.output_dt))
+            return Sim(tr["t"], tr["x"], tr["e"], tr["log10_abs_e"], tr["u"], tr["mode"], cfg, steady, path)
 
         return self._memoized(("sim", name, i), make)
 
