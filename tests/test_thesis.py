@@ -154,3 +154,13 @@ def test_table_5_2_folds_agree_in_the_reduced_run(reduced56):
     assert len(folds) == 4 and all(r["status"] == "agree" for r in folds)
     nonsmooth = [r for r in rows if "how close to r = 1" in r["quantity"]]
     assert nonsmooth and nonsmooth[0]["status"] == "agree"
+
+
+def test_run_key_changes_with_the_code(monkeypatch):
+    """Results computed by other fricobs code are not reused: the key holds a hash of the source."""
+    run = chapters.get(2).runs[0]
+    loaded = runner.load(run, False, None)
+    key = runner.run_key(run, loaded)
+    assert runner.run_key(run, loaded) == key
+    monkeypatch.setattr(runner, "code_hash", lambda: "another source")
+    assert runner.run_key(run, loaded) != key

@@ -2,12 +2,14 @@
 
 Every run writes into ``OUT/chapterN/`` what the matching ``fricobs`` command writes (HDF5 with the
 root attribute ``config_sha256``, the sweep's CSV and Markdown, figures as PNG). A run is skipped
-when ``cache.json`` there records the same key (the resolved config, the expanded sweep spec and the
-run's options) and its files exist, so a rerun only computes what changed.
+when ``cache.json`` there records the same key (the resolved config, the expanded sweep spec, the
+run's options and a hash of fricobs's own source) and its files exist, so a rerun only computes what
+changed.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import time
@@ -66,9 +68,21 @@ def skipped(run: Run, quick: bool) -> bool:
     return quick and "quick" in run.options and run.options["quick"] is None
 
 
+@functools.cache
+def code_hash() -> str:
+    """Hash of every source file of the installed fricobs package: results computed by other code
+    (a changed integrator, classifier or check) are not reused."""
+    digest = hashlib.sha256()
+    package = Path(__file__).resolve().parents[1]
+    for file in sorted(package.rglob("*.py")):
+        digest.update(str(file.relative_to(package)).encode())
+        digest.update(file.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def run_key(run: Run, loaded: Loaded, quick: bool = False) -> str:
     data = {"kind": run.kind, "config_yaml": loaded.base.to_yaml(), "spec": loaded.spec.canonical(loaded.base),
-            "options": run.options}
+            "options": run.options, "code": code_hash()}
     if "quick" in run.options:  # the options differ between --quick and the full run
         data["options"] = options(run, quick)
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
