@@ -150,10 +150,11 @@ def choose_method(cfg) -> str:
     small and an explicit pair needs several times fewer right-hand sides.
     In log-error coordinates DOP853 at tight tolerances (``rtol <= TIGHT_RTOL``), else
     Dormand-Prince 5(4). Non-smooth model: Dormand-Prince 5(4). DOP853 is faster and more
-    accurate on the bench's switch cases too, but its longer steps cross the thin stick band
-    (eta = 1e-9) differently: the smallest cycles of figure 5.9 (r - 1 <= 1e-4, max|x1| about
-    1e-3 rad) come to rest with it and the non-smooth branch's shooting stops earlier (``make
-    thesis``), so the band model keeps the thesis's kind of integrator. The event treatment and
+    accurate on the bench's switch cases too, and gives the same cycles near r = 1 (figure 5.9),
+    but the irregular L = 35 orbits of figure 4.7 ("multiple different encirclements") are
+    sensitive to the integrator: with DOP853 three of them pass the periodicity test over the tail
+    and the thesis's count of two attractors is lost (``make thesis``). The band model keeps the
+    thesis's kind of integrator; ``method: dop853`` is there to choose. The event treatment and
     sampled-data runs step with Dormand-Prince 5(4) between switches and samples.
     """
     method = cfg.simulation.method
