@@ -88,6 +88,12 @@ def deferred_signals():
         raise Interrupted(caught[0])
 
 
+def temporary_path(path: str | Path) -> Path:
+    """The temporary name of this process's write to ``path`` (``.NAME.tmp-PID`` beside it)."""
+    path = Path(path)
+    return path.parent / f".{path.name}.tmp-{os.getpid()}"
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path):
     """Yield a temporary path beside ``path``; rename it to ``path`` when the block succeeds.
@@ -98,7 +104,7 @@ def atomic_path(path: str | Path):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale(path.parent, path.name)
-    tmp = path.parent / f".{path.name}.tmp-{os.getpid()}"
+    tmp = temporary_path(path)
     try:
         with deferred_signals() as caught:
             yield tmp
@@ -133,7 +139,7 @@ def check_output(path: str | Path, suffixes: tuple[str, ...], inputs: tuple = ()
             break
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / f".{path.name}.tmp-{os.getpid()}"
+        probe = temporary_path(path)
         with open(probe, "wb"):
             pass
         probe.unlink()

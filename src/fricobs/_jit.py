@@ -23,9 +23,10 @@ _PACKAGE = Path(__file__).resolve().parent
 _NUMERIC_SOURCES = ("_jit.py", "params.py", "model", "integrate", "analysis/continuation/_kernels.py")
 
 
-def _source_hash() -> str:
+def source_hash(names: tuple[str, ...] = _NUMERIC_SOURCES) -> str:
+    """Hash of the package's source files or folders ``names`` (default: the numerics)."""
     digest = hashlib.sha256()
-    for name in _NUMERIC_SOURCES:
+    for name in names:
         path = _PACKAGE / name
         files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
         for file in files:
@@ -38,7 +39,7 @@ def _configure_cache() -> None:
     if os.environ.get("NUMBA_CACHE_DIR"):
         return  # the user chose a place; respect it
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    numba.config.CACHE_DIR = str(base / "fricobs" / "numba" / _source_hash())
+    numba.config.CACHE_DIR = str(base / "fricobs" / "numba" / source_hash())
 
 
 _configure_cache()

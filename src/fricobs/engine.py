@@ -406,19 +406,20 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     stats = np.zeros(C.NSTATS, np.int64)
     prog = np.zeros(1)
     row_limit = max_rows(cfg)
+    def columns(ts_rows, ys_rows):
+        """The Trajectory's per-row columns of kernel rows (without detail: no torques, modes 0)."""
+        n_rows = len(ts_rows)
+        tq = torques_along(ys_rows, pk, coords, np.zeros(n_rows, np.int64)) if detail else np.full((n_rows, 4), np.nan)
+        x, e, log10_e = to_states(ys_rows, coords, p)
+        return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, "uc": tq[:, 0], "u": tq[:, 1],
+                "friction": tq[:, 2], "compensation": tq[:, 3],
+                "mode": _modes_continuous(x, tq[:, 1], p, treatment) if detail else np.zeros(n_rows, np.int8)}
+
     stream = None
     if sink is not None:
         # a margin against the rounding of t (classify's window starts at t[-1] - tail)
         keep = None if keep_from is None else keep_from - 1e-6 * sim.t_end
-
-        def convert(ts_block, ys_block):
-            tq = torques_along(ys_block, pk, coords, np.zeros(len(ts_block), np.int64))
-            x, e, log10_e = to_states(ys_block, coords, p)
-            return {"t": ts_block, "x": x, "e": e, "log10_abs_e": log10_e, "u": tq[:, 1], "uc": tq[:, 0],
-                    "friction": tq[:, 2], "compensation": tq[:, 3],
-                    "mode": _modes_continuous(x, tq[:, 1], p, treatment)}
-
-        stream = _Stream(sink, keep, convert)
+        stream = _Stream(sink, keep, columns)
 
     def work():
         nonlocal ts, ys, nout, ev_kinds, ev_signs
@@ -486,11 +487,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         if ts[-1] < sim.t_end:  # grid output: close with the end point
             ts = np.append(ts, t)
             ys = np.vstack([ys, y])
-        tq = torques_along(ys, pk, coords, np.zeros(len(ts), np.int64)) if detail else np.full((len(ts), 4), np.nan)
-        x, e, log10_e = to_states(ys, coords, p)
-        cols = {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, "uc": tq[:, 0], "u": tq[:, 1], "friction": tq[:, 2],
-                "compensation": tq[:, 3],
-                "mode": _modes_continuous(x, tq[:, 1], p, treatment) if detail else np.zeros(len(ts), np.int8)}
+        cols = columns(ts, ys)
     return Trajectory(
         **cols,
         method=method, coordinates=sim.coordinates,

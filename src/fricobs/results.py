@@ -9,7 +9,6 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
-import os
 import threading
 from datetime import UTC, datetime
 from pathlib import Path
@@ -18,7 +17,7 @@ import h5py
 import numpy as np
 
 from . import __version__, modes
-from ._files import atomic_path, deferred_signals, remove_stale
+from ._files import atomic_path, deferred_signals, remove_stale, temporary_path
 from .names import TRAJECTORY_COLUMNS
 
 TRAJECTORY_DATASETS = TRAJECTORY_COLUMNS  # one dataset per per-row column of a trajectory
@@ -105,7 +104,7 @@ class SimulationWriter:
     def __init__(self, path, cfg, command: str):
         self.path = Path(path)
         self.cfg, self.command = cfg, command
-        self.tmp = self.path.parent / f".{self.path.name}.tmp-{os.getpid()}"
+        self.tmp = temporary_path(self.path)  # the file atomic_path renames in finish()
         self.rows = 0  # rows received
         self._written = 0  # rows in the file
         self._pending: list[dict] = []
@@ -160,7 +159,7 @@ class SimulationWriter:
 
     def finish(self, traj, summary: dict) -> Path:
         """Complete the file (attributes, solver, summary) and rename it to ``path``."""
-        with atomic_path(self.path) as tmp:
+        with atomic_path(self.path):
             with self._lock:
                 if self._pending_rows:
                     self._flush(self._pending_rows)
@@ -170,8 +169,6 @@ class SimulationWriter:
                 _finish_simulation(f, traj, summary)
                 f.close()
                 self._file = None
-            if Path(tmp) != self.tmp:
-                os.replace(self.tmp, tmp)
         self._done = True
         return self.path
 

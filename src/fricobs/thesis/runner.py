@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__, config, experiment, plots, results
+from .._jit import source_hash
 from ..analysis.steady_state import classify
 from ..sweep import runner as sweep_runner
 from ..sweep import spec as sweep_spec
@@ -72,12 +73,7 @@ def skipped(run: Run, quick: bool) -> bool:
 def code_hash() -> str:
     """Hash of every source file of the installed fricobs package: results computed by other code
     (a changed integrator, classifier or check) are not reused."""
-    digest = hashlib.sha256()
-    package = Path(__file__).resolve().parents[1]
-    for file in sorted(package.rglob("*.py")):
-        digest.update(str(file.relative_to(package)).encode())
-        digest.update(file.read_bytes())
-    return digest.hexdigest()[:16]
+    return source_hash((".",))
 
 
 def run_key(run: Run, loaded: Loaded, quick: bool = False) -> str:
