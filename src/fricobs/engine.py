@@ -229,13 +229,14 @@ def _empty_buffers(n=3):
 
 
 def _warm_up(kernel, p, coords, ev_kinds) -> float:
-    """Compile (or load from cache) before timing; returns the seconds it took."""
+    """Compile (or load from cache) before timing; returns the seconds it took. ``ev_kinds``: as the run
+    will pass it (None: the specialisation without events)."""
     t0 = time.perf_counter()
     ts, ys = _empty_buffers()
     stats = np.zeros(C.NSTATS, np.int64)
     y0 = np.array([1e-3, 1e-3, 1e-3])
     kernel(y0, 0.0, 1e-6, 0.0, p, kernels.loop_model(coords), 0.0, 1e-6, 1e-9, 10, 0.0, 0.0,
-           ev_kinds, np.ones(ev_kinds.shape[0]), ts, ys, 0, stats, np.zeros(1), 0.0)
+           ev_kinds, None if ev_kinds is None else np.ones(ev_kinds.shape[0]), ts, ys, 0, stats, np.zeros(1), 0.0)
     return time.perf_counter() - t0
 
 
@@ -395,7 +396,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     if restart and e0 != 0.0:
         ev_kinds, ev_signs = np.array([events.ERR], np.int64), np.array([np.sign(e0)])
     else:
-        ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)
+        ev_kinds = ev_signs = None  # the integrator's specialisation without event code
         restart = False
     pk = P.frozen(p)
     model = kernels.loop_model(coords)
@@ -464,7 +465,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
                 # crossing is by rounding and the e = 0 events are switched off
                 restarts += 1
                 if t == t_last:
-                    ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)
+                    ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)  # (the same specialisation)
                 t_last = t
                 h = 0.0
                 continue

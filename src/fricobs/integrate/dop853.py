@@ -24,7 +24,7 @@ from .._jit import jit, kernel
 from ..model.kernels import error_weights, rhs
 from . import common as C
 from .dopri5 import initial_step
-from .events import after_step
+from .events import after_step, count
 
 
 def _fill(a, row, entries):
@@ -183,8 +183,8 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
     K = np.empty((16, n))
     yt, y_new, scale, ybuf = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     coef = np.zeros((DEGREE + 1, n))
-    nev = ev_kinds.shape[0]
-    g_new = np.empty(max(nev, 1))[:nev]
+    nev = count(ev_kinds)
+    g_new = np.empty(max(nev, 1))
     t = t0
     rhs(t, y, p, model, u, K[0])
     stats[C.RHS] += 1

@@ -71,13 +71,20 @@ def workspace(n, nev):
     return np.empty((NWORK, n)), np.empty((5, n)), np.empty(max(nev, 1))
 
 
-@jit
 def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
               ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
-    """:func:`integrate_in` with work arrays of its own."""
-    work, coef, g_work = workspace(y0.shape[0], ev_kinds.shape[0])
-    return integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
-                        ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset, work, coef, g_work)
+    """:func:`integrate_in` with work arrays of its own, for Python callers (compiled code calls
+    :func:`integrate_in` with :func:`workspace`).
+
+    A plain Python function on purpose: a compiled wrapper would be a second compiled library
+    holding the whole integrator, and numba optimises and generates the machine code of every
+    library's callees again (2 of the 7 CPU-s the integrator cost a cold start).
+    """
+    n = y0.shape[0]
+    nev = 0 if ev_kinds is None else ev_kinds.shape[0]
+    return integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0, ev_kinds, ev_signs,
+                        ts, ys, nout, stats, prog, t_offset, np.empty((NWORK, n)), np.empty((5, n)),
+                        np.empty(max(nev, 1)))
 
 
 @jit
@@ -88,7 +95,9 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
     Output: with ``dt_out > 0`` the grid points ``t_grid0 + k dt_out`` in
     ``(t0, t_end]``, else every accepted step. Events: for each kind in
     ``ev_kinds`` the event function must keep the sign ``ev_signs``; the first
-    zero crossing, located on the dense output, stops the run.
+    zero crossing, located on the dense output, stops the run. ``ev_kinds = ev_signs = None``:
+    no events, and the event code is not compiled into this specialisation (numba prunes
+    branches on ``None`` arguments; :func:`fricobs.integrate.events.after_step`).
 
     ``prog[0]`` is set to ``t_offset + t`` after every accepted step, so that
     another thread can show progress.
@@ -107,8 +116,6 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
     t = t0
     k1, k2, k3, k4, k5, k6, k7 = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
     yt, y_new, err, scale, ybuf = work[7], work[8], work[9], work[10], work[11]
-    nev = ev_kinds.shape[0]
-    g_new = g_work[:nev]
     rhs(t, y, p, model, u, k1)
     stats[C.RHS] += 1
     span = t1 - t0
@@ -166,7 +173,7 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
             coef[4, i] = r4
         stats[C.STEPS] += 1
         t_new = t1 if last else t + h
-        k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new,
+        k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_work,
                                                 ybuf, dt_out, t_grid0, ts, ys, nout)
         if k_ev >= 0:
             stats[C.EVENTS] += 1

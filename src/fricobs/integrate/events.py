@@ -13,7 +13,15 @@ from .._jit import jit, kernel
 from ..model.kernels import ERR, X2, XH, event_value
 from .common import grow
 
-__all__ = ["ERR", "X2", "XH", "after_step", "locate", "poly_eval"]
+__all__ = ["ERR", "X2", "XH", "after_step", "count", "locate", "poly_eval"]
+
+
+@kernel
+def count(kinds):
+    """Number of event functions; ``kinds = None``: none (an integrator compiled without events)."""
+    if kinds is None:
+        return 0
+    return kinds.shape[0]
 
 
 @jit
@@ -86,14 +94,15 @@ def after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new, yb
     """Shared end of an accepted step: locate events, write output.
 
     Returns ``(k_ev, t_stop, ts, ys, nout)``; ``k_ev >= 0`` names the first
-    event, whose state is then in ``ybuf``.
+    event, whose state is then in ``ybuf``. ``ev_kinds = None`` (no events): the event part is
+    pruned from the compiled code, which saves a cold start compiling it and the root finder
+    (about 2 CPU-s per integrator); ``g_new`` holds at least ``len(ev_kinds)`` values.
     """
     theta_ev = 2.0
     k_ev = -1
-    nev = ev_kinds.shape[0]
-    if nev > 0:
+    if ev_kinds is not None:  # pruned at compile time when the integrator is called without events
         event_values(y_new, p, model, ev_kinds, g_new)
-        for k in range(nev):
+        for k in range(ev_kinds.shape[0]):
             if g_new[k] * ev_signs[k] <= 0.0:
                 lo, hi = locate(coef, p, model, ev_kinds[k], ev_signs[k], ybuf)
                 # a switching surface is passed (hi); the e = 0 restart of

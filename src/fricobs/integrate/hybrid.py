@@ -216,9 +216,10 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
         budget = max_steps - stats[C.STEPS]  # one budget for the whole run, not per phase
         if budget <= 0:
             return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
-        status, tl, y_new, h, nout, ts, ys, k_ev = dopri5.integrate(
+        work, coef, g_work = dopri5.workspace(3, 2)  # fresh: y_new is a row of work
+        status, tl, y_new, h, nout, ts, ys, k_ev = dopri5.integrate_in(
             y, 0.0, t_end - t, h, p, coords * LOOP_MODES + mode, 0.0, rtol, atol, budget, dt_out, -t,
-            ev_kinds, ev_signs, ts, ys, nout, stats, prog, t)
+            ev_kinds, ev_signs, ts, ys, nout, stats, prog, t, work, coef, g_work)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n_before, nout):
             ts[i] += t

@@ -16,7 +16,7 @@ import numpy as np
 from .._jit import jit
 from ..model.kernels import error_weights, jacobian, rhs
 from . import common as C
-from .events import after_step
+from .events import after_step, count
 
 # ----------------------------------------------------------------- constants
 _S6 = np.sqrt(6.0)
@@ -162,7 +162,7 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
     coef_prev = np.empty((4, n))
     have_prev = False
     ybuf = np.empty(n)
-    g_new = np.empty(ev_kinds.shape[0])
+    g_new = np.empty(max(count(ev_kinds), 1))
     eps_mach = np.finfo(np.float64).eps
     tol = max(10.0 * eps_mach / rtol, min(0.03, rtol**0.5))
     rhs(t, y, p, model, u, f0)

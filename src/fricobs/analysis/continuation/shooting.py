@@ -61,7 +61,7 @@ def flow(system: System, y0, T: float, value: float, *, rtol: float = 1e-12, ato
     dt_out = T / samples if samples else 2.0 * T
     status, t, y, h, nout, ts, ys, k = radau5.integrate(
         y0.copy(), 0.0, T, 0.0, system.at(value), system.model, 0.0, rtol, atol, 10**7, dt_out, 0.0,
-        np.zeros(0, np.int64), np.zeros(0), ts, ys, 1, stats, np.zeros(1), 0.0)
+        None, None, ts, ys, 1, stats, np.zeros(1), 0.0)  # no events (the engine's specialisation)
     if status != C.DONE:
         raise ShootingFailure(f"integration failed: {C.STATUS_MESSAGES.get(int(status), status)}")
     if samples:
