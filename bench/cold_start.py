@@ -137,7 +137,7 @@ def _breakdown_child(out_dir: Path) -> None:
     p = params.from_config(cfg)
     coords = engine.internal_coordinates(cfg, p)
     pk = params.frozen(p)
-    model = kernels.loop_model(coords)
+    model = kernels.loop_model(coords, pk[params.MODEL])
     y0 = np.array([1e-3, 1e-3, 1e-3])
     out = np.empty(3)
     step("first call of fricobs.model.kernels.rhs (the model's right-hand side)",

@@ -105,7 +105,8 @@ def test_plant_alone_with_held_torque_matches_the_closed_form_in_slip():
 def test_switch_plant_stays_stuck_under_a_held_torque_below_the_static_level(kernel):
     p = P.frozen(make_params("switch", eta=1e-6))
     u = 0.9 * 0.5429
-    status, t, y, ts, ys, _ = run_kernel(kernel, [0.3, 0.0], 5.0, p, kernels.PLANT, u=u, rtol=1e-10, atol=1e-12)
+    status, t, y, ts, ys, _ = run_kernel(kernel, [0.3, 0.0], 5.0, p, kernels.plant_model(P.SWITCH), u=u, rtol=1e-10,
+                                         atol=1e-12)
     assert status == C.DONE
     assert np.all(ys[:, 0] == 0.3) and np.all(ys[:, 1] == 0.0)  # exactly at rest: friction balances u
     assert plant.stuck(u, p) and not plant.stuck(1.1 * 0.5429, p)
@@ -113,14 +114,14 @@ def test_switch_plant_stays_stuck_under_a_held_torque_below_the_static_level(ker
 
 def test_switch_plant_breaks_away_above_the_static_level():
     p = P.frozen(make_params("switch", eta=1e-6))
-    status, t, y, *_ = run_kernel(dopri5.integrate, [0.0, 0.0], 1.0, p, kernels.PLANT, u=0.6, rtol=1e-10,
-                                  atol=1e-12)
+    status, t, y, *_ = run_kernel(dopri5.integrate, [0.0, 0.0], 1.0, p, kernels.plant_model(P.SWITCH), u=0.6,
+                                  rtol=1e-10, atol=1e-12)
     assert status == C.DONE and y[1] > 0.1
 
 
 def test_plant_jacobian_matches_finite_differences():
     p = P.frozen(make_params("smooth", eps=1e3))
-    for model in (kernels.PLANT, kernels.PLANT_SLIP_POS, kernels.PLANT_SLIP_NEG):
+    for model in (kernels.plant_model(P.SMOOTH), kernels.PLANT_SLIP_POS, kernels.PLANT_SLIP_NEG):
         x = np.array([0.2, 0.013 if model != kernels.PLANT_SLIP_NEG else -0.013])
         Jm = np.empty((2, 2))
         kernels.jacobian(0.0, x, p, model, 0.3, Jm)
@@ -142,7 +143,7 @@ def test_loop_in_estimate_coordinates_is_plant_plus_controller_plus_observer(x1,
     loop.rhs(y, p, loop.ESTIMATE, 0, f_loop)
     uc, fc, u = controller.torque(x1, xh, p)
     f_plant = np.empty(2)
-    plant.field(0.0, y[:2], p, u, f_plant)
+    plant.field(0.0, y[:2], p, u, p[P.MODEL], f_plant)
     assert f_loop[0] == f_plant[0]
     # the loop forms u - f as uc + (r fc - f): equal up to rounding of the torques
     scale = (abs(u) + abs(fc) + 0.6 + 0.1 * abs(x2)) / 0.026
@@ -150,13 +151,26 @@ def test_loop_in_estimate_coordinates_is_plant_plus_controller_plus_observer(x1,
     assert f_loop[2] == observer.rate(x1, x2, xh, p)
 
 
-def test_model_codes_are_distinct_and_decode():
-    codes = [kernels.loop_model(c, m) for c in (loop.ERROR, loop.ESTIMATE, loop.LOGERR) for m in range(5)]
-    codes += [kernels.PLANT, kernels.PLANT_SLIP_POS, kernels.PLANT_SLIP_NEG, kernels.VAN_DER_POL]
-    assert len(set(codes)) == len(codes)
-    for c in (loop.ERROR, loop.ESTIMATE, loop.LOGERR):
-        assert kernels.coords_of(kernels.loop_model(c, 3)) == c
-    assert kernels.coords_of(kernels.PLANT) == -1
+def test_models_are_distinct_and_decode():
+    coordinates = (loop.ERROR, loop.ESTIMATE, loop.LOGERR)
+    models = [kernels.loop_model(c, law) for c in coordinates for law in (P.SMOOTH, P.SWITCH)]
+    models += [kernels.loop_model(c, P.EVENT, m) for c in coordinates for m in range(1, 5)]
+    models += [kernels.plant_model(P.SMOOTH), kernels.plant_model(P.SWITCH), kernels.PLANT_SLIP_POS,
+               kernels.PLANT_SLIP_NEG, kernels.VAN_DER_POL]
+    assert len(set(models)) == len(models)
+    for model in models:  # the family is the length (what the compiled dispatch reads) and entry 0
+        assert kernels.family(model) == model[0] and model[0] in kernels.FAMILY_NAMES
+    for c in coordinates:
+        assert kernels.coords_of(kernels.loop_model(c, P.EVENT, 3)) == c
+        assert kernels.coords_of(kernels.loop_model(c, P.SWITCH)) == c
+    assert kernels.coords_of(kernels.plant_model(P.SWITCH)) == -1
+    # the tuples built in compiled code are the ones built here
+    assert kernels.slip_loop_model(loop.ERROR, 3) == kernels.loop_model(loop.ERROR, P.EVENT, 3)
+    assert kernels.plant_slip_model(-1) == kernels.PLANT_SLIP_NEG
+    with pytest.raises(ValueError):
+        kernels.loop_model(loop.ERROR, P.EVENT)  # the event treatment integrates slip phases only
+    with pytest.raises(ValueError):
+        kernels.plant_model(P.EVENT)
 
 
 def test_kernels_need_no_blas_and_scipy_linalg_still_imports():

@@ -235,7 +235,7 @@ def _warm_up(kernel, p, coords, ev_kinds) -> float:
     ts, ys = _empty_buffers()
     stats = np.zeros(C.NSTATS, np.int64)
     y0 = np.array([1e-3, 1e-3, 1e-3])
-    kernel(y0, 0.0, 1e-6, 0.0, p, kernels.loop_model(coords), 0.0, 1e-6, 1e-9, 10, 0.0, 0.0,
+    kernel(y0, 0.0, 1e-6, 0.0, p, kernels.loop_model(coords, p[P.MODEL]), 0.0, 1e-6, 1e-9, 10, 0.0, 0.0,
            ev_kinds, None if ev_kinds is None else np.ones(ev_kinds.shape[0]), ts, ys, 0, stats, np.zeros(1), 0.0)
     return time.perf_counter() - t0
 
@@ -288,9 +288,12 @@ def _modes_continuous(x, u, p, treatment) -> np.ndarray:
 
 
 def torques_along(ys, p, coords, modes) -> np.ndarray:
-    """``(uc, u, f, fc)`` for every output row (columns), computed in one compiled call."""
+    """``(uc, u, f, fc)`` for every output row (columns), computed in one compiled call; ``modes``:
+    the event treatment's kernel modes (``p[MODEL]`` event), else unused."""
     out = np.empty((ys.shape[0], 4))
-    system.trajectory_torques(np.ascontiguousarray(ys), p, coords, np.asarray(modes, np.int64), out)
+    law = p[P.MODEL]
+    model = kernels.make_model(kernels.LOOP_SLIP, coords, 1) if law == P.EVENT else kernels.loop_model(coords, law)
+    kernels.trajectory_torques(np.ascontiguousarray(ys), p, model, np.asarray(modes, np.int64), out)
     return out
 
 
@@ -399,7 +402,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         ev_kinds = ev_signs = None  # the integrator's specialisation without event code
         restart = False
     pk = P.frozen(p)
-    model = kernels.loop_model(coords)
+    model = kernels.loop_model(coords, p[P.MODEL])
     compile_s = _warm_up(kernel, pk, coords, ev_kinds)
     ts, ys = _empty_buffers()
     ts[0], ys[0] = 0.0, y0
@@ -568,6 +571,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     if smp.noise > 0.0:
         noise = smp.noise * np.random.default_rng(smp.seed).standard_normal(n + 1)
     kernel_method = sampled.RADAU5 if method == "radau5" else sampled.DOPRI5
+    plant = kernels.PLANT_SLIP_POS if treatment == "event" else kernels.plant_model(p[P.MODEL])
     x0 = np.asarray(sim.x0[:2], dtype=float)
     u_max = smp.u_max if smp.u_max is not None else np.inf
     zoh = smp.observer == "zoh"
@@ -581,7 +585,8 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         ts[0], ys[0] = 0.0, x_start
         ks[0] = modes.KERNEL_STICK if (treatment == "event" and x_start[1] == 0.0) else modes.KERNEL_CONTINUOUS
         stats = np.zeros(C.NSTATS, np.int64)
-        out = sampled.run(x_start, float(sim.x0[2]), n_samples, h_s, p, kernel_method, sim.rtol, sim.atol, max_steps,
+        out = sampled.run(x_start, float(sim.x0[2]), n_samples, h_s, p, plant, kernel_method, sim.rtol, sim.atol,
+                          max_steps,
                           dt_out, zoh, smp.quantization, noise_k, smp.delay, u_max, samples, ts, ys, ks, 1, stats,
                           prog, row_limit)
         return out, samples, stats
@@ -608,7 +613,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     e = x[:, 1] - x[:, 2]
     if treatment == "event":
         mode = np.where(ks == modes.KERNEL_STICK, modes.STICK,
-                        np.where(ks == kernels.PLANT_SLIP_NEG, modes.SLIP_NEG, modes.SLIP_POS)).astype(np.int8)
+                        np.where(ks == sampled.ROW_SLIP_NEG, modes.SLIP_NEG, modes.SLIP_POS)).astype(np.int8)
         mode[(ks == modes.KERNEL_CONTINUOUS) & (x[:, 1] < 0)] = modes.SLIP_NEG
     else:
         mode = _modes_continuous(x, u, p, treatment)

@@ -30,7 +30,7 @@ from .. import params as P
 from .._jit import jit
 from ..model import controller, loop
 from ..model import friction as fr
-from ..model.kernels import LOOP_MODES
+from ..model.kernels import slip_loop_model
 from ..modes import KERNEL_STICK as STICK
 from . import common as C
 from . import dopri5
@@ -218,7 +218,7 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
             return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
         work, coef, g_work = dopri5.workspace(3, 2)  # fresh: y_new is a row of work
         status, tl, y_new, h, nout, ts, ys, k_ev = dopri5.integrate_in(
-            y, 0.0, t_end - t, h, p, coords * LOOP_MODES + mode, 0.0, rtol, atol, budget, dt_out, -t,
+            y, 0.0, t_end - t, h, p, slip_loop_model(coords, mode), 0.0, rtol, atol, budget, dt_out, -t,
             ev_kinds, ev_signs, ts, ys, nout, stats, prog, t, work, coef, g_work)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n_before, nout):

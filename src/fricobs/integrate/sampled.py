@@ -8,13 +8,13 @@ integrated with the torque held. Every interval runs in local time from 0 and
 starts from the step size the previous one ended with, so 20,000 intervals
 cost little more than one continuous run.
 
-Friction between samples, by ``p[MODEL]``:
+Friction between samples, by the plant model passed in (:mod:`fricobs.model.kernels`):
 
-* smooth and switch: the plant's continuous field, model ``PLANT``;
+* smooth and switch: the plant's continuous field, ``plant_model(p[MODEL])``;
 * event (exact stick/slip): the mode machine below. With ``u`` held, stick is
   exact and trivial: at ``x2 = 0`` with ``|u|`` at most the static level in
   the direction of ``u`` the plant stays at rest until the next sample; else
-  it slips in the direction of ``u`` (model ``PLANT_SLIP_POS``/``_NEG``) until
+  it slips in the direction of ``u`` (family ``PLANT_SLIP``, pass ``PLANT_SLIP_POS``) until
   ``x2`` returns to zero (an event on the dense output), where the same test
   decides between stick and reversal.
 
@@ -31,7 +31,7 @@ from .. import params as P
 from .._jit import jit, kernel
 from ..model import controller, observer, plant
 from ..model import friction as fr
-from ..model.kernels import PLANT, PLANT_SLIP_NEG, PLANT_SLIP_POS, X2
+from ..model.kernels import PLANT_SLIP, X2, plant_slip_model
 from ..modes import KERNEL_CONTINUOUS, KERNEL_STICK
 from . import common as C
 from . import dopri5, radau5
@@ -48,6 +48,9 @@ NSAMPLE_COLS = 7
 
 DOPRI5 = 0
 RADAU5 = 1
+
+ROW_SLIP_POS = 17  # kernel mode of a dense row in a slip phase of the exact treatment (x2 > 0)
+ROW_SLIP_NEG = 18  # (x2 < 0); stick rows are KERNEL_STICK, the smooth and switch models' KERNEL_CONTINUOUS
 
 
 @kernel
@@ -99,25 +102,26 @@ def _put(ts, ys, ks, nout, t, x1, x2, kmode):
 
 
 @kernel
-def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog,
-              ev_kinds, ev_signs, no_kinds, no_signs, work, coef, g_work):
+def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats,
+              prog, ev_kinds, ev_signs, work, coef, g_work):
     """Integrate the plant over ``[t_k, t_k + span)`` with ``u`` held; ``x`` updated in place.
 
     Output rows (global time) go to ``ts, ys`` (x1, x2) with kernel modes in
     ``ks``. The event and work arrays are the caller's, reused for every
     interval (allocating them per interval cost more than the integration).
-    Returns ``(status, h, nout, ts, ys, ks)``.
+    ``slip``: the exact treatment (``model`` of family ``PLANT_SLIP``; a compile-time constant,
+    so only one of the two paths is compiled). Returns ``(status, h, nout, ts, ys, ks)``.
     """
-    if p[P.MODEL] != P.EVENT:
+    if not slip:
         n0 = nout
         if method == RADAU5:
             status, tl, y, h, nout, ts, ys, k_ev = radau5.integrate(
-                x, 0.0, span, h, p, PLANT, u, rtol, atol, budget, dt_out, -t_k,
-                no_kinds, no_signs, ts, ys, nout, stats, prog, t_k)
+                x, 0.0, span, h, p, model, u, rtol, atol, budget, dt_out, -t_k,
+                None, None, ts, ys, nout, stats, prog, t_k)
         else:
             status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate_in(
-                x, 0.0, span, h, p, PLANT, u, rtol, atol, budget, dt_out, -t_k,
-                no_kinds, no_signs, ts, ys, nout, stats, prog, t_k, work, coef, g_work)
+                x, 0.0, span, h, p, model, u, rtol, atol, budget, dt_out, -t_k,
+                None, None, ts, ys, nout, stats, prog, t_k, work, coef, g_work)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n0, nout):
             ts[i] += t_k
@@ -143,19 +147,20 @@ def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys,
             s = 1.0 if u > 0.0 else -1.0
         else:
             s = 1.0 if x[1] > 0.0 else -1.0
-        model = PLANT_SLIP_POS if s > 0.0 else PLANT_SLIP_NEG
+        side = plant_slip_model(1 if s > 0.0 else -1)
+        row_mode = ROW_SLIP_POS if s > 0.0 else ROW_SLIP_NEG
         ev_signs[0] = s
         remaining = budget - (stats[C.STEPS] - steps0)
         if remaining <= 0:
             return C.TOO_MANY_STEPS, h, nout, ts, ys, ks
         n0 = nout
         status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate_in(
-            x, 0.0, span - tau, h, p, model, u, rtol, atol, remaining, dt_out, -(t_k + tau),
+            x, 0.0, span - tau, h, p, side, u, rtol, atol, remaining, dt_out, -(t_k + tau),
             ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_k + tau, work, coef, g_work)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n0, nout):
             ts[i] += t_k + tau
-            ks[i] = model
+            ks[i] = row_mode
         if status < 0:
             return status, h, nout, ts, ys, ks
         x[0] = y[0]
@@ -164,7 +169,7 @@ def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys,
             tau += tl
             h = 0.0  # fresh start after the switch (the field jumps)
             if dt_out <= 0.0:
-                ts, ys, ks, nout = _put(ts, ys, ks, nout, t_k + tau, x[0], 0.0, model)
+                ts, ys, ks, nout = _put(ts, ys, ks, nout, t_k + tau, x[0], 0.0, row_mode)
         else:
             x[1] = y[1]
             tau = span
@@ -172,9 +177,13 @@ def _interval(x, span, h, u, p, method, rtol, atol, budget, dt_out, t_k, ts, ys,
 
 
 @jit
-def run(x0, xh0, n_samples, h_s, p, method, rtol, atol, max_steps, dt_out, zoh, q, noise, delay, u_max,
+def run(x0, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out, zoh, q, noise, delay, u_max,
         samples, ts, ys, ks, nout, stats, prog, max_rows):
     """Run the sampled loop over ``n_samples`` intervals of length ``h_s`` (s).
+
+    ``model``: the plant between samples, ``plant_model(p[MODEL])`` for the smooth and switch
+    models or ``PLANT_SLIP_POS`` for the exact stick/slip treatment
+    (:mod:`fricobs.model.kernels`).
 
     ``x0``: plant state ``[x1, x2]``; ``xh0``: the estimate at ``t_0``;
     ``noise``: the measurement noise ``n_k`` (rad) for ``k = 0 .. n_samples``;
@@ -185,8 +194,7 @@ def run(x0, xh0, n_samples, h_s, p, method, rtol, atol, max_steps, dt_out, zoh, 
     x = x0.copy()
     ev_kinds = np.array([X2], dtype=np.int64)
     ev_signs = np.empty(1)
-    no_kinds = np.zeros(0, dtype=np.int64)
-    no_signs = np.zeros(0)
+    slip = len(model) == PLANT_SLIP  # a constant: numba prunes the other path of _interval
     work, coef, g_work = dopri5.workspace(2, 1)
     y0 = measure(x[0], q, noise[0])
     z = xh0 - p[P.L] * y0
@@ -218,9 +226,9 @@ def run(x0, xh0, n_samples, h_s, p, method, rtol, atol, max_steps, dt_out, zoh, 
         if nout > max_rows:
             return C.OUTPUT_FULL, k, nout, ts, ys, ks
         span = (k + 1) * h_s - t_k
-        status, h, nout, ts, ys, ks = _interval(x, span, min(h, span) if h > 0.0 else 0.0, u_applied, p, method,
-                                                rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats, prog,
-                                                ev_kinds, ev_signs, no_kinds, no_signs, work, coef, g_work)
+        status, h, nout, ts, ys, ks = _interval(x, span, min(h, span) if h > 0.0 else 0.0, u_applied, p, model,
+                                                slip, method, rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout,
+                                                stats, prog, ev_kinds, ev_signs, work, coef, g_work)
         if status < 0:
             return status, k, nout, ts, ys, ks
         z = observer_update(z, y, xh, h_s, zoh, p)
@@ -236,8 +244,8 @@ def plant_friction(ys, modes, us, p, out):
         u = us[i]
         if modes[i] == KERNEL_STICK:
             out[i] = u
-        elif modes[i] == PLANT_SLIP_POS or modes[i] == PLANT_SLIP_NEG:
-            s = 1.0 if modes[i] == PLANT_SLIP_POS else -1.0
+        elif modes[i] == ROW_SLIP_POS or modes[i] == ROW_SLIP_NEG:
+            s = 1.0 if modes[i] == ROW_SLIP_POS else -1.0
             out[i] = s * fr.stribeck_branch(x2, p, P.POS if s > 0.0 else P.NEG, s)
         else:
-            out[i] = plant.friction(x2, u, p)
+            out[i] = plant.friction(x2, u, p, p[P.MODEL])

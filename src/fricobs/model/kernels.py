@@ -2,23 +2,30 @@
 
 The integrators call ``rhs(t, y, p, model, u, out)`` and
 ``jacobian(t, y, p, model, u, out)``: time ``t`` (s), state ``y``, parameter
-record ``p`` (:mod:`fricobs.params`, a tuple), a model code, a held input
-``u`` (Nm for the plant; unused by closed loops) and the output array. The
-model code selects the block or composition:
+record ``p`` (:mod:`fricobs.params`, a tuple), a model, a held input ``u`` (Nm
+for the plant; unused by closed loops) and the output array.
 
-* closed loops (:mod:`.loop`), ``loop_model(coords, mode)``: coordinates
-  ``ERROR`` / ``ESTIMATE`` / ``LOGERR`` (3 states), ``mode`` 0 for the smooth
-  and switch models, 1..4 for the slip phases of the event treatment
-  (:mod:`fricobs.modes`);
-* the plant alone with ``u`` held (:mod:`.plant`, 2 states): ``PLANT``
-  (smooth or switch friction) and ``PLANT_SLIP_POS`` / ``PLANT_SLIP_NEG``;
-* ``VAN_DER_POL`` (:mod:`.testset`), a model from outside the thesis.
+A model is a tuple of ints ``(family, a, b, 0, ...)`` whose *length is its family*:
 
-Why codes and not function arguments: numba cannot cache a function that
-takes another compiled function as an argument (measured: a cache miss in
-every new process, because the argument's type is the function object), and
-a cold compile costs seconds. One compiled dispatch keeps the on-disk cache
-working across processes and Dask workers.
+* closed loops (:mod:`.loop`, 3 states), ``loop_model(coords, friction, mode)``:
+  ``LOOP_SMOOTH`` and ``LOOP_SWITCH`` (the smooth model, the switch treatment) and
+  ``LOOP_SLIP`` (a slip phase 1..4 of the event treatment, :mod:`fricobs.modes`), with
+  ``a`` the coordinates ``ERROR`` / ``ESTIMATE`` / ``LOGERR`` and ``b`` the slip mode;
+* the plant alone with ``u`` held (:mod:`.plant`, 2 states), ``plant_model(friction)``:
+  ``PLANT_SMOOTH``, ``PLANT_SWITCH``, and ``PLANT_SLIP`` with ``a`` the side (+1 or -1:
+  :data:`PLANT_SLIP_POS`, :data:`PLANT_SLIP_NEG`);
+* :data:`VAN_DER_POL` (:mod:`.testset`), a model from outside the thesis.
+
+Why a tuple's length: numba rewrites ``len()`` of a tuple argument to a constant and
+prunes the branches of the other families before it types them, and the friction
+law passed down as a constant is pruned the same way inside the inlined blocks. A
+kernel compiled for one family therefore contains only that family's equations:
+the default command (the switch loop) compiles about a third of what one kernel for
+every model did (``bench/cold_start.py``). The tuple's entries are the choices made
+at run time (coordinates, slip mode, side). Why not function arguments: numba cannot
+cache a function that takes another compiled function as an argument (measured: a
+cache miss in every new process, because the argument's type is the function
+object), and a cold compile costs seconds.
 """
 
 from __future__ import annotations
@@ -26,46 +33,97 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import E_ABSOLUTE
+from ..params import E_ABSOLUTE, EVENT, SMOOTH, SWITCH
 from . import loop, plant, testset
 
-LOOP_MODES = 5  # mode 0 (continuous) and slip modes 1..4
-PLANT = 16
-PLANT_SLIP_POS = 17
-PLANT_SLIP_NEG = 18
-VAN_DER_POL = 20
+# families: the length of the model tuple (at least 3: family, a, b)
+LOOP_SMOOTH = 3
+LOOP_SWITCH = 4
+LOOP_SLIP = 5
+PLANT_SMOOTH = 6
+PLANT_SWITCH = 7
+PLANT_SLIP = 8
+VAN_DER_POL_FAMILY = 9
+FAMILY_NAMES = {LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
+                PLANT_SMOOTH: "plant (smooth)", PLANT_SWITCH: "plant (switch)", PLANT_SLIP: "plant (slip phase)",
+                VAN_DER_POL_FAMILY: "van der Pol"}
+NSTATES = {LOOP_SMOOTH: 3, LOOP_SWITCH: 3, LOOP_SLIP: 3, PLANT_SMOOTH: 2, PLANT_SWITCH: 2, PLANT_SLIP: 2,
+           VAN_DER_POL_FAMILY: 2}
 
-NSTATES = {PLANT: 2, PLANT_SLIP_POS: 2, PLANT_SLIP_NEG: 2, VAN_DER_POL: 2}  # loops: 3
+
+def make_model(family: int, a: int = 0, b: int = 0) -> tuple:
+    """The model tuple of ``family`` with entries ``a`` (coordinates or side) and ``b`` (slip mode)."""
+    if family not in FAMILY_NAMES:
+        raise ValueError(f"unknown model family {family}")
+    return (int(family), int(a), int(b)) + (0,) * (family - 3)
 
 
-def loop_model(coords: int, mode: int = 0) -> int:
-    """Model code of the closed loop in ``coords`` (:mod:`.loop`) and ``mode``."""
-    return coords * LOOP_MODES + mode
+def loop_model(coords: int, friction, mode: int = 0) -> tuple:
+    """The closed loop in ``coords`` (:mod:`.loop`) with the friction law ``friction`` (the
+    record's ``p[MODEL]``: smooth, switch or event) and, for the event treatment, slip ``mode`` 1..4."""
+    friction = int(friction)
+    if mode:
+        if friction != EVENT:
+            raise ValueError("slip phases (mode 1..4) belong to the event treatment")
+        return make_model(LOOP_SLIP, coords, mode)
+    if friction == EVENT:
+        raise ValueError("the event treatment integrates slip phases (mode 1..4) only")
+    return make_model(LOOP_SMOOTH if friction == SMOOTH else LOOP_SWITCH, coords)
+
+
+def plant_model(friction) -> tuple:
+    """The plant alone under a held torque, with smooth or switch friction (``p[MODEL]``)."""
+    friction = int(friction)
+    if friction == EVENT:
+        raise ValueError("the event treatment's plant slips on one side: PLANT_SLIP_POS or PLANT_SLIP_NEG")
+    return make_model(PLANT_SMOOTH if friction == SMOOTH else PLANT_SWITCH)
+
+
+PLANT_SLIP_POS = make_model(PLANT_SLIP, 1)
+PLANT_SLIP_NEG = make_model(PLANT_SLIP, -1)
+VAN_DER_POL = make_model(VAN_DER_POL_FAMILY)
+
+
+def family(model: tuple) -> int:
+    """The family of a model tuple (its length)."""
+    return len(model)
+
+
+@kernel
+def slip_loop_model(coords, mode):
+    """In compiled code: the loop in a slip phase ``mode`` (the tuple of :func:`loop_model`)."""
+    return (LOOP_SLIP, coords, mode, 0, 0)
+
+
+@kernel
+def plant_slip_model(side):
+    """In compiled code: the plant slipping on ``side`` (+1 or -1)."""
+    return (PLANT_SLIP, side, 0, 0, 0, 0, 0, 0)
 
 
 @kernel
 def coords_of(model):
-    """Loop coordinates of a model code; -1 for models that are not closed loops."""
-    if model < 3 * LOOP_MODES:
-        return model // LOOP_MODES
+    """Loop coordinates of a model; -1 for models that are not closed loops."""
+    if len(model) <= LOOP_SLIP:
+        return model[1]
     return -1
 
 
 @jit
 def rhs(t, y, p, model, u, out):
     """Write ``y'`` of ``model`` at ``(t, y)`` with input ``u`` into ``out``."""
-    if model < 3 * LOOP_MODES:
-        mode = model % LOOP_MODES
-        if mode == 0:
-            loop.field(y, p, model // LOOP_MODES, out)
-        else:
-            loop.slip_field(y, p, model // LOOP_MODES, mode, out)
-    elif model == PLANT:
-        plant.field(t, y, p, u, out)
-    elif model == PLANT_SLIP_POS:
-        plant.slip_field(t, y, p, u, 1.0, out)
-    elif model == PLANT_SLIP_NEG:
-        plant.slip_field(t, y, p, u, -1.0, out)
+    if len(model) == LOOP_SMOOTH:
+        loop.field(y, p, model[1], SMOOTH, out)
+    elif len(model) == LOOP_SWITCH:
+        loop.field(y, p, model[1], SWITCH, out)
+    elif len(model) == LOOP_SLIP:
+        loop.slip_field(y, p, model[1], model[2], out)
+    elif len(model) == PLANT_SMOOTH:
+        plant.field(t, y, p, u, SMOOTH, out)
+    elif len(model) == PLANT_SWITCH:
+        plant.field(t, y, p, u, SWITCH, out)
+    elif len(model) == PLANT_SLIP:
+        plant.slip_field(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
     else:
         testset.van_der_pol(t, y, p, out)
 
@@ -73,14 +131,18 @@ def rhs(t, y, p, model, u, out):
 @jit
 def jacobian(t, y, p, model, u, out):
     """Write the Jacobian ``d y' / d y`` of ``model`` into ``out``."""
-    if model < 3 * LOOP_MODES:
-        loop.jacobian(y, p, model // LOOP_MODES, out)
-    elif model == PLANT:
-        plant.jacobian(t, y, p, u, out)
-    elif model == PLANT_SLIP_POS:
-        plant.slip_jacobian(t, y, p, u, 1.0, out)
-    elif model == PLANT_SLIP_NEG:
-        plant.slip_jacobian(t, y, p, u, -1.0, out)
+    if len(model) == LOOP_SMOOTH:
+        loop.jacobian(y, p, model[1], SMOOTH, out)
+    elif len(model) == LOOP_SWITCH:
+        loop.jacobian(y, p, model[1], SWITCH, out)
+    elif len(model) == LOOP_SLIP:
+        loop.jacobian(y, p, model[1], EVENT, out)
+    elif len(model) == PLANT_SMOOTH:
+        plant.jacobian(t, y, p, u, SMOOTH, out)
+    elif len(model) == PLANT_SWITCH:
+        plant.jacobian(t, y, p, u, SWITCH, out)
+    elif len(model) == PLANT_SLIP:
+        plant.slip_jacobian(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
     else:
         testset.van_der_pol_jacobian(t, y, p, out)
 
@@ -110,12 +172,30 @@ ERR = 2
 @jit
 def event_value(y, p, model, kind):
     """Value of event function ``kind``; closed loops: ``x2``, ``xh`` or ``e``; plant: ``x2``."""
-    c = coords_of(model)
-    if c < 0:
+    if len(model) > LOOP_SLIP:
         return y[1] if kind == X2 else 0.0
-    x1, x2, xh, e = loop.split(y, c, p)
+    x1, x2, xh, e = loop.split(y, model[1], p)
     if kind == X2:
         return x2
     if kind == XH:
         return xh
     return e
+
+
+@jit
+def trajectory_torques(ys, p, model, modes, out):
+    """``(uc, u, f, fc)`` of a closed loop ``model`` for every row of ``ys`` into ``out`` (N x 4);
+    ``modes``: the event treatment's kernel mode of each row (:mod:`fricobs.modes`; unused by the
+    smooth and switch models)."""
+    coords = model[1]
+    for i in range(ys.shape[0]):
+        if len(model) == LOOP_SMOOTH:
+            uc, u, f, fc = loop.loop_torques(ys[i], p, coords, SMOOTH, 0)
+        elif len(model) == LOOP_SWITCH:
+            uc, u, f, fc = loop.loop_torques(ys[i], p, coords, SWITCH, 0)
+        else:
+            uc, u, f, fc = loop.loop_torques(ys[i], p, coords, EVENT, modes[i])
+        out[i, 0] = uc
+        out[i, 1] = u
+        out[i, 2] = f
+        out[i, 3] = fc

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, B, J, L, R
+from ..params import B_OBS, ESIGN, ETA, EVENT, MODEL, N1, N2, SMOOTH, B, J, L, R
 from . import controller, observer
 from . import friction as fr
 from .observer import pole as observer_pole
@@ -57,42 +57,59 @@ def split(y, coords, p):
 
 
 @jit
-def torques(x1, x2, xh, e, p, coords):
-    """Torques of the loop: ``(uc, u, f, fc, d)`` with ``d = r fc - f``, Nm.
-
-    In error coordinates ``d`` is formed without cancellation where both
-    velocities are on one smooth branch of the friction curve.
-    """
+def smooth_torques(x1, x2, xh, e, p, coords):
+    """:func:`torques` of the smooth model (3.1)."""
     r = p[R]
     uc = controller.pd(x1, xh, p)
-    if p[MODEL] == SMOOTH:
-        f = fr.smooth(x2, p)
-        fc = fr.smooth(xh, p)
-        if coords != ESTIMATE:
-            d = -r * e * fr.smooth_mean_slope(x2, e, p) + (r - 1.0) * f
-        else:
-            d = r * fc - f
-    else:  # switch treatment (4.50)/(4.52)
-        fc = fr.switch_compensation(uc, xh, p)
-        u = uc + r * fc
-        f = fr.switch(u, x2, p)
-        eta = p[ETA]
-        if coords != ESTIMATE and abs(x2) > eta and abs(xh) > eta and fr.same_side(x2, xh):
-            # both in slip on one side: r fc - f = -r e sgn(x2) g-mean-slope + (r-1) f
-            S = fr.stribeck_mean_slope(x2, e, p, fr.side(x2)) * fr.sgn(x2)
-            d = -r * e * S + (r - 1.0) * f
-        else:
-            d = r * fc - f
+    f = fr.smooth(x2, p)
+    fc = fr.smooth(xh, p)
+    if coords != ESTIMATE:
+        d = -r * e * fr.smooth_mean_slope(x2, e, p) + (r - 1.0) * f
+    else:
+        d = r * fc - f
+    return uc, uc + r * fc, f, fc, d
+
+
+@jit
+def switch_torques(x1, x2, xh, e, p, coords):
+    """:func:`torques` of the switch treatment (4.50)/(4.52)."""
+    r = p[R]
+    uc = controller.pd(x1, xh, p)
+    fc = fr.switch_compensation(uc, xh, p)
+    u = uc + r * fc
+    f = fr.switch(u, x2, p)
+    eta = p[ETA]
+    if coords != ESTIMATE and abs(x2) > eta and abs(xh) > eta and fr.same_side(x2, xh):
+        # both in slip on one side: r fc - f = -r e sgn(x2) g-mean-slope + (r-1) f
+        S = fr.stribeck_mean_slope(x2, e, p, fr.side(x2)) * fr.sgn(x2)
+        d = -r * e * S + (r - 1.0) * f
+    else:
+        d = r * fc - f
     return uc, uc + r * fc, f, fc, d
 
 
 @kernel
-def field(y, p, coords, out):
-    """Write the closed-loop vector field at ``y`` into ``out``."""
+def torques(x1, x2, xh, e, p, coords, law):
+    """Torques of the loop: ``(uc, u, f, fc, d)`` with ``d = r fc - f``, Nm, for the friction
+    law ``law`` (``p[MODEL]``'s code; a constant where the model's family fixes it, so that
+    only its branch is compiled, :mod:`.kernels`).
+
+    In error coordinates ``d`` is formed without cancellation where both
+    velocities are on one smooth branch of the friction curve.
+    """
+    if law == SMOOTH:
+        return smooth_torques(x1, x2, xh, e, p, coords)
+    return switch_torques(x1, x2, xh, e, p, coords)
+
+
+@kernel
+def field(y, p, coords, law, out):
+    """Write the closed-loop vector field at ``y`` into ``out`` (smooth model or switch
+    treatment, by the friction law ``law``, see :func:`torques`)."""
     x1, x2, xh, e = split(y, coords, p)
     Jm = p[J]
     bp = plant_b(x2, p)
-    if p[MODEL] == SMOOTH and coords != ESTIMATE:
+    if law == SMOOTH and coords != ESTIMATE:
         # the hot path of the smooth model: one mean slope, friction only where r != 1
         r = p[R]
         S, f = fr.smooth_mean_slope_and_value(x2, e, p)
@@ -108,7 +125,7 @@ def field(y, p, coords, out):
         else:  # LOGERR (r = 1, bo = bp): w' = e'/e
             out[2] = -(p[L] * Jm + bo + S) / Jm
         return
-    if p[MODEL] != SMOOTH and coords == ERROR and abs(x2) > p[ETA] and abs(xh) > p[ETA] \
+    if law != SMOOTH and coords == ERROR and abs(x2) > p[ETA] and abs(xh) > p[ETA] \
             and fr.same_side(x2, xh):
         # the hot path of the switch model: both in slip on one side
         r = p[R]
@@ -121,7 +138,7 @@ def field(y, p, coords, out):
         out[1] = (uc - bp * x2 + d) / Jm
         out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
         return
-    uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords)
+    uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords, law)
     x2dot = (uc - bp * x2 + d) / Jm
     out[0] = x2
     out[1] = x2dot
@@ -130,13 +147,13 @@ def field(y, p, coords, out):
         bo = p[B_OBS]
         out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
     elif coords == LOGERR:
-        out[2] = log_error_rate(x2, e, p)
+        out[2] = log_error_rate(x2, e, p, law)
     else:
         out[2] = observer.rate(x1, x2, xh, p)
 
 
-@jit
-def log_error_rate(x2, e, p):
+@kernel
+def log_error_rate(x2, e, p, law):
     """``w' = e'/e`` for ``r = 1`` and ``b_obs`` equal to the plant's ``b``, 1/s.
 
     ``e' = -((L J + b) e + e S)/J`` with ``S`` the mean slope of the friction
@@ -145,20 +162,20 @@ def log_error_rate(x2, e, p):
     the slope at ``x2``).
     """
     Jm = p[J]
-    if p[MODEL] == SMOOTH:
+    if law == SMOOTH:
         S = fr.smooth_mean_slope(x2, e, p)
     else:
         S = fr.stribeck_mean_slope(x2, e, p, fr.side(x2)) * fr.sgn(x2)
     return -(p[L] * Jm + p[B_OBS] + S) / Jm
 
 
-@jit
-def _friction_partials(x1, x2, xh, p):
+@kernel
+def _friction_partials(x1, x2, xh, p, law):
     """Partials of ``g2 = uc + r fc - f`` w.r.t. ``(x1, x2, xh)``."""
     n1 = p[N1]
     n2 = p[N2]
     r = p[R]
-    if p[MODEL] == SMOOTH:
+    if law == SMOOTH:
         return -n1, -fr.smooth_slope(x2, p), -n2 + r * fr.smooth_slope(xh, p)
     eta = p[ETA]
     uc = -n1 * x1 - n2 * xh
@@ -172,12 +189,13 @@ def _friction_partials(x1, x2, xh, p):
     return -n1, 0.0, -n2 + r * dfc_dxh  # transition: f = Fs sgn(u)
 
 
-@jit
-def jacobian(y, p, coords, out):
-    """Write the analytic Jacobian of :func:`field` at ``y`` into ``out`` (3x3)."""
+@kernel
+def jacobian(y, p, coords, law, out):
+    """Write the analytic Jacobian of :func:`field` at ``y`` into ``out`` (3x3); ``law`` as in
+    :func:`torques` (any other than smooth: the switch model's partials)."""
     x1, x2, xh, e = split(y, coords, p)
     Jm = p[J]
-    g1, g2, g3 = _friction_partials(x1, x2, xh, p)
+    g1, g2, g3 = _friction_partials(x1, x2, xh, p, law)
     # Jacobian in xb = [x1, x2, xh]
     a10 = g1 / Jm
     a11 = (g2 - plant_b(x2, p)) / Jm
@@ -203,8 +221,8 @@ def jacobian(y, p, coords, out):
         out[1, 2] *= e
         out[2, 0] = 0.0
         h = 1e-7 * (abs(x2) + 1e-9)
-        out[2, 1] = (log_error_rate(x2 + h, e, p) - log_error_rate(x2 - h, e, p)) / (2.0 * h)
-        out[2, 2] = out[2, 2] - log_error_rate(x2, e, p) if e != 0.0 else 0.0
+        out[2, 1] = (log_error_rate(x2 + h, e, p, law) - log_error_rate(x2 - h, e, p, law)) / (2.0 * h)
+        out[2, 2] = out[2, 2] - log_error_rate(x2, e, p, law) if e != 0.0 else 0.0
 
 
 def _record(p):
@@ -214,14 +232,16 @@ def _record(p):
 def vector_field(y, p, coords: str = "error") -> np.ndarray:
     """Convenience wrapper: the vector field as a new array."""
     out = np.empty(3)
-    field(np.asarray(y, dtype=float), _record(p), COORDINATES[coords], out)
+    rec = _record(p)
+    field(np.asarray(y, dtype=float), rec, COORDINATES[coords], rec[MODEL], out)
     return out
 
 
 def jacobian_matrix(y, p, coords: str = "error") -> np.ndarray:
     """Convenience wrapper: the analytic Jacobian as a new 3x3 array."""
     out = np.empty((3, 3))
-    jacobian(np.asarray(y, dtype=float), _record(p), COORDINATES[coords], out)
+    rec = _record(p)
+    jacobian(np.asarray(y, dtype=float), rec, COORDINATES[coords], rec[MODEL], out)
     return out
 
 
@@ -299,19 +319,21 @@ def slip_field(y, p, coords, mode, out):
 
 @jit
 def rhs(y, p, coords, mode, out):
-    """Dispatch: mode 0 is the continuous model (smooth or switch), 1..4 slip phases."""
+    """Dispatch: mode 0 is the continuous model (smooth or switch, by ``p[MODEL]``), 1..4 slip
+    phases. (The integrators call :func:`fricobs.model.kernels.rhs`, which compiles one model.)"""
     if mode == 0:
-        field(y, p, coords, out)
+        field(y, p, coords, p[MODEL], out)
     else:
         slip_field(y, p, coords, mode, out)
 
 
-@jit
-def loop_torques(y, p, coords, mode):
-    """``(uc, u, f, fc)`` of a state in a given mode (mode -1: stick, see hybrid)."""
+@kernel
+def loop_torques(y, p, coords, law, mode):
+    """``(uc, u, f, fc)`` of a state; the event treatment (``law`` EVENT) by its kernel mode
+    (-1: stick, see hybrid; 1..4 slip), the smooth and switch models by ``law``."""
     x1, x2, xh, e = split(y, coords, p)
-    if mode == 0:
-        uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords)
+    if law != EVENT:
+        uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords, law)
     elif mode > 0:
         sx, sh = mode_signs(mode)
         uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
@@ -319,15 +341,3 @@ def loop_torques(y, p, coords, mode):
         uc, fc, u = controller.torque(x1, xh, p)
         f = fr.nonsmooth(u, 0.0, p)
     return uc, u, f, fc
-
-
-@jit
-def trajectory_torques(ys, p, coords, modes, out):
-    """:func:`loop_torques` for every row of ``ys`` (with its mode) into ``out`` (N x 4)."""
-    for i in range(ys.shape[0]):
-        uc, u, f, fc = loop_torques(ys[i], p, coords, modes[i])
-        out[i, 0] = uc
-        out[i, 1] = u
-        out[i, 2] = f
-        out[i, 3] = fc
-

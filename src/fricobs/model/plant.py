@@ -19,7 +19,7 @@ between samples with ``u`` held.
 from __future__ import annotations
 
 from .._jit import kernel
-from ..params import ETA, MODEL, NEG, POS, SMOOTH, VS, B, J
+from ..params import ETA, NEG, POS, SMOOTH, VS, B, J
 from . import friction as fr
 
 NSTATES = 2
@@ -33,17 +33,18 @@ def viscous(x2, p):
 
 
 @kernel
-def friction(x2, u, p):
-    """Friction of the smooth or switch model at velocity ``x2`` under torque ``u``, Nm."""
-    if p[MODEL] == SMOOTH:
+def friction(x2, u, p, law):
+    """Friction of the smooth or switch model (the friction law ``law``, ``p[MODEL]``'s code) at
+    velocity ``x2`` under torque ``u``, Nm."""
+    if law == SMOOTH:
         return fr.smooth(x2, p)
     return fr.switch(u, x2, p)
 
 
 @kernel
-def friction_slope(x2, u, p):
+def friction_slope(x2, u, p, law):
     """``d f / d x2`` of :func:`friction` (0 in the switch model's stick band), Nms/rad."""
-    if p[MODEL] == SMOOTH:
+    if law == SMOOTH:
         return fr.smooth_slope(x2, p)
     if abs(x2) > p[ETA]:
         return fr.slip_slope(x2, p)
@@ -51,20 +52,20 @@ def friction_slope(x2, u, p):
 
 
 @kernel
-def field(t, x, p, u, out):
-    """Plant field with the held torque ``u`` (smooth or switch friction)."""
+def field(t, x, p, u, law, out):
+    """Plant field with the held torque ``u`` (smooth or switch friction, by ``law``)."""
     x2 = x[1]
     out[0] = x2
-    out[1] = (u - viscous(x2, p) * x2 - friction(x2, u, p)) / p[J]
+    out[1] = (u - viscous(x2, p) * x2 - friction(x2, u, p, law)) / p[J]
 
 
 @kernel
-def jacobian(t, x, p, u, out):
+def jacobian(t, x, p, u, law, out):
     """Jacobian of :func:`field` with respect to ``[x1, x2]``."""
     x2 = x[1]
     out[0, 0], out[0, 1] = 0.0, 1.0
     out[1, 0] = 0.0
-    out[1, 1] = -(viscous(x2, p) + friction_slope(x2, u, p)) / p[J]
+    out[1, 1] = -(viscous(x2, p) + friction_slope(x2, u, p, law)) / p[J]
 
 
 @kernel

@@ -66,7 +66,7 @@ class ReturnMap:
     def __init__(self, cfg, r: float, rtol: float = 1e-12, atol: float = 1e-14):
         cfg = config_mod.override(cfg, {"compensation.r": float(r)})
         self.p = P.frozen(P.from_config(cfg))
-        self.model = kernels.loop_model(loop.ERROR)
+        self.model = kernels.loop_model(loop.ERROR, self.p[P.MODEL])
         # tight by default: the thesis used TOL = 1e-13 (section 5.2); P's noise sets how small a cycle converges
         self.rtol, self.atol = rtol, atol
         self.max_steps = cfg.simulation.step_budget

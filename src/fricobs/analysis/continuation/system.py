@@ -29,7 +29,7 @@ PARAMETERS = {
 class System:
     """A model to continue: ``y' = f(y, p)`` with ``p[index]`` free."""
 
-    model: int  # model code of fricobs.model.kernels
+    model: tuple  # a model of fricobs.model.kernels
     record: tuple  # parameter record (fricobs.params layout), continuation parameter at its start value
     index: int  # position of the continuation parameter in the record
     n: int  # number of states
@@ -74,4 +74,4 @@ def loop_system(cfg, param: str = "compensation.r") -> System:
     if cfg.friction.model != "smooth":
         raise ValueError("collocation needs the smooth friction model (3.1): set friction.model: smooth and eps")
     rec = P.frozen(P.from_config(cfg))
-    return System(kernels.loop_model(loop.ESTIMATE), rec, PARAMETERS[param], 3, param)
+    return System(kernels.loop_model(loop.ESTIMATE, rec[P.MODEL]), rec, PARAMETERS[param], 3, param)
