@@ -18,7 +18,7 @@ the JSON reports (the engine's warm-up call: compile, or load from the cache, of
 
 ``--breakdown``: in another fresh cache, one subprocess times the imports and the first call of
 each compiled kernel the default command needs, leaves first (``fricobs.model.kernels.rhs``,
-``fricobs.integrate.events.locate``, the integrator through ``fricobs.engine._warm_up``,
+the integrator through ``fricobs.engine._warm_up``,
 ``fricobs.engine.torques_along``), then the rest of the command (``experiment.run`` and the HDF5
 write), to show where the cold time goes. A kernel compiled first is linked into its callers
 from numba's in-memory copy, so each row is the compile time of that kernel alone.
@@ -126,11 +126,10 @@ def _breakdown_child(out_dir: Path) -> None:
         import numpy as np
 
         from fricobs import config, engine, experiment, params, results
-        from fricobs.integrate import events
         from fricobs.model import kernels
-        return np, config, engine, experiment, params, results, events, kernels
+        return np, config, engine, experiment, params, results, kernels
 
-    np, config, engine, experiment, params, results, events, kernels = step(
+    np, config, engine, experiment, params, results, kernels = step(
         "import engine, experiment, results (the simulate command's lazy imports)", lazy_imports)
     cfg = step("load and validate the packaged default config", lambda: config.load(None, []))
     method = engine.choose_method(cfg)
@@ -142,15 +141,12 @@ def _breakdown_child(out_dir: Path) -> None:
     out = np.empty(3)
     step("first call of fricobs.model.kernels.rhs (the model's right-hand side)",
          lambda: kernels.rhs(0.0, y0, pk, model, 0.0, out))
-    coef = np.zeros((5, 3))
-    coef[0] = y0
-    step("first call of fricobs.integrate.events.locate (event root finder)",
-         lambda: events.locate(coef, pk, model, kernels.ERR, 1.0, np.empty(3)))
     kernel = engine.KERNELS[method]
+    # the default command's specialisation: no event functions, every accepted step as output (None, None)
     step(f"first call of the {method} integrator via engine._warm_up (the integrator minus the rows above)",
-         lambda: engine._warm_up(kernel, pk, coords, np.zeros(0, np.int64)))
+         lambda: engine._warm_up(kernel, pk, coords, None, None if not cfg.simulation.output_dt else 0.0))
     ys = np.tile(y0, (4, 1))
-    step("first call of fricobs.engine.torques_along (loop.trajectory_torques)",
+    step("first call of fricobs.engine.torques_along (kernels.trajectory_torques)",
          lambda: engine.torques_along(ys, pk, coords, np.zeros(4, np.int64)))
     run = step("experiment.run(default config), first call (anything else compiled on the way, and the run)",
                lambda: experiment.run(cfg))

@@ -228,14 +228,14 @@ def _empty_buffers(n=3):
     return np.empty(256), np.empty((256, n))
 
 
-def _warm_up(kernel, p, coords, ev_kinds) -> float:
-    """Compile (or load from cache) before timing; returns the seconds it took. ``ev_kinds``: as the run
-    will pass it (None: the specialisation without events)."""
+def _warm_up(kernel, p, coords, ev_kinds, dt_out) -> float:
+    """Compile (or load from cache) before timing; returns the seconds it took. ``ev_kinds``, ``dt_out``:
+    as the run will pass them (None: the specialisation without events, or with every step as output)."""
     t0 = time.perf_counter()
     ts, ys = _empty_buffers()
     stats = np.zeros(C.NSTATS, np.int64)
     y0 = np.array([1e-3, 1e-3, 1e-3])
-    kernel(y0, 0.0, 1e-6, 0.0, p, kernels.loop_model(coords, p[P.MODEL]), 0.0, 1e-6, 1e-9, 10, 0.0, 0.0,
+    kernel(y0, 0.0, 1e-6, 0.0, p, kernels.loop_model(coords, p[P.MODEL]), 0.0, 1e-6, 1e-9, 10, dt_out, 0.0,
            ev_kinds, None if ev_kinds is None else np.ones(ev_kinds.shape[0]), ts, ys, 0, stats, np.zeros(1), 0.0)
     return time.perf_counter() - t0
 
@@ -393,7 +393,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         y0 = system.to_error(xb0)
     else:
         y0 = xb0.copy()
-    dt_out = sim.output_dt or 0.0
+    dt_out = sim.output_dt or None  # None: every accepted step (the integrator compiled without grid code)
     restart = coords == system.ESTIMATE and treatment == "smooth" and p[P.R] == 1.0
     e0 = xb0[1] - xb0[2]
     if restart and e0 != 0.0:
@@ -403,7 +403,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         restart = False
     pk = P.frozen(p)
     model = kernels.loop_model(coords, p[P.MODEL])
-    compile_s = _warm_up(kernel, pk, coords, ev_kinds)
+    compile_s = _warm_up(kernel, pk, coords, ev_kinds, dt_out)
     ts, ys = _empty_buffers()
     ts[0], ys[0] = 0.0, y0
     nout = 1
@@ -437,14 +437,17 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
             if budget <= 0:
                 return C.TOO_MANY_STEPS, t, y, restarts
             n0 = nout
-            # chunks that end before keep_from write no rows (an output grid beyond any time): the
-            # steps are the same, the rows a caller does not need are never stored
-            # (with a sink every row is written: its rows are streamed, not stored)
-            dt_call = dt_out if stream is not None or keep_from is None or t_stop > keep_from else NO_OUTPUT
+            # chunks that end before keep_from keep no rows (grid output: a grid beyond any time; every
+            # step: the chunk's rows are dropped): the steps are the same, the rows a caller does not need
+            # are not kept (with a sink every row is written: its rows are streamed, not stored)
+            skip = not (stream is not None or keep_from is None or t_stop > keep_from)
+            dt_call = NO_OUTPUT if skip and dt_out is not None else dt_out
             status, tl, y, h, nout, ts, ys, k_ev = kernel(
                 y, t - origin, t_stop - origin, h, pk, model, 0.0, sim.rtol, sim.atol, budget, dt_call, -origin,
                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, origin,
             )
+            if skip:
+                nout = n0
             if origin != 0.0:
                 ts[n0:nout] += origin
             if nout + (stream.rows if stream is not None else 0) > row_limit:

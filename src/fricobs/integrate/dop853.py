@@ -235,7 +235,7 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
         t_new = t1 if last else t + h
         # the dense output only where it is used: events, or a grid point inside this step
         need = nev > 0
-        if not need and dt_out > 0.0:
+        if not need and dt_out is not None and dt_out > 0.0:
             tg = t_grid0 + (np.floor((t - t_grid0) / dt_out) + 1.0) * dt_out
             need = t < tg <= t_new
         if need:

@@ -93,8 +93,8 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
     """Integrate from ``(t0, y0)`` to ``t1`` or to the first event.
 
     Output: with ``dt_out > 0`` the grid points ``t_grid0 + k dt_out`` in
-    ``(t0, t_end]``, else every accepted step. Events: for each kind in
-    ``ev_kinds`` the event function must keep the sign ``ev_signs``; the first
+    ``(t0, t_end]``, else (``0.0``, or ``None``: the grid code is not compiled) every accepted
+    step. Events: for each kind in ``ev_kinds`` the event function must keep the sign ``ev_signs``; the first
     zero crossing, located on the dense output, stops the run. ``ev_kinds = ev_signs = None``:
     no events, and the event code is not compiled into this specialisation (numba prunes
     branches on ``None`` arguments; :func:`fricobs.integrate.events.after_step`).

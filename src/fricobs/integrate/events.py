@@ -97,6 +97,7 @@ def after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new, yb
     event, whose state is then in ``ybuf``. ``ev_kinds = None`` (no events): the event part is
     pruned from the compiled code, which saves a cold start compiling it and the root finder
     (about 2 CPU-s per integrator); ``g_new`` holds at least ``len(ev_kinds)`` values.
+    ``dt_out = None`` (every accepted step, as ``0.0``) prunes the grid output the same way.
     """
     theta_ev = 2.0
     k_ev = -1
@@ -112,7 +113,7 @@ def after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new, yb
                     theta_ev = th
                     k_ev = k
     t_stop = t_new if k_ev < 0 else t + theta_ev * h
-    if dt_out > 0.0:
+    if dt_out is not None and dt_out > 0.0:  # (None: every step, and the grid code is not compiled)
         kk = np.floor((t - t_grid0) / dt_out) + 1.0
         while True:
             tg = t_grid0 + kk * dt_out
