@@ -141,7 +141,7 @@ def _breakdown_child(out_dir: Path) -> None:
     out = np.empty(3)
     step("first call of fricobs.model.kernels.rhs (the model's right-hand side)",
          lambda: kernels.rhs(0.0, y0, pk, model, 0.0, out))
-    kernel = engine.KERNELS[method]
+    kernel = engine.integrator(method)
     # the default command's specialisation: no event functions, every accepted step as output (None, None)
     step(f"first call of the {method} integrator via engine._warm_up (the integrator minus the rows above)",
          lambda: engine._warm_up(kernel, pk, coords, None, None if not cfg.simulation.output_dt else 0.0))

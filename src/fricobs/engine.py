@@ -9,6 +9,7 @@ return status codes; only this module raises.
 
 from __future__ import annotations
 
+import importlib
 import threading
 import time
 from collections.abc import Callable
@@ -20,13 +21,18 @@ from . import modes
 from . import params as P
 from .errors import RunError, UserError
 from .integrate import common as C
-from .integrate import dop853, dopri5, events, hybrid, radau5, sampled
 from .model import kernels
 from .model import loop as system
 from .names import METHODS, TRAJECTORY_COLUMNS
 
-KERNELS = {"dopri5": dopri5.integrate, "radau5": radau5.integrate, "dop853": dop853.integrate}
-assert tuple(KERNELS) == METHODS
+
+def integrator(method: str):
+    """The compiled integrator ``method`` (:data:`fricobs.names.METHODS`), its module imported on first
+    use (a command imports the integrators it runs only)."""
+    if method not in METHODS:
+        raise ValueError(f"unknown integration method {method!r}")
+    module = importlib.import_module(f"{__package__}.integrate.{method}")
+    return module.integrate
 
 MAX_RESTARTS = 100_000  # e = 0 restarts of the estimate-coordinate strategy (section 3.6)
 NO_OUTPUT = 1e300  # an output grid step beyond any run: no rows
@@ -382,7 +388,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     keep_from = None if keep_from is None or keep_from <= 0.0 else float(keep_from)
     p = P.from_config(cfg)
     coords = internal_coordinates(cfg, p)
-    kernel = KERNELS[method]
+    kernel = integrator(method)
     xb0 = np.asarray(sim.x0, dtype=float)
     if coords == system.LOGERR:
         e0 = xb0[1] - xb0[2]
@@ -397,7 +403,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     restart = coords == system.ESTIMATE and treatment == "smooth" and p[P.R] == 1.0
     e0 = xb0[1] - xb0[2]
     if restart and e0 != 0.0:
-        ev_kinds, ev_signs = np.array([events.ERR], np.int64), np.array([np.sign(e0)])
+        ev_kinds, ev_signs = np.array([kernels.ERR], np.int64), np.array([np.sign(e0)])
     else:
         ev_kinds = ev_signs = None  # the integrator's specialisation without event code
         restart = False
@@ -515,6 +521,7 @@ def _write_whole(traj: Trajectory, sink) -> Trajectory:
 
 def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
     """Event treatment: exact stick/slip, the mode machine of :mod:`fricobs.integrate.hybrid`."""
+    from .integrate import hybrid
     sim = cfg.simulation
     p = P.frozen(P.from_config(cfg))
     coords = system.COORDINATES[sim.coordinates]
@@ -563,6 +570,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
 
 def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True) -> Trajectory:
     """Sampled-data loop (DESIGN.md section 7) via :mod:`fricobs.integrate.sampled`."""
+    from .integrate import sampled
     sim, smp = cfg.simulation, cfg.sampling
     p = P.frozen(P.from_config(cfg))
     h_s = 1.0 / smp.rate

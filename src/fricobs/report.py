@@ -11,15 +11,46 @@ import math
 import sys
 import time
 
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
-
 from ._format import fmt
 
-# no emoji codes (":b:" in a user's --map text is not a letter B), no highlighting
-out = Console(highlight=False, emoji=False)
-err = Console(stderr=True, highlight=False, emoji=False)
+
+class _Console:
+    """A rich console made on first use: a command that prints JSON only never imports rich (about
+    40 ms of a warm command's start). Attribute access goes to the console."""
+
+    def __init__(self, stderr: bool):
+        self._stderr = stderr
+        self._console = None
+
+    @property
+    def console(self):
+        if self._console is None:
+            from rich.console import Console
+
+            # no emoji codes (":b:" in a user's --map text is not a letter B), no highlighting
+            self._console = Console(stderr=self._stderr, highlight=False, emoji=False)
+        return self._console
+
+    def __getattr__(self, name):
+        return getattr(self.console, name)
+
+
+out = _Console(stderr=False)
+err = _Console(stderr=True)
+
+
+def escape(text: str) -> str:
+    """rich's markup escape (rich imported on first use)."""
+    from rich.markup import escape as rich_escape
+
+    return rich_escape(text)
+
+
+def Table(*args, **kwargs):  # noqa: N802  (stands in for rich's class)
+    """A rich table (rich imported on first use)."""
+    from rich.table import Table as RichTable
+
+    return RichTable(*args, **kwargs)
 
 
 def _clean(value):
@@ -78,7 +109,7 @@ class _LazyBar:
     def start(self, *columns, **task) -> None:
         from rich.progress import Progress
 
-        self.bar = Progress(*columns, console=err, transient=True)
+        self.bar = Progress(*columns, console=err.console, transient=True)
         self.bar.start()
         self.task = self.bar.add_task("", **task)
 
