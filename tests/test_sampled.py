@@ -30,7 +30,7 @@ def run(*sets):
 
 def test_without_sampling_nothing_changes():
     a = run()
-    assert a.samples is None and a.method == "dopri5"
+    assert a.samples is None and a.method == "dop853"  # auto for the switch model at rtol 1e-10
     assert cfg().resolved() == config.loads(FIG413_YAML, "cfg.yaml").resolved()
     assert "sampling" not in cfg().resolved()
 

@@ -164,3 +164,20 @@ def test_run_key_changes_with_the_code(monkeypatch):
     assert runner.run_key(run, loaded) == key
     monkeypatch.setattr(runner, "code_hash", lambda: "another source")
     assert runner.run_key(run, loaded) != key
+
+
+def test_attractor_grouping_by_side_amplitude_and_period_where_both_have_one():
+    """Figure 4.7's irregular orbits: one that passes the periodicity test over its tail belongs with the
+    irregular orbits of its side and amplitude; periodic orbits of other periods, amplitudes or sides
+    do not (fricobs.thesis.measures.same_oscillation)."""
+    from fricobs.thesis import measures as M
+
+    irregular = M.Attractor("oscillation", "e < 0", 0.2686, None)
+    periodic = M.Attractor("oscillation", "e < 0", 0.2686, 6.598)
+    assert M.same_oscillation(irregular, "e < 0", 0.2690, 6.598, 0.02)  # periodic joins irregular
+    assert M.same_oscillation(periodic, "e < 0", 0.2686, None, 0.02)  # and the other way round
+    assert M.same_oscillation(periodic, "e < 0", 0.2686, 6.60, 0.02)
+    assert not M.same_oscillation(periodic, "e < 0", 0.2686, 13.2, 0.02)  # another period: another cycle
+    assert not M.same_oscillation(irregular, "e > 0", 0.2686, None, 0.02)  # the mirror image
+    assert not M.same_oscillation(irregular, "e < 0", 0.30, None, 0.02)  # another amplitude
+    assert not M.same_oscillation(M.Attractor("origin"), "e < 0", 0.2686, None, 0.02)

@@ -143,9 +143,9 @@ def to_states(ys, coords, p):
 
 
 TIGHT_RTOL = 1e-9
-"""``method: auto`` takes the 8th-order pair (DOP853) in log-error coordinates at ``rtol`` up to
-this, the 5th-order one (DOPRI5) above it: at the thesis's tolerances (1e-10 to 1e-12) DOP853 takes
-3-5 times fewer steps there and is more accurate (``make bench``)."""
+"""``method: auto`` takes the 8th-order pair (DOP853) at ``rtol`` up to this, the 5th-order one (DOPRI5)
+above it, for the switch model and in log-error coordinates: at the thesis's tolerances (1e-10 to
+1e-12) DOP853 takes 3-5 times fewer steps there and is more accurate (``make bench``)."""
 
 
 def choose_method(cfg) -> str:
@@ -154,14 +154,14 @@ def choose_method(cfg) -> str:
     Smooth model: Radau IIA (stiff atan layer), except in log-error
     coordinates, where the layer drops out of the equations once ``|e|`` is
     small and an explicit pair needs several times fewer right-hand sides.
-    In log-error coordinates DOP853 at tight tolerances (``rtol <= TIGHT_RTOL``), else
-    Dormand-Prince 5(4). Non-smooth model: Dormand-Prince 5(4). DOP853 is faster and more
-    accurate on the bench's switch cases too, and gives the same cycles near r = 1 (figure 5.9),
-    but the irregular L = 35 orbits of figure 4.7 ("multiple different encirclements") are
-    sensitive to the integrator: with DOP853 three of them pass the periodicity test over the tail
-    and the thesis's count of two attractors is lost (``make thesis``). The band model keeps the
-    thesis's kind of integrator; ``method: dop853`` is there to choose. The event treatment and
-    sampled-data runs step with Dormand-Prince 5(4) between switches and samples.
+    Non-smooth model, switch treatment, and log-error coordinates: DOP853 at tight tolerances
+    (``rtol <= TIGHT_RTOL``), else Dormand-Prince 5(4). On the switch model DOP853 is faster and more
+    accurate at the bench cases' tolerances (r = 0.9: 1.7e-12 against DOPRI5's 9.2e-12, in 350 steps
+    against 929) and gives the same cycles near r = 1 (figure 5.9) and the same attractors of
+    figure 4.7 (its irregular orbits pass the periodicity test over the tail in 3 of 24 states with
+    DOP853 and in none with DOPRI5: :func:`fricobs.thesis.measures.same_oscillation` groups them by
+    side and amplitude). The event treatment and sampled-data runs step with Dormand-Prince 5(4)
+    between switches and samples.
     """
     method = cfg.simulation.method
     if method != "auto":
@@ -170,7 +170,7 @@ def choose_method(cfg) -> str:
     if cfg.sampling is not None:
         return "dopri5"
     if cfg.friction.model != "smooth":
-        return "dopri5"
+        return explicit if cfg.friction.treatment == "switch" else "dopri5"
     return explicit if internal_coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
 
 

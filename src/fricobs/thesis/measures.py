@@ -144,12 +144,19 @@ class Attractor:
     amplitude: float = 0.0  # max |x1| over the tail
     period: float | None = None
     ics: list = field(default_factory=list)
+    periodic: int = 0  # how many of the states were periodic over the tail
 
     def describe(self) -> str:
         if self.kind != "oscillation":
             return f"{self.kind} ({len(self.ics)} states)"
-        per = f", T = {self.period:.4g} s" if self.period else ", not periodic"
-        return f"oscillation {self.side}, max|x1| = {self.amplitude:.3g}{per} ({len(self.ics)} states)"
+        n = len(self.ics)
+        if not self.period:
+            per = ", not periodic"
+        elif self.periodic < n:
+            per = f", T = {self.period:.4g} s in {self.periodic} of {n} states, the others not periodic"
+        else:
+            per = f", T = {self.period:.4g} s"
+        return f"oscillation {self.side}, max|x1| = {self.amplitude:.3g}{per} ({n} states)"
 
 
 def attractors(sweep: dict, values: tuple | None = None, rtol: float = 0.02, known: dict | None = None
@@ -158,9 +165,9 @@ def attractors(sweep: dict, values: tuple | None = None, rtol: float = 0.02, kno
 
     Rest states form one attractor, the equilibrium set (5.8)-(5.10) (just "the origin" if no point rests
     elsewhere). Oscillating points are re-simulated to find the side of e = 0 they stay on (mirror-image
-    cycles of symmetric friction share amplitude and period and differ only there), then grouped by side,
-    amplitude and period within ``rtol``. ``known`` caches what the re-simulations found, by row index
-    (``{index: [side, crossings]}``), and is filled in.
+    cycles of symmetric friction share amplitude and period and differ only there), then grouped by side and
+    amplitude within ``rtol``, and by period where both orbits have one (:func:`same_oscillation`). ``known``
+    caches what the re-simulations found, by row index (``{index: [side, crossings]}``), and is filled in.
     """
     known = {} if known is None else known
     data, axes, base, tail = sweep["data"], sweep["axes"], sweep["base"], sweep["tail"]
@@ -196,18 +203,30 @@ def attractors(sweep: dict, values: tuple | None = None, rtol: float = 0.02, kno
                 found.append(drift)
             drift.ics.append(int(data["ic"][i]))
             continue
-        match = next((a for a in found if a.kind == "oscillation" and a.side == where
-                      and abs(a.amplitude - amp) <= rtol * max(a.amplitude, amp)
-                      and (a.period is None) == (period is None)
-                      and (period is None or abs(a.period - period) <= rtol * period)), None)
+        match = next((a for a in found if same_oscillation(a, where, amp, period, rtol)), None)
         if match is None:
             match = Attractor("oscillation", where, amp, period)
             found.append(match)
+        elif match.period is None:
+            match.period = period  # the group's period: its first periodic member's
         match.ics.append(int(data["ic"][i]))
+        match.periodic += period is not None
     others = [i for i in rows if _plain(data["classification"][i]) == "failed"]
     if others:
         found.append(Attractor("failed", ics=[int(data["ic"][i]) for i in others]))
     return found
+
+
+def same_oscillation(a: Attractor, side: str, amplitude: float, period: float | None, rtol: float) -> bool:
+    """Whether an oscillation on ``side`` of e = 0 with ``amplitude`` (max |x1|) and ``period`` (None: not
+    periodic over the tail) belongs to the attractor ``a``: the same side, amplitudes within ``rtol``, and
+    periods within ``rtol`` where both have one. An irregular orbit (figure 4.7's "multiple different
+    encirclements") may pass the periodicity test over one tail and fail it over another, depending on
+    the integrator's rounding (DOPRI5 and DOP853 disagree on 3 of its 24 states); side and amplitude
+    are what tell its attractor apart. Two periodic orbits with different periods stay apart."""
+    return (a.kind == "oscillation" and a.side == side
+            and abs(a.amplitude - amplitude) <= rtol * max(a.amplitude, amplitude)
+            and (a.period is None or period is None or abs(a.period - period) <= rtol * period))
 
 
 def oscillations(atts: list[Attractor]) -> list[Attractor]:
