@@ -397,3 +397,34 @@ def test_real_program_runs(tmp_path):
     data = json.loads(proc.stdout)
     assert data["valid"] is True and data["errors"] == []
     assert data["config"] == config.load(None).resolved()
+
+
+def test_leave_waits_for_a_running_thread_the_usual_way():
+    """fricobs.cli.leave skips the interpreter's teardown (os._exit) only when no non-daemon thread is
+    still running; otherwise it exits the usual way (SystemExit), which waits for the thread."""
+    import threading
+
+    from fricobs.cli import leave
+
+    release = threading.Event()
+    worker = threading.Thread(target=release.wait, daemon=False)
+    worker.start()
+    try:
+        with pytest.raises(SystemExit) as exc:
+            leave(3)
+        assert exc.value.code == 3
+    finally:
+        release.set()
+        worker.join()
+
+
+def test_console_script_output_and_exit_code_survive_the_fast_exit(tmp_path):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "fricobs", "critical-gain", "--json"], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=300)
+    assert out.returncode == 0 and json.loads(out.stdout)["L_c"] > 0
+    bad = subprocess.run([sys.executable, "-m", "fricobs", "validate", str(tmp_path / "missing.yaml")],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert bad.returncode == 2 and "no such config file" in bad.stderr

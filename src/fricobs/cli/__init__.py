@@ -41,4 +41,26 @@ def main():
             code = 130
         else:
             raise
-    sys.exit(code if isinstance(code, int) else 0)
+    leave(code if isinstance(code, int) else 0)
+
+
+def leave(code: int) -> None:
+    """End the process with ``code``, skipping the interpreter's teardown when nothing needs it.
+
+    Freeing numba's and LLVM's objects module by module at exit takes about 0.3 s of a warm command
+    (a third of ``fricobs simulate``; measured with and without, ``bench/cold_start.py``), and nothing
+    of it matters once the command is done: its files are written and renamed, the ``atexit``
+    handlers (logging, h5py, Dask) run here first, and the streams are flushed. A process that still
+    has a non-daemon thread running exits the usual way, which waits for it.
+    """
+    import atexit
+    import os
+    import sys
+    import threading
+
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+        sys.exit(code)
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
