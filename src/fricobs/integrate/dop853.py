@@ -136,13 +136,14 @@ def _stage(s, t, h, y, K, yt, p, model, u):
     rhs(t + NODES[s] * h, yt, p, model, u, K[s])
 
 
-@kernel
+@jit
 def _dense(t, h, y, y_new, K, yt, p, model, u, coef):
     """Monomial coefficients (``coef[k]`` of ``theta^k``) of the 7th-order dense output.
 
     Hairer's form ``y + theta (F0 + (1-theta) (F1 + theta (F2 + (1-theta) (F3 + theta (F4 +
     (1-theta) (F5 + theta F6))))))`` is expanded from the inside, so that the shared event
     location and grid output (:func:`fricobs.integrate.events.after_step`) evaluate it by Horner.
+    Compiled on its own (called from two places, on the few steps that need it).
     """
     for s in range(13, 16):
         _stage(s, t, h, y, K, yt, p, model, u)
@@ -233,13 +234,14 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
             continue
         stats[C.STEPS] += 1
         t_new = t1 if last else t + h
-        # the dense output only where it is used: events, or a grid point inside this step
-        need = nev > 0
-        if not need and dt_out is not None and dt_out > 0.0:
-            tg = t_grid0 + (np.floor((t - t_grid0) / dt_out) + 1.0) * dt_out
-            need = t < tg <= t_new
-        if need:
+        # the dense output only where it is used: events, or a grid point inside this step (without
+        # either, ev_kinds and dt_out are None and both calls are pruned: _dense is not compiled)
+        if ev_kinds is not None and nev > 0:
             stats[C.RHS] += _dense(t, h, y, y_new, K, yt, p, model, u, coef)
+        elif dt_out is not None and dt_out > 0.0:
+            tg = t_grid0 + (np.floor((t - t_grid0) / dt_out) + 1.0) * dt_out
+            if t < tg <= t_new:
+                stats[C.RHS] += _dense(t, h, y, y_new, K, yt, p, model, u, coef)
         k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new,
                                                 ybuf, dt_out, t_grid0, ts, ys, nout)
         if k_ev >= 0:
