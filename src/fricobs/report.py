@@ -132,9 +132,8 @@ def _lazy_bar(enabled: bool, make_update):
 
 
 def progress_bar(t_end: float, enabled: bool = True, delay: float = 1.0):
-    """A context yielding a callback ``progress(t)``; a bar appears on stderr after ``delay`` s."""
-    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
-
+    """A context yielding a callback ``progress(t)``; a bar appears on stderr after ``delay`` s (rich is
+    imported then: a short run never imports it)."""
     start = time.perf_counter()
 
     def make(holder):
@@ -142,6 +141,8 @@ def progress_bar(t_end: float, enabled: bool = True, delay: float = 1.0):
             if holder.bar is None:
                 if time.perf_counter() - start < delay:
                     return
+                from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+
                 holder.start(TextColumn("simulating"), BarColumn(), TextColumn("t = {task.completed:.3g} s"),
                              TimeElapsedColumn(), total=t_end)
             holder.update(completed=min(t, t_end))

@@ -26,10 +26,12 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .. import params as P
-from ..model import friction as fr
+
+# scipy.optimize and the compiled friction model are imported where the smooth model's exact bound
+# needs them: the non-smooth bound is closed-form, and a warm `fricobs critical-gain` then starts
+# without numba or scipy (about 0.5 s of its 1 s)
 
 
 def eta_beta(beta: float) -> float:
@@ -42,6 +44,7 @@ def eta_beta(beta: float) -> float:
 
 def eta_beta_numeric(beta: float) -> float:
     """The same maximum found numerically (an independent check)."""
+    from scipy.optimize import minimize_scalar
 
     def neg_h(log_s):
         s = math.exp(log_s)
@@ -64,6 +67,10 @@ def critical_gain_side(Fs: float, Fc: float, vs: float, beta: float, J: float, b
 
 def smooth_slope_infimum(p: np.ndarray, positive: bool) -> tuple[float, float]:
     """``(inf f'(v), argmin v)`` of the smooth model (3.1) over one sign of ``v``."""
+    from scipy.optimize import minimize_scalar
+
+    from ..model import friction as fr
+
     sign = 1.0 if positive else -1.0
     off = P.POS if positive else P.NEG
     eps, vs = p[P.EPS], p[off + P.VS]
