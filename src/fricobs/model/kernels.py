@@ -113,9 +113,9 @@ def coords_of(model):
 def rhs(t, y, p, model, u, out):
     """Write ``y'`` of ``model`` at ``(t, y)`` with input ``u`` into ``out``."""
     if len(model) == LOOP_SMOOTH:
-        loop.field(y, p, model[1], SMOOTH, out)
+        loop.smooth_field(y, p, model[1], out)
     elif len(model) == LOOP_SWITCH:
-        loop.field(y, p, model[1], SWITCH, out)
+        loop.switch_field(y, p, model[1], out)
     elif len(model) == LOOP_SLIP:
         loop.slip_field(y, p, model[1], model[2], out)
     elif len(model) == PLANT_SMOOTH:
@@ -190,9 +190,11 @@ def trajectory_torques(ys, p, model, modes, out):
     coords = model[1]
     for i in range(ys.shape[0]):
         if len(model) == LOOP_SMOOTH:
-            uc, u, f, fc = loop.loop_torques(ys[i], p, coords, SMOOTH, 0)
+            x1, x2, xh, e = loop.split(ys[i], coords, p)
+            uc, u, f, fc, d = loop.smooth_torques(x1, x2, xh, e, p, coords)
         elif len(model) == LOOP_SWITCH:
-            uc, u, f, fc = loop.loop_torques(ys[i], p, coords, SWITCH, 0)
+            x1, x2, xh, e = loop.split(ys[i], coords, p)
+            uc, u, f, fc, d = loop.switch_torques(x1, x2, xh, e, p, coords)
         else:
             uc, u, f, fc = loop.loop_torques(ys[i], p, coords, EVENT, modes[i])
         out[i, 0] = uc

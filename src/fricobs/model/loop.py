@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import B_OBS, ESIGN, ETA, EVENT, MODEL, N1, N2, SMOOTH, B, J, L, R
+from ..params import B_OBS, ESIGN, ETA, EVENT, MODEL, N1, N2, SMOOTH, SWITCH, B, J, L, R
 from . import controller, observer
 from . import friction as fr
 from .observer import pole as observer_pole
@@ -105,11 +105,22 @@ def torques(x1, x2, xh, e, p, coords, law):
 @kernel
 def field(y, p, coords, law, out):
     """Write the closed-loop vector field at ``y`` into ``out`` (smooth model or switch
-    treatment, by the friction law ``law``, see :func:`torques`)."""
+    treatment, by the friction law ``law``, see :func:`torques`). The compiled dispatch
+    (:func:`fricobs.model.kernels.rhs`) calls :func:`smooth_field` or :func:`switch_field` itself,
+    so that only one of them is inlined and compiled."""
+    if law == SMOOTH:
+        smooth_field(y, p, coords, out)
+    else:
+        switch_field(y, p, coords, out)
+
+
+@kernel
+def smooth_field(y, p, coords, out):
+    """:func:`field` of the smooth model (3.1)."""
     x1, x2, xh, e = split(y, coords, p)
     Jm = p[J]
     bp = plant_b(x2, p)
-    if law == SMOOTH and coords != ESTIMATE:
+    if coords != ESTIMATE:
         # the hot path of the smooth model: one mean slope, friction only where r != 1
         r = p[R]
         S, f = fr.smooth_mean_slope_and_value(x2, e, p)
@@ -125,8 +136,16 @@ def field(y, p, coords, law, out):
         else:  # LOGERR (r = 1, bo = bp): w' = e'/e
             out[2] = -(p[L] * Jm + bo + S) / Jm
         return
-    if law != SMOOTH and coords == ERROR and abs(x2) > p[ETA] and abs(xh) > p[ETA] \
-            and fr.same_side(x2, xh):
+    _generic_field(x1, x2, xh, e, p, coords, SMOOTH, bp, Jm, out)
+
+
+@kernel
+def switch_field(y, p, coords, out):
+    """:func:`field` of the switch treatment (4.50)/(4.52)."""
+    x1, x2, xh, e = split(y, coords, p)
+    Jm = p[J]
+    bp = plant_b(x2, p)
+    if coords == ERROR and abs(x2) > p[ETA] and abs(xh) > p[ETA] and fr.same_side(x2, xh):
         # the hot path of the switch model: both in slip on one side
         r = p[R]
         sg = fr.sgn(x2)
@@ -138,6 +157,12 @@ def field(y, p, coords, law, out):
         out[1] = (uc - bp * x2 + d) / Jm
         out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
         return
+    _generic_field(x1, x2, xh, e, p, coords, SWITCH, bp, Jm, out)
+
+
+@kernel
+def _generic_field(x1, x2, xh, e, p, coords, law, bp, Jm, out):
+    """The field from the loop's torques (:func:`torques`), where no hot path applies."""
     uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords, law)
     x2dot = (uc - bp * x2 + d) / Jm
     out[0] = x2
