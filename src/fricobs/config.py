@@ -11,7 +11,6 @@ from __future__ import annotations
 import difflib
 import re
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -339,7 +338,9 @@ def project_configs(sub: str) -> Path:
 
 
 def default_config_text() -> str:
-    return resources.files("fricobs").joinpath("configs", DEFAULT_NAME).read_text()
+    """The packaged default config (``fricobs/configs/default.yaml``, installed as package data beside
+    this module: read from there, without ``importlib.resources``, 20 ms of a warm command's start)."""
+    return (Path(__file__).resolve().parent / "configs" / DEFAULT_NAME).read_text()
 
 
 def _describe(value) -> str:
