@@ -160,6 +160,7 @@ def test_models_are_distinct_and_decode():
     assert len(set(models)) == len(models)
     for model in models:  # the family is the length (what the compiled dispatch reads) and entry 0
         assert kernels.family(model) == model[0] and model[0] in kernels.FAMILY_NAMES
+        assert kernels.NSTATES[kernels.family(model)] == (3 if kernels.family(model) <= kernels.LOOP_SLIP else 2)
     for c in coordinates:
         assert kernels.coords_of(kernels.loop_model(c, P.EVENT, 3)) == c
         assert kernels.coords_of(kernels.loop_model(c, P.SWITCH)) == c

@@ -298,7 +298,7 @@ def torques_along(ys, p, coords, modes) -> np.ndarray:
     the event treatment's kernel modes (``p[MODEL]`` event), else unused."""
     out = np.empty((ys.shape[0], 4))
     law = p[P.MODEL]
-    model = kernels.make_model(kernels.LOOP_SLIP, coords, 1) if law == P.EVENT else kernels.loop_model(coords, law)
+    model = kernels.loop_model(coords, law, 1 if law == P.EVENT else 0)  # (any slip mode: rows carry their own)
     kernels.trajectory_torques(np.ascontiguousarray(ys), p, model, np.asarray(modes, np.int64), out)
     return out
 
