@@ -29,8 +29,9 @@ def run_kernel(kernel, y0, t_end, p, model, u=0.0, rtol=1e-10, atol=1e-10, max_s
     n = len(y0)
     ts, ys = np.empty(8), np.empty((8, n))
     ts[0], ys[0] = 0.0, y0
+    # no events (None), every step as output (0.0): the specialisation the sampled loop compiles
     out = kernel(np.asarray(y0, float), 0.0, t_end, 0.0, p, model, u, rtol, atol, max_steps,
-                 0.0, 0.0, np.zeros(0, np.int64), np.zeros(0), ts, ys, 1, stats, np.zeros(1), 0.0)
+                 0.0, 0.0, None, None, ts, ys, 1, stats, np.zeros(1), 0.0)
     status, t, y, h, nout, ts, ys, k = out
     return status, t, y, ts[:nout], ys[:nout], stats
 

@@ -29,7 +29,7 @@ def run(kernel, y0, t_end, p, model, u=0.0, tol=1e-10, dt_out=0.0):
     ts[0], ys[0] = 0.0, y0
     status, t, y, h, nout, ts, ys, k = kernel(
         np.asarray(y0, float), 0.0, t_end, 0.0, p, model, u, tol, tol, 10**7, dt_out, 0.0,
-        np.zeros(0, np.int64), np.zeros(0), ts, ys, 1, stats, np.zeros(1), 0.0)
+        None, None, ts, ys, 1, stats, np.zeros(1), 0.0)
     return status, t, y, ts[:nout], ys[:nout], stats
 
 

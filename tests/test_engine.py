@@ -40,8 +40,10 @@ def kernel_run(kernel, y0, t_end, dt_out=0.0, ev=(), signs=()):
     ts, ys = np.empty(8), np.empty((8, 3))
     ts[0], ys[0] = 0.0, y0
     model = kernels.loop_model(system.ERROR, LINEAR[P.MODEL])
-    out = kernel(np.asarray(y0, float), 0.0, t_end, 0.0, P.frozen(LINEAR), model, 0.0, 1e-10, 1e-12, 10**6, dt_out,
-                 0.0, np.array(ev, np.int64), np.array(signs, float), ts, ys, 1, stats, np.zeros(1), 0.0)
+    # without events and grid the engine's own specialisation (None, None)
+    kinds, signs_ = (np.array(ev, np.int64), np.array(signs, float)) if len(ev) else (None, None)
+    out = kernel(np.asarray(y0, float), 0.0, t_end, 0.0, P.frozen(LINEAR), model, 0.0, 1e-10, 1e-12, 10**6,
+                 dt_out or None, 0.0, kinds, signs_, ts, ys, 1, stats, np.zeros(1), 0.0)
     status, t, y, h, n, ts, ys, k = out
     return status, t, y, ts[:n], ys[:n], k, stats
 
