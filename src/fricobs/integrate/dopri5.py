@@ -62,13 +62,14 @@ def initial_step(t, y, f0, p, model, u, rtol, atol, order, hmax, stats):
 
 
 NWORK = 13  # rows of the work array: k1..k7, yt, y_new, err, scale, ybuf, y
+NCOEF = 5  # rows of the dense-output coefficients (degree 4)
 
 
 @jit
 def workspace(n, nev):
     """Work arrays for :func:`integrate_in` (stages; dense-output coefficients; event values):
     reuse them across many short runs, such as sample intervals."""
-    return np.empty((NWORK, n)), np.empty((5, n)), np.empty(max(nev, 1))
+    return np.empty((NWORK, n)), np.empty((NCOEF, n)), np.empty(max(nev, 1))
 
 
 def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
@@ -82,8 +83,9 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
     """
     n = y0.shape[0]
     nev = 0 if ev_kinds is None else ev_kinds.shape[0]
+    # the arrays of workspace(n, nev), made here (calling the compiled one would compile it too)
     return integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0, ev_kinds, ev_signs,
-                        ts, ys, nout, stats, prog, t_offset, np.empty((NWORK, n)), np.empty((5, n)),
+                        ts, ys, nout, stats, prog, t_offset, np.empty((NWORK, n)), np.empty((NCOEF, n)),
                         np.empty(max(nev, 1)))
 
 

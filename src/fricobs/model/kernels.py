@@ -196,7 +196,7 @@ def trajectory_torques(ys, p, model, modes, out):
             x1, x2, xh, e = loop.split(ys[i], coords, p)
             uc, u, f, fc, d = loop.switch_torques(x1, x2, xh, e, p, coords)
         else:
-            uc, u, f, fc = loop.loop_torques(ys[i], p, coords, EVENT, modes[i])
+            uc, u, f, fc = loop.event_torques(ys[i], p, coords, modes[i])
         out[i, 0] = uc
         out[i, 1] = u
         out[i, 2] = f

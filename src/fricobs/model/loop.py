@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import B_OBS, ESIGN, ETA, EVENT, MODEL, N1, N2, SMOOTH, SWITCH, B, J, L, R
+from ..params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, SWITCH, B, J, L, R
 from . import controller, observer
 from . import friction as fr
 from .observer import pole as observer_pole
@@ -353,13 +353,11 @@ def rhs(y, p, coords, mode, out):
 
 
 @kernel
-def loop_torques(y, p, coords, law, mode):
-    """``(uc, u, f, fc)`` of a state; the event treatment (``law`` EVENT) by its kernel mode
-    (-1: stick, see hybrid; 1..4 slip), the smooth and switch models by ``law``."""
+def event_torques(y, p, coords, mode):
+    """``(uc, u, f, fc)`` of a state of the event treatment in its kernel mode (-1: stick, see hybrid;
+    1..4 slip). (The smooth and switch models' are :func:`smooth_torques`, :func:`switch_torques`.)"""
     x1, x2, xh, e = split(y, coords, p)
-    if law != EVENT:
-        uc, u, f, fc, d = torques(x1, x2, xh, e, p, coords, law)
-    elif mode > 0:
+    if mode > 0:
         sx, sh = mode_signs(mode)
         uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
     else:  # stick (event treatment): x2 = 0, friction balances u (4.1)
