@@ -23,6 +23,8 @@ from .errors import RunError, UserError
 from .integrate import common as C
 from .model import kernels
 from .model import loop as system
+from .model import plant as plant_block
+from .model.layout import Layout
 from .names import METHODS, TRAJECTORY_COLUMNS
 
 
@@ -48,7 +50,7 @@ class Trajectory:
     """One simulated experiment. Arrays have one row per output time."""
 
     t: np.ndarray
-    x: np.ndarray  # (N, 3): x1, x2, xh
+    x: np.ndarray  # (N, n): the states of ``layout``, by name (:meth:`state`)
     e: np.ndarray  # observer error x2 - xh as integrated
     log10_abs_e: np.ndarray  # log10|e|, finite below the float range in log-error coordinates
     u: np.ndarray
@@ -70,10 +72,20 @@ class Trajectory:
     restarts: int = 0
     extra: dict = field(default_factory=dict)
     samples: dict | None = None  # sampled-data runs: t, x, y, u, uc, compensation at the samples
+    layout: Layout = system.LAYOUT  # the states of x (and samples["x"]), in order
+
+    def state(self, name: str) -> np.ndarray:
+        """The column of state ``name`` (``x1``, ``x2``, ``xh``, ...) of ``x``."""
+        return self.layout.column(self.x, name)
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        return self.layout.names
 
     @property
     def final_state(self) -> np.ndarray:
-        """``[x1, x2, xh]`` at the end; for a sampled run the last sample (the estimate computed there)."""
+        """The state at the end, in :attr:`layout`; for a sampled run the last sample (the estimate
+        computed there)."""
         return self.samples["x"][-1] if self.samples is not None else self.x[-1]
 
     @property
@@ -118,28 +130,11 @@ def internal_coordinates(cfg, p) -> int:
     """
     if cfg.simulation.coordinates == "estimate":
         return system.ESTIMATE
-    x0 = cfg.simulation.x0
+    e0 = system.observer_error(cfg.simulation.x0)
     one_b = p[P.POS + P.B] == p[P.B_OBS] == p[P.NEG + P.B]
-    if cfg.friction.model == "smooth" and p[P.R] == 1.0 and one_b and x0[1] != x0[2]:
+    if cfg.friction.model == "smooth" and p[P.R] == 1.0 and one_b and e0 != 0.0:
         return system.LOGERR
     return system.ERROR
-
-
-def to_states(ys, coords, p):
-    """``(x, e, log10|e|)`` from kernel states: x = [x1, x2, xh]."""
-    if coords == system.LOGERR:
-        w = ys[:, 2]
-        e = p[P.ESIGN] * np.exp(w)
-        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - e])
-        return x, e, w / np.log(10.0)
-    if coords == system.ERROR:
-        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - ys[:, 2]])
-        e = ys[:, 2].copy()
-    else:
-        x = ys.copy()
-        e = ys[:, 1] - ys[:, 2]
-    with np.errstate(divide="ignore"):
-        return x, e, np.log10(np.abs(e))
 
 
 TIGHT_RTOL = 1e-9
@@ -230,7 +225,7 @@ def check(cfg) -> None:
                         "(or auto)")
 
 
-def _empty_buffers(n=3):
+def _empty_buffers(n: int):
     return np.empty(256), np.empty((256, n))
 
 
@@ -238,10 +233,11 @@ def _warm_up(kernel, p, coords, ev_kinds, dt_out) -> float:
     """Compile (or load from cache) before timing; returns the seconds it took. ``ev_kinds``, ``dt_out``:
     as the run will pass them (None: the specialisation without events, or with every step as output)."""
     t0 = time.perf_counter()
-    ts, ys = _empty_buffers()
+    model = kernels.loop_model(coords, p[P.MODEL])
+    ts, ys = _empty_buffers(kernels.nstates(model))
     stats = np.zeros(C.NSTATS, np.int64)
-    y0 = np.array([1e-3, 1e-3, 1e-3])
-    kernel(y0, 0.0, 1e-6, 0.0, p, kernels.loop_model(coords, p[P.MODEL]), 0.0, 1e-6, 1e-9, 10, dt_out, 0.0,
+    y0 = np.full(kernels.nstates(model), 1e-3)
+    kernel(y0, 0.0, 1e-6, 0.0, p, model, 0.0, 1e-6, 1e-9, 10, dt_out, 0.0,
            ev_kinds, None if ev_kinds is None else np.ones(ev_kinds.shape[0]), ts, ys, 0, stats, np.zeros(1), 0.0)
     return time.perf_counter() - t0
 
@@ -284,23 +280,30 @@ def run_timed(work: Callable[[], object], prog: np.ndarray, progress: Callable[[
     return box["result"], box["wall"]
 
 
-def _modes_continuous(x, u, p, treatment) -> np.ndarray:
-    mode = np.where(x[:, 1] > 0, modes.SLIP_POS, np.where(x[:, 1] < 0, modes.SLIP_NEG, modes.STICK)).astype(np.int8)
+def _modes_continuous(x, u, p, treatment, layout: Layout = system.LAYOUT) -> np.ndarray:
+    x2 = layout.column(x, "x2")
+    mode = np.where(x2 > 0, modes.SLIP_POS, np.where(x2 < 0, modes.SLIP_NEG, modes.STICK)).astype(np.int8)
     if treatment == "switch":
         eta = p[P.ETA]
         level = np.where(u >= 0, p[P.POS + P.FS], p[P.NEG + P.FS])
-        mode[(np.abs(x[:, 1]) <= eta) & (np.abs(u) <= level)] = modes.STICK
+        mode[(np.abs(x2) <= eta) & (np.abs(u) <= level)] = modes.STICK
     return mode
 
 
-def torques_along(ys, p, coords, modes) -> np.ndarray:
-    """``(uc, u, f, fc)`` for every output row (columns), computed in one compiled call; ``modes``:
-    the event treatment's kernel modes (``p[MODEL]`` event), else unused."""
-    out = np.empty((ys.shape[0], 4))
+def torques_along(ys, p, coords, modes) -> dict[str, np.ndarray]:
+    """The torques (:data:`fricobs.model.kernels.TORQUES`: ``uc``, ``u``, ``friction``, ``compensation``) of
+    every output row, computed in one compiled call; ``modes``: the event treatment's kernel modes
+    (``p[MODEL]`` event), else unused."""
+    out = np.empty((ys.shape[0], len(kernels.TORQUES)))
     law = p[P.MODEL]
     model = kernels.loop_model(coords, law, 1 if law == P.EVENT else 0)  # (any slip mode: rows carry their own)
     kernels.trajectory_torques(np.ascontiguousarray(ys), p, model, np.asarray(modes, np.int64), out)
-    return out
+    return dict(zip(kernels.TORQUES, out.T, strict=True))
+
+
+def no_torques(n_rows: int) -> dict[str, np.ndarray]:
+    """The torque columns of a run without detail: NaN."""
+    return {name: np.full(n_rows, np.nan) for name in kernels.TORQUES}
 
 
 COLUMNS = TRAJECTORY_COLUMNS
@@ -390,18 +393,13 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     coords = internal_coordinates(cfg, p)
     kernel = integrator(method)
     xb0 = np.asarray(sim.x0, dtype=float)
+    e0 = float(system.observer_error(xb0))
     if coords == system.LOGERR:
-        e0 = xb0[1] - xb0[2]
         p[P.ESIGN] = np.sign(e0)
         p[P.E_ABSOLUTE] = 1.0 if sim.error_accuracy == "absolute" else 0.0
-        y0 = np.array([xb0[0], xb0[1], np.log(abs(e0))])
-    elif coords == system.ERROR:
-        y0 = system.to_error(xb0)
-    else:
-        y0 = xb0.copy()
+    y0 = system.kernel_state(xb0, coords, p)
     dt_out = sim.output_dt or None  # None: every accepted step (the integrator compiled without grid code)
     restart = coords == system.ESTIMATE and treatment == "smooth" and p[P.R] == 1.0
-    e0 = xb0[1] - xb0[2]
     if restart and e0 != 0.0:
         ev_kinds, ev_signs = np.array([kernels.ERR], np.int64), np.array([np.sign(e0)])
     else:
@@ -410,7 +408,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     pk = P.frozen(p)
     model = kernels.loop_model(coords, p[P.MODEL])
     compile_s = _warm_up(kernel, pk, coords, ev_kinds, dt_out)
-    ts, ys = _empty_buffers()
+    ts, ys = _empty_buffers(kernels.nstates(model))
     ts[0], ys[0] = 0.0, y0
     nout = 1
     stats = np.zeros(C.NSTATS, np.int64)
@@ -419,11 +417,10 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     def columns(ts_rows, ys_rows):
         """The Trajectory's per-row columns of kernel rows (without detail: no torques, modes 0)."""
         n_rows = len(ts_rows)
-        tq = torques_along(ys_rows, pk, coords, np.zeros(n_rows, np.int64)) if detail else np.full((n_rows, 4), np.nan)
-        x, e, log10_e = to_states(ys_rows, coords, p)
-        return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, "uc": tq[:, 0], "u": tq[:, 1],
-                "friction": tq[:, 2], "compensation": tq[:, 3],
-                "mode": _modes_continuous(x, tq[:, 1], p, treatment) if detail else np.zeros(n_rows, np.int8)}
+        tq = torques_along(ys_rows, pk, coords, np.zeros(n_rows, np.int64)) if detail else no_torques(n_rows)
+        x, e, log10_e = system.to_layout(ys_rows, coords, p)
+        return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, **tq,
+                "mode": _modes_continuous(x, tq["u"], p, treatment) if detail else np.zeros(n_rows, np.int8)}
 
     stream = None
     if sink is not None:
@@ -526,13 +523,13 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
     p = P.frozen(P.from_config(cfg))
     coords = system.COORDINATES[sim.coordinates]
     xb0 = np.asarray(sim.x0, dtype=float)
-    y0 = system.to_error(xb0) if coords == system.ERROR else xb0.copy()
+    y0 = system.kernel_state(xb0, coords, p)
     dt_out = sim.output_dt or 0.0
     prog = np.zeros(1)
     row_limit = max_rows(cfg)
 
     def call(y_start, t_end, max_steps):
-        ts, ys, ks = np.empty(256), np.empty((256, 3)), np.empty(256, np.int64)
+        ts, ys, ks = np.empty(256), np.empty((256, len(y_start))), np.empty(256, np.int64)
         x1, x2, xh, e = system.split(y_start, coords, p)
         ts[0], ys[0] = 0.0, y_start
         ks[0] = modes.KERNEL_STICK if x2 == 0.0 else system.slip_mode(1.0 if x2 > 0 else -1.0,
@@ -544,7 +541,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
         return out, stats, counts
 
     t0 = time.perf_counter()
-    call(np.array([1e-3, 1e-3, 1e-3]), 1e-6, 10)
+    call(np.full(len(y0), 1e-3), 1e-6, 10)
     compile_s = time.perf_counter() - t0
     ((status, t, y, nout, ts, ys, ks), stats, counts), wall = run_timed(
         lambda: call(y0, sim.t_end, sim.step_budget), prog, progress, threaded=detail)
@@ -555,13 +552,13 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
         ts = np.append(ts, sim.t_end)
         ys = np.vstack([ys, y])
         ks = np.append(ks, ks[-1])
-    tq = torques_along(ys, p, coords, ks) if detail else np.full((len(ts), 4), np.nan)
-    x, e, log10_e = to_states(ys, coords, p)
+    tq = torques_along(ys, p, coords, ks) if detail else no_torques(len(ts))
+    x, e, log10_e = system.to_layout(ys, coords, p)
     statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
     statd.update(stick_entries=int(counts[hybrid.N_STICK]), reversals=int(counts[hybrid.N_REVERSAL]),
                  compensation_switches=int(counts[hybrid.N_COMP]), phases=int(counts[hybrid.N_PHASES]))
     return Trajectory(
-        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=tq[:, 0], u=tq[:, 1], friction=tq[:, 2], compensation=tq[:, 3],
+        t=ts, x=x, e=e, log10_abs_e=log10_e, **tq,
         mode=modes.recorded(ks), method="dopri5+stick", coordinates=sim.coordinates, treatment="event",
         rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt, stats=statd, status=C.DONE,
         message=C.STATUS_MESSAGES[C.DONE], wall_s=wall, compile_s=compile_s,
@@ -583,7 +580,8 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         noise = smp.noise * np.random.default_rng(smp.seed).standard_normal(n + 1)
     kernel_method = sampled.RADAU5 if method == "radau5" else sampled.DOPRI5
     plant = kernels.PLANT_SLIP_POS if treatment == "event" else kernels.plant_model(p[P.MODEL])
-    x0 = np.asarray(sim.x0[:2], dtype=float)
+    x0 = np.array([system.LAYOUT.column(sim.x0, name) for name in plant_block.LAYOUT.names])
+    xh0 = float(system.LAYOUT.column(sim.x0, "xh"))
     u_max = smp.u_max if smp.u_max is not None else np.inf
     zoh = smp.observer == "zoh"
     dt_out = sim.output_dt or 0.0
@@ -592,18 +590,18 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
 
     def call(x_start, n_samples, max_steps, noise_k):
         samples = np.empty((n_samples + 1, sampled.NSAMPLE_COLS))
-        ts, ys, ks = np.empty(256), np.empty((256, 2)), np.empty(256, np.int64)
+        ts, ys, ks = np.empty(256), np.empty((256, len(x_start))), np.empty(256, np.int64)
         ts[0], ys[0] = 0.0, x_start
         ks[0] = modes.KERNEL_STICK if (treatment == "event" and x_start[1] == 0.0) else modes.KERNEL_CONTINUOUS
         stats = np.zeros(C.NSTATS, np.int64)
-        out = sampled.run(x_start, float(sim.x0[2]), n_samples, h_s, p, plant, kernel_method, sim.rtol, sim.atol,
+        out = sampled.run(x_start, xh0, n_samples, h_s, p, plant, kernel_method, sim.rtol, sim.atol,
                           max_steps,
                           dt_out, zoh, smp.quantization, noise_k, smp.delay, u_max, samples, ts, ys, ks, 1, stats,
                           prog, row_limit)
         return out, samples, stats
 
     t0 = time.perf_counter()
-    call(np.array([1e-3, 1e-3]), 2, 10, np.zeros(3))
+    call(np.full(len(x0), 1e-3), 2, 10, np.zeros(3))
     compile_s = time.perf_counter() - t0
     ((status, k, nout, ts, ys, ks), smp_rows, stats), wall = run_timed(
         lambda: call(x0, n, sim.step_budget, noise), prog, progress, threaded=detail)
@@ -620,12 +618,12 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     u = u_applied[idx]
     fric = np.empty(nout)
     sampled.plant_friction(np.ascontiguousarray(ys), ks, u, p, fric)
-    x = np.column_stack([ys[:, 0], ys[:, 1], xh])
-    e = x[:, 1] - x[:, 2]
+    x = system.with_held_estimate(ys, xh)
+    e = system.observer_error(x)
     if treatment == "event":
         mode = np.where(ks == modes.KERNEL_STICK, modes.STICK,
                         np.where(ks == sampled.ROW_SLIP_NEG, modes.SLIP_NEG, modes.SLIP_POS)).astype(np.int8)
-        mode[(ks == modes.KERNEL_CONTINUOUS) & (x[:, 1] < 0)] = modes.SLIP_NEG
+        mode[(ks == modes.KERNEL_CONTINUOUS) & (system.LAYOUT.column(x, "x2") < 0)] = modes.SLIP_NEG
     else:
         mode = _modes_continuous(x, u, p, treatment)
     with np.errstate(divide="ignore"):

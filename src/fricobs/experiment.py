@@ -27,6 +27,7 @@ class Experiment:
         return {
             **self.steady.as_dict(),
             "final_state": traj.final_state.tolist(),
+            "states": list(traj.states),
             "final_error": traj.final_error,
             "transitions": traj.transitions,
         }
@@ -38,6 +39,7 @@ class Experiment:
             "output": output,
             "final_state": traj.final_state.tolist(),
             "final_error": traj.final_error,
+            "states": list(traj.states),
             "t_end": float(traj.t[-1]),
             "steps": traj.stats["steps"],
             "rhs_evals": traj.stats["rhs_evals"],
@@ -74,4 +76,5 @@ def run(cfg, progress=None, tail: float | None = None, detail: bool = True, sink
     # with a sink they are written there and not kept
     keep_from = None if detail and sink is None else t_end - window
     traj = engine.simulate(cfg, progress=progress, detail=detail, keep_from=keep_from, sink=sink)
-    return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail, grid=bool(cfg.simulation.output_dt)))
+    return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail, grid=bool(cfg.simulation.output_dt),
+                                             layout=traj.layout))

@@ -247,6 +247,12 @@ def _trajectory(data: dict, *names: str) -> dict:
     return _group(data, "trajectory", ("t",) + names)["data"]
 
 
+def _state(data: dict, name: str, group: str = "trajectory") -> np.ndarray:
+    """State ``name`` (``x1``, ``x2``, ``xh``, ...) of a group's ``x``, by the file's ``states``."""
+    g = _group(data, group, ("x",))
+    return results.layout_of(g).column(g["data"]["x"], name)
+
+
 def _log10_abs_e(tr: dict) -> np.ndarray:
     """The stored log10|e| (finite below the float range), non-finite values masked."""
     if "log10_abs_e" in tr:
@@ -275,13 +281,13 @@ def _log_error_axis(ax, t, w) -> None:
 def plot_states(data: dict) -> Figure:
     """x1, x2 (with x̂2), e and log10|e| against time (figures 3.3, 3.6, 4.7, 4.13)."""
     tr = _trajectory(data, "x", "e")
-    t, x, e = tr["t"], tr["x"], tr["e"]
+    t, e = tr["t"], tr["e"]
     fig = _new_figure(8.5, 9.5)
     axes = fig.subplots(4, 1, sharex=True)
-    axes[0].plot(t, x[:, 0], color="C0", label="$x_1$")
+    axes[0].plot(t, _state(data, "x1"), color="C0", label="$x_1$")
     axes[0].set_ylabel(X1)
-    axes[1].plot(t, x[:, 1], color="C0", label="$x_2$")
-    axes[1].plot(t, x[:, 2], color="C1", ls="--", label=r"$\hat{x}_2$")
+    axes[1].plot(t, _state(data, "x2"), color="C0", label="$x_2$")
+    axes[1].plot(t, _state(data, "xh"), color="C1", ls="--", label=r"$\hat{x}_2$")
     axes[1].set_ylabel(r"$x_2$, $\hat{x}_2$ [rad/s]")
     axes[1].legend(loc="upper right")
     axes[2].plot(t, e, color="C2", label=r"$e = x_2 - \hat{x}_2$")
@@ -341,17 +347,17 @@ def plot_torque(data: dict) -> Figure:
 
 def plot_phase(data: dict) -> Figure:
     """Projection on the plane x2 = 0: x̂2 against x1, whole run and its last quarter (4.9, 5.7, 6.1)."""
-    tr = _trajectory(data, "x")
-    t, x = tr["t"], tr["x"]
+    t = _trajectory(data, "x")["t"]
+    x1, xh = _state(data, "x1"), _state(data, "xh")
     fig = _new_figure(11.0, 5.5)
     left, right = fig.subplots(1, 2)
     tail = t >= t[0] + 0.75 * (t[-1] - t[0])
     for ax, sel, title in ((left, slice(None), "whole run"),
                            (right, tail, f"last quarter, t ≥ {t[tail][0]:.3g} s")):
-        ax.plot(x[sel, 0], x[sel, 2], color="C0", label="trajectory")
+        ax.plot(x1[sel], xh[sel], color="C0", label="trajectory")
         first = "start" if ax is left else "start of the last quarter"
-        ax.plot(x[sel, 0][:1], x[sel, 2][:1], "o", color="C2", ms=6, label=first)
-        ax.plot(x[-1:, 0], x[-1:, 2], "x", color="C3", ms=8, mew=2, label="end")
+        ax.plot(x1[sel][:1], xh[sel][:1], "o", color="C2", ms=6, label=first)
+        ax.plot(x1[-1:], xh[-1:], "x", color="C3", ms=8, mew=2, label="end")
         ax.set_xlabel(X1)
         ax.set_ylabel(XH)
         ax.set_title(title)
@@ -363,11 +369,13 @@ def plot_phase(data: dict) -> Figure:
 
 def _measured(data: dict) -> tuple[np.ndarray, np.ndarray, str]:
     """``(position, estimate, label)``: the samples ``y_k, xh_k`` of a sampled run, else ``x1, xh``."""
+    from .analysis.measured import measured
+
     group = data["groups"].get("samples")
-    if group is not None and {"y", "x"} <= set(group["data"]):
-        return group["data"]["y"], group["data"]["x"][:, 2], "sampled"
+    samples = group["data"] if group is not None and {"t", "y", "x"} <= set(group["data"]) else None
     tr = _trajectory(data, "x")
-    return tr["x"][:, 0], tr["x"][:, 2], "continuous"
+    m = measured(tr["t"], tr["x"], results.layout_of(data["groups"]["trajectory"]), samples)
+    return m.y, m.xh, m.how
 
 
 def plot_projection(datas: list[dict]) -> Figure:
@@ -436,7 +444,7 @@ def plot_mode(data: dict) -> Figure:
     t, mode = tr["t"], np.asarray(tr["mode"], int)
     fig = _new_figure(8.5, 5.5)
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
-    x2 = tr["x"][:, 1]
+    x2 = _state(data, "x2")
     top.plot(t, x2, color="C0", label="$x_2$")
     fr = config_of(data).get("friction") or {}
     eta = fr.get("eta") if fr.get("treatment") == "switch" else None
@@ -581,6 +589,13 @@ def _sweep_table(data: dict) -> tuple[dict, list[str]]:
     return table, axes
 
 
+def _initial_state(table: dict, data: dict, name: str) -> np.ndarray:
+    """The column ``x0_k`` of a sweep table holding the initial value of state ``name`` (the sweep's ``states``;
+    files written before the attribute: the thesis loop's ``[x1, x2, xh]``)."""
+    states = json.loads(data["groups"]["sweep"]["attrs"].get("states") or '["x1", "x2", "xh"]')
+    return table[f"x0_{states.index(name) + 1}"]
+
+
 def _swept_parameter(data: dict, table: dict, axes: list[str]) -> str:
     numeric = [a for a in axes if table[a].dtype.kind in "fiu"]
     if not numeric:
@@ -614,7 +629,7 @@ def plot_bifurcation(data: dict) -> Figure:
     key = _swept_parameter(data, table, axes)
     panels, rest = _others(table, axes, key)
     fig = _new_figure(8.5, 2.0 + 3.2 * len(panels))
-    subplots = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0])
+    subplots = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True, squeeze=False).ravel())
     x = table[key].astype(float)
     kinds = table["classification"]
     for ax, (label, combo) in zip(subplots, panels, strict=True):
@@ -690,7 +705,8 @@ def plot_coexistence(data: dict) -> Figure:
             desc += f", T = {att.period:.4g} s"
         if att.classification != "rest_origin":
             desc += f", max|x1| = {att.x1_max_abs:.3g}"
-        basin_ax.plot(table["x0_1"][rows], table["x0_3"][rows], "o", color=f"C{k % 10}", ms=5, ls="none",
+        basin_ax.plot(_initial_state(table, data, "x1")[rows], _initial_state(table, data, "xh")[rows], "o",
+                      color=f"C{k % 10}", ms=5, ls="none",
                       label=f"{desc} ({len(rows)})")
     where = ", ".join(f"{a} = {_num(v)}" for a, v in zip(axes, best.values, strict=True))
     basin_ax.set_title(f"initial states by the attractor they reach, at {where}")

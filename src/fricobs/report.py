@@ -159,9 +159,11 @@ def simulation_table(res: dict, cfg) -> None:
     table = Table(title=title, show_header=False)
     table.add_column("", style="bold")
     table.add_column("")
-    x = res["final_state"]
+    names = res.get("states") or ["x1", "x2", "xh"]
+    units = dict(x1="rad", x2="rad/s", xh="rad/s")
+    state = ", ".join(f"{v:.6g} {units.get(n, '')}".rstrip() for n, v in zip(names, res["final_state"], strict=True))
     rows = [
-        ("final state [x1, x2, xh]", f"[{x[0]:.6g} rad, {x[1]:.6g} rad/s, {x[2]:.6g} rad/s] at t = {res['t_end']:g} s"),
+        (f"final state [{', '.join(names)}]", f"[{state}] at t = {res['t_end']:g} s"),
         ("final |e|", f"{abs(res['final_error']):.3e} rad/s"),
         ("classification", res["classification"]),
         ("steady-state position error", "-" if res["steady_state_error"] is None

@@ -18,6 +18,7 @@ import numpy as np
 
 from . import __version__, modes
 from ._files import atomic_path, deferred_signals, remove_stale, temporary_path
+from .model import layout as state_layout
 from .names import TRAJECTORY_COLUMNS
 
 TRAJECTORY_DATASETS = TRAJECTORY_COLUMNS  # one dataset per per-row column of a trajectory
@@ -59,26 +60,39 @@ def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
         for name in TRAJECTORY_DATASETS:
             data = getattr(traj, name)
             g.create_dataset(name, data=data, compression="gzip", compression_opts=4, shuffle=True)
-        _trajectory_attrs(g)
+        _trajectory_attrs(g, traj.layout)
         _finish_simulation(f, traj, summary)
 
     return atomic_write(path, fill)
 
 
-def _trajectory_attrs(g) -> None:
-    g["x"].attrs["columns"] = json.dumps(["x1", "x2", "xh"])
+def _state_attrs(d, layout) -> None:
+    """The ``states`` of a state dataset (DESIGN.md section 8: the names, in order; ``columns`` is the
+    older name of the same list) and its units."""
+    d.attrs["states"] = json.dumps(list(layout.names))
+    d.attrs["columns"] = d.attrs["states"]
+    d.attrs["units"] = layout.units
+
+
+def _trajectory_attrs(g, layout) -> None:
     g["mode"].attrs["names"] = json.dumps({str(k): v for k, v in modes.NAMES.items()})
-    units = {"t": "s", "x": "rad, rad/s, rad/s", "e": "rad/s", "u": "Nm", "uc": "Nm", "friction": "Nm",
-             "compensation": "Nm"}
+    units = {"t": "s", "e": "rad/s", "u": "Nm", "uc": "Nm", "friction": "Nm", "compensation": "Nm"}
     for name, unit in units.items():
         g[name].attrs["units"] = unit
+    _state_attrs(g["x"], layout)
+
+
+def layout_of(group: dict) -> state_layout.Layout:
+    """The state layout of a group read by :func:`read` (its ``x`` dataset's ``states``; files written
+    before the attribute existed hold the thesis loop's ``[x1, x2, xh]``)."""
+    return group.get("layout") or state_layout.from_names(["x1", "x2", "xh"])
 
 
 def _finish_simulation(f, traj, summary: dict) -> None:
     _set_attrs(f.create_group("solver"), traj.solver)
     _set_attrs(f.create_group("summary"), summary)
     if traj.samples is not None:
-        _write_samples(f.create_group("samples"), traj.samples, traj.extra.get("sampling", {}))
+        _write_samples(f.create_group("samples"), traj.samples, traj.extra.get("sampling", {}), traj.layout)
 
 
 class SimulationWriter:
@@ -164,7 +178,7 @@ class SimulationWriter:
                 if self._pending_rows:
                     self._flush(self._pending_rows)
                 f = self._file
-                _trajectory_attrs(f["trajectory"])
+                _trajectory_attrs(f["trajectory"], traj.layout)
                 _root_attrs(f, self.cfg, self.command, "simulation")
                 _finish_simulation(f, traj, summary)
                 f.close()
@@ -189,16 +203,16 @@ class SimulationWriter:
         return False
 
 
-SAMPLE_UNITS = {"t": "s", "x": "rad, rad/s, rad/s", "y": "rad", "u": "Nm", "u_applied": "Nm", "uc": "Nm",
-                "compensation": "Nm"}
+SAMPLE_UNITS = {"t": "s", "x": None, "y": "rad", "u": "Nm", "u_applied": "Nm", "uc": "Nm", "compensation": "Nm"}
 
 
-def _write_samples(g, samples: dict, settings: dict) -> None:
+def _write_samples(g, samples: dict, settings: dict, layout) -> None:
     """Group ``samples`` of a sampled-data run (DESIGN.md section 7): one row per t_k."""
     for name, unit in SAMPLE_UNITS.items():
         d = g.create_dataset(name, data=samples[name], compression="gzip", compression_opts=4, shuffle=True)
-        d.attrs["units"] = unit
-    g["x"].attrs["columns"] = json.dumps(["x1", "x2", "xh"])
+        if unit is not None:
+            d.attrs["units"] = unit
+    _state_attrs(g["x"], layout)
     g["u"].attrs["meaning"] = "torque computed at t_k (applied from t_k, or from t_k+1 with delay: 1)"
     g["u_applied"].attrs["meaning"] = "torque acting on the plant on [t_k, t_k+1)"
     _set_attrs(g, settings)
@@ -223,6 +237,11 @@ def read(path: str | Path) -> dict:
             if isinstance(item, h5py.Group):
                 data["groups"][name] = {"attrs": read_attrs(item),
                                         "data": {k: v[()] for k, v in item.items() if isinstance(v, h5py.Dataset)}}
+                x = item.get("x")
+                if isinstance(x, h5py.Dataset):
+                    names = x.attrs.get("states", x.attrs.get("columns", item.attrs.get("states")))
+                    if names is not None:
+                        data["groups"][name]["layout"] = state_layout.from_names(json.loads(names))
         return data
 
 

@@ -150,7 +150,7 @@ def _max_abs_x1_block(J, L, n1, n2, bo, r, pos, neg, n_scan, iters):
         inside = m <= 0.0
         has = inside.any(axis=-1)
         last = n_scan - 2 - np.argmax(inside[..., ::-1], axis=-1)
-        lo = np.take_along_axis(v, last[..., None], axis=-1)[..., 0]
+        lo = np.take_along_axis(v, last[..., None], axis=-1).squeeze(-1)
         hi = lo + v_hi / (n_scan - 1)
         for _ in range(iters):
             mid = 0.5 * (lo + hi)

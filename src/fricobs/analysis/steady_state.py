@@ -7,6 +7,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..model.layout import Layout
+from ..model.loop import LAYOUT as LOOP_LAYOUT
+
 REST_VELOCITY = 1e-6  # rad/s: max |x2| over the tail to count as at rest
 REST_POSITION = 1e-6  # rad: |x1| at rest below this counts as the origin
 PERIOD_RTOL = 1e-3  # relative spread of return times and section points
@@ -89,22 +92,25 @@ def _periodic(tc, xc, scale):
     return 5, None
 
 
-def classify(t, x, e, tail: float | None = None, grid: bool = False) -> SteadyState:
+def classify(t, x, e, tail: float | None = None, grid: bool = False, layout: Layout = LOOP_LAYOUT) -> SteadyState:
     """Classify the last ``tail`` seconds (default: the second half) of a run.
 
+    ``x``: the states of ``layout`` (read by name: position ``x1``, velocity ``x2``, estimate ``xh``).
     ``grid``: the rows are an output grid (``simulation.output_dt``), not every accepted step;
     periodicity is then also tested on the mid-level section of x1, which a coarse grid resolves.
     """
     t_end = float(t[-1])
     tail = 0.5 * (t_end - float(t[0])) if tail is None else min(float(tail), t_end - float(t[0]))
     sel = t >= t_end - tail
-    x1, x2 = x[sel, 0], x[sel, 1]
-    x1_max = float(np.max(np.abs(x1))) if x1.size else float(abs(x[-1, 0]))
-    common = dict(x1_final=float(x[-1, 0]), xh_final=float(x[-1, 2]), e_final=float(e[-1]), x1_max_abs=x1_max,
+    x1_all, x2_all = layout.columns(x, "x1", "x2")
+    x1, x2 = x1_all[sel], x2_all[sel]
+    x1_end = float(x1_all[-1])
+    x1_max = float(np.max(np.abs(x1))) if x1.size else abs(x1_end)
+    common = dict(x1_final=x1_end, xh_final=layout.final(x, "xh"), e_final=float(e[-1]), x1_max_abs=x1_max,
                   tail=tail)
     if x2.size and np.max(np.abs(x2)) <= REST_VELOCITY and np.ptp(x1) <= REST_POSITION:
-        kind = "rest_origin" if abs(x[-1, 0]) <= REST_POSITION else "rest_set"
-        return SteadyState(kind, steady_state_error=abs(float(x[-1, 0])), period=None, **common)
+        kind = "rest_origin" if abs(x1_end) <= REST_POSITION else "rest_set"
+        return SteadyState(kind, steady_state_error=abs(x1_end), period=None, **common)
     # the section x2 = 0 (downward), accurate where every step is kept (steps are small at the
     # stick/slip kink); on an output grid also the mid-level of x1 (downward): the kink spoils
     # interpolation at x2 = 0 and grid aliasing can fake a multiple of the period there. The one

@@ -83,9 +83,8 @@ def sweep(
     def consolidate(table):
         from .. import results
 
-        attrs = {"axes": table.axes, "spec": spec.canonical(base), "spec_as_written": spec.described,
-                 "points": len(table), "failed": table.failed, "tail": spec.tail if spec.tail is not None else ""}
-        results.write_sweep(out_path, base, table.columns, table.arrays(), table.wall_s, attrs, command_line)
+        results.write_sweep(out_path, base, table.columns, table.arrays(), table.wall_s, table.file_attrs(spec, base),
+                            command_line)
         table.write_csv(csv_path)
         table.write_markdown(md_path, f"fricobs sweep: {out_path.name} ({base.name}, {len(table)} points)")
 

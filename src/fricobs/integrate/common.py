@@ -3,6 +3,8 @@ output buffers, error norms, small dense LU factorizations."""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._jit import kernel
@@ -37,6 +39,19 @@ STATUS_MESSAGES = {
     OUTPUT_FULL: "the output grew past simulation.max_output_mb (every accepted step is kept: set "
                  "simulation.output_dt, or raise simulation.max_output_mb)",
 }
+
+
+class Outcome(NamedTuple):
+    """What an integrator returns (:mod:`fricobs.integrate`, item 7 of the contract)."""
+
+    status: int  # a status code above (DONE, EVENT, or a failure < 0)
+    t: float  # time reached
+    y: np.ndarray  # state reached
+    h: float  # step size the controller wanted at t (before clipping to t1)
+    nout: int  # output rows written to ts, ys
+    ts: np.ndarray  # output times (possibly reallocated: use these, not the buffers passed in)
+    ys: np.ndarray  # output states
+    event: int  # index in ev_kinds of the event that stopped the run, -1 if none
 
 
 @kernel

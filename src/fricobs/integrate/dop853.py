@@ -174,11 +174,18 @@ def _dense(t, h, y, y_new, K, yt, p, model, u, coef):
     return 3
 
 
-@jit
 def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
-              ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
-    """Integrate from ``(t0, y0)`` to ``t1`` or to the first event (contract of
-    :func:`fricobs.integrate.dopri5.integrate_in`). Returns ``(status, t, y, h, nout, ts, ys, event_index)``."""
+              ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset) -> C.Outcome:
+    """:func:`integrate_in` for Python callers (the contract of :mod:`fricobs.integrate`)."""
+    return C.Outcome(*integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
+                                   ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset))
+
+
+@jit
+def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
+                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
+    """Integrate from ``(t0, y0)`` to ``t1`` or to the first event (Dormand-Prince 8(5,3); the contract of
+    :mod:`fricobs.integrate`)."""
     n = y0.shape[0]
     y = y0.copy()
     K = np.empty((16, n))

@@ -84,9 +84,9 @@ def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0
     n = y0.shape[0]
     nev = 0 if ev_kinds is None else ev_kinds.shape[0]
     # the arrays of workspace(n, nev), made here (calling the compiled one would compile it too)
-    return integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0, ev_kinds, ev_signs,
-                        ts, ys, nout, stats, prog, t_offset, np.empty((NWORK, n)), np.empty((NCOEF, n)),
-                        np.empty(max(nev, 1)))
+    return C.Outcome(*integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0, ev_kinds,
+                                   ev_signs, ts, ys, nout, stats, prog, t_offset, np.empty((NWORK, n)),
+                                   np.empty((NCOEF, n)), np.empty(max(nev, 1))))
 
 
 @jit

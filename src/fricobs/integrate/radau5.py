@@ -139,11 +139,18 @@ def _newton(t, y, h, Z, p, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats
     return False, NEWTON_MAXITER, rate
 
 
-@jit
 def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
-              ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
-    """Integrate from ``(t0, y0)`` to ``t1`` or the first event; same contract as
-    :func:`fricobs.integrate.dopri5.integrate`."""
+              ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset) -> C.Outcome:
+    """:func:`integrate_in` for Python callers (the contract of :mod:`fricobs.integrate`)."""
+    return C.Outcome(*integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
+                                   ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset))
+
+
+@jit
+def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
+                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
+    """Integrate from ``(t0, y0)`` to ``t1`` or the first event (Radau IIA, order 5, with the analytic
+    Jacobian; the contract of :mod:`fricobs.integrate`)."""
     n = y0.shape[0]
     y = y0.copy()
     t = t0

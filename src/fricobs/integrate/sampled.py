@@ -115,7 +115,7 @@ def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out,
     if not slip:
         n0 = nout
         if method == RADAU5:
-            status, tl, y, h, nout, ts, ys, k_ev = radau5.integrate(
+            status, tl, y, h, nout, ts, ys, k_ev = radau5.integrate_in(
                 x, 0.0, span, h, p, model, u, rtol, atol, budget, dt_out, -t_k,
                 None, None, ts, ys, nout, stats, prog, t_k)
         else:

@@ -12,6 +12,9 @@ from .._jit import kernel
 from ..params import MODEL, N1, N2, SMOOTH, SWITCH, R
 from . import friction as fr
 
+STATES = ()
+"""PD control with compensation has no state (integral action will add ``q``)."""
+
 
 @kernel
 def pd(y, xh, p):

@@ -19,6 +19,9 @@ import numpy as np
 from .._jit import jit, kernel
 from ..params import BETA, EPS, ETA, FC, FS, NEG, POS, VS
 
+STATES = ()
+"""Static friction laws have no state (a dynamic law, LuGre, will add its bristle state ``z``)."""
+
 TWO_OVER_PI = 2.0 / math.pi
 
 

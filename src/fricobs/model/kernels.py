@@ -47,8 +47,10 @@ VAN_DER_POL_FAMILY = 9
 FAMILY_NAMES = {LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
                 PLANT_SMOOTH: "plant (smooth)", PLANT_SWITCH: "plant (switch)", PLANT_SLIP: "plant (slip phase)",
                 VAN_DER_POL_FAMILY: "van der Pol"}
-NSTATES = {LOOP_SMOOTH: 3, LOOP_SWITCH: 3, LOOP_SLIP: 3, PLANT_SMOOTH: 2, PLANT_SWITCH: 2, PLANT_SLIP: 2,
-           VAN_DER_POL_FAMILY: 2}
+NSTATES = {LOOP_SMOOTH: len(loop.LAYOUT), LOOP_SWITCH: len(loop.LAYOUT), LOOP_SLIP: len(loop.LAYOUT),
+           PLANT_SMOOTH: len(plant.LAYOUT), PLANT_SWITCH: len(plant.LAYOUT), PLANT_SLIP: len(plant.LAYOUT),
+           VAN_DER_POL_FAMILY: testset.VAN_DER_POL_STATES}
+"""States of each family's kernels (the integrators' buffers are sized by it)."""
 
 
 def make_model(family: int, a: int = 0, b: int = 0) -> tuple:
@@ -87,6 +89,11 @@ VAN_DER_POL = make_model(VAN_DER_POL_FAMILY)
 def family(model: tuple) -> int:
     """The family of a model tuple (its length)."""
     return len(model)
+
+
+def nstates(model: tuple) -> int:
+    """Number of states the kernels of ``model`` step."""
+    return NSTATES[len(model)]
 
 
 @kernel
@@ -182,9 +189,13 @@ def event_value(y, p, model, kind):
     return e
 
 
+TORQUES = ("uc", "u", "friction", "compensation")
+"""The columns :func:`trajectory_torques` writes, in order: PD torque, total torque, friction, compensation (Nm)."""
+
+
 @jit
 def trajectory_torques(ys, p, model, modes, out):
-    """``(uc, u, f, fc)`` of a closed loop ``model`` for every row of ``ys`` into ``out`` (N x 4);
+    """``(uc, u, f, fc)`` (:data:`TORQUES`) of a closed loop ``model`` for every row of ``ys`` into ``out`` (N x 4);
     ``modes``: the event treatment's kernel mode of each row (:mod:`fricobs.modes`; unused by the
     smooth and switch models)."""
     coords = model[1]

@@ -34,8 +34,9 @@ import numpy as np
 
 from .._jit import jit, kernel
 from ..params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, SWITCH, B, J, L, R
-from . import controller, observer
+from . import controller, observer, plant
 from . import friction as fr
+from .layout import Layout, compose
 from .observer import pole as observer_pole
 from .plant import viscous as plant_b
 
@@ -43,6 +44,16 @@ ERROR = 0
 ESTIMATE = 1
 LOGERR = 2  # [x1, x2, w] with e = p[ESIGN] exp(w); for r = 1 with one viscous coefficient (= common.LOGERR)
 COORDINATES = {"error": ERROR, "estimate": ESTIMATE, "log-error": LOGERR}
+
+LAYOUT = compose(plant.STATES, fr.STATES, observer.STATES, controller.STATES)
+"""The closed loop's written states, its blocks' in order (DESIGN.md section 8): ``[x1, x2, xh]``.
+The kernels below step it in one of :data:`COORDINATES`; :func:`to_layout` converts back."""
+
+
+def layout(cfg=None) -> Layout:
+    """The written state layout of ``cfg``'s closed loop (every loop fricobs composes today has the
+    thesis's blocks: ``[x1, x2, xh]``)."""
+    return LAYOUT
 
 
 @kernel
@@ -270,16 +281,50 @@ def jacobian_matrix(y, p, coords: str = "error") -> np.ndarray:
     return out
 
 
+def observer_error(x) -> np.ndarray:
+    """``e = x2 - xh`` of states in :data:`LAYOUT` (rows or one vector), rad/s."""
+    return LAYOUT.column(x, "x2") - LAYOUT.column(x, "xh")
+
+
 def to_error(xb) -> np.ndarray:
-    """``[x1, x2, xh] -> [x1, x2, e]``."""
+    """A state of :data:`LAYOUT` in error coordinates: ``[x1, x2, xh] -> [x1, x2, e]``."""
     xb = np.asarray(xb, dtype=float)
     return np.array([xb[0], xb[1], xb[1] - xb[2]])
 
 
-def to_estimate(xc) -> np.ndarray:
-    """``[x1, x2, e] -> [x1, x2, xh]``."""
-    xc = np.asarray(xc, dtype=float)
-    return np.array([xc[0], xc[1], xc[1] - xc[2]])
+def kernel_state(x0, coords, p) -> np.ndarray:
+    """The kernels' state in ``coords`` of a state ``x0`` of :data:`LAYOUT`; in log-error coordinates
+    ``p[ESIGN]`` must hold the sign of ``e`` (:func:`error_sign`)."""
+    x0 = np.asarray(x0, dtype=float)
+    if coords == LOGERR:
+        return np.array([x0[0], x0[1], np.log(abs(x0[1] - x0[2]))])
+    if coords == ERROR:
+        return to_error(x0)
+    return x0.copy()
+
+
+def to_layout(ys, coords, p):
+    """``(x, e, log10|e|)`` of kernel rows ``ys`` (N x 3 in ``coords``): ``x`` in :data:`LAYOUT`,
+    ``e`` as integrated (not recomputed by subtraction where the kernels step it)."""
+    if coords == LOGERR:
+        w = ys[:, 2]
+        e = p[ESIGN] * np.exp(w)
+        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - e])
+        return x, e, w / np.log(10.0)
+    if coords == ERROR:
+        x = np.column_stack([ys[:, 0], ys[:, 1], ys[:, 1] - ys[:, 2]])
+        e = ys[:, 2].copy()
+    else:
+        x = ys.copy()
+        e = ys[:, 1] - ys[:, 2]
+    with np.errstate(divide="ignore"):
+        return x, e, np.log10(np.abs(e))
+
+
+def with_held_estimate(plant_rows, xh) -> np.ndarray:
+    """States of :data:`LAYOUT` from plant rows (``plant.LAYOUT``) and the estimate held on each row
+    (the sampled-data loop's dense output)."""
+    return LAYOUT.stack(**{name: plant.LAYOUT.column(plant_rows, name) for name in plant.LAYOUT.names}, xh=xh)
 
 
 # --------------------------------------------- event treatment: slip phases

@@ -13,6 +13,10 @@ from __future__ import annotations
 
 from .._jit import kernel
 from ..params import B_OBS, N1, N2, J, L
+from .layout import XH
+
+STATES = (XH,)
+"""The reduced-order observer's state: the velocity estimate."""
 
 
 @kernel

@@ -21,9 +21,11 @@ from __future__ import annotations
 from .._jit import kernel
 from ..params import ETA, NEG, POS, SMOOTH, VS, B, J
 from . import friction as fr
+from .layout import X1, X2, Layout
 
-NSTATES = 2
-STATE_NAMES = ("x1", "x2")
+STATES = (X1, X2)
+"""The plant's states: position and velocity of the link."""
+LAYOUT = Layout(STATES)
 
 
 @kernel

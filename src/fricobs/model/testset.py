@@ -14,6 +14,7 @@ from .._jit import kernel
 from ..params import NPAR
 
 VDP_EPS = 0  # index of eps in the parameter record
+VAN_DER_POL_STATES = 2  # [y, y']
 
 
 def van_der_pol_params(eps: float = 1e-6) -> tuple:

@@ -39,6 +39,7 @@ from matplotlib.figure import Figure
 
 from .. import __version__, config, experiment, plots, results
 from ..analysis.equilibria import equilibrium_set
+from ..analysis.measured import measured as measured_signals
 from ..errors import RunError
 from ..sweep import runner as sweep_runner
 from ..sweep import spec as sweep_spec
@@ -241,10 +242,8 @@ class Run:
 
 def measured(traj) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(t, y, x1, xh)``: the samples of a sampled run, else the dense output (``y = x1``)."""
-    if traj.samples is not None:
-        s = traj.samples
-        return s["t"], s["y"], s["x"][:, 0], s["x"][:, 2]
-    return traj.t, traj.x[:, 0], traj.x[:, 0], traj.x[:, 2]
+    m = measured_signals(traj.t, traj.x, traj.layout, traj.samples)
+    return m.t, m.y, m.x1, m.xh
 
 
 def run_one(cfg, tail: float | None, fallback: dict | None = None, keep: str = "none") -> Run:
@@ -457,7 +456,7 @@ def _xh_time_figure(kept: dict, tail: float | None, path: Path) -> Path:
     Ls = sorted({k[0] for k in kept})
     with mpl.rc_context(plots.STYLE):
         fig = _figure(11.0, 2.4 + 2.2 * len(Ls))
-        axes = np.atleast_1d(fig.subplots(len(Ls), 1, squeeze=False)[:, 0])
+        axes = np.atleast_1d(fig.subplots(len(Ls), 1, squeeze=False).ravel())
         for ax, L in zip(axes, Ls, strict=True):
             for (q, sigma), colour, what in (((0.0, 0.0), "C0", "no quantization"), ((Q, 0.0), "C3", "quantized"),
                                              ((Q, Q), "C2", "quantized + noise")):
@@ -645,7 +644,7 @@ def study_equilibrium_sets(out: Path, quick: bool = False, where: Path | None = 
     L = st.base.observer.L
     slope = (st.base.observer_b() + L * st.base.plant.J + st.base.controller.n2) / st.base.controller.n1
     lines = [f"Config `{st.path.as_posix()}`: L = {L:g}, 1 kHz, quantization {Q:g} rad, "
-             f"{len(st.spec.ics(st.base))} seeded random initial states in [-1, 1]^3, t_end = "
+             f"{len(st.spec.ics(st.base))} seeded random initial states, each state between -1 and 1, t_end = "
              f"{st.base.simulation.t_end:g} s. Line (5.9): x1 = -{slope:.4g} xh (b = observer b = "
              f"{st.base.observer_b():.4g}). Predicted set: (5.8)-(5.10) of the continuous model; 'inside' allows "
              "one count. Distance from the line: |xh_N + y_N / slope| at the last sample.", ""]
@@ -689,18 +688,18 @@ def _equilibrium_figure(runs: list[Run], eq, slope: float, r: float, L: float, p
     with mpl.rc_context(plots.STYLE):
         fig = _figure(11.5, 5.0)
         left, right = fig.subplots(1, 2)
-        ends = []
+        end_y, end_xh = [], []
         for i, run in enumerate(runs):
             y, xh = run.samples["y"], run.samples["xh"]
             for ax in (left, right):
                 ax.plot(y, xh, color=f"C{i % 10}", lw=0.8)
-            ends.append((y[-1], xh[-1]))
-        ends = np.array(ends)
-        span = max(abs(eq.x1_min), abs(eq.x1_max), float(np.max(np.abs(ends[:, 0]))), 10 * Q) * 1.3
+            end_y.append(y[-1])
+            end_xh.append(xh[-1])
+        span = max(abs(eq.x1_min), abs(eq.x1_max), float(np.max(np.abs(end_y))), 10 * Q) * 1.3
         x = np.linspace(-span, span, 3)
         for ax in (left, right):
             ax.plot(x, -x / slope, "k--", lw=1.0, label=r"$x_1 = -\frac{b + LJ + n_2}{n_1}\hat{x}_2$ (5.9)")
-            ax.plot(ends[:, 0], ends[:, 1], "k*", ms=7, label="rest states")
+            ax.plot(end_y, end_xh, "k*", ms=7, label="rest states")
             ax.set_xlabel("$x_1$ (measured) [rad]")
             ax.set_ylabel(XH_LABEL)
         if not eq.empty:
@@ -726,9 +725,8 @@ def study_bifurcation(out: Path, quick: bool = False, where: Path | None = None,
     h5 = out / "bifurcation-r.h5"
 
     def consolidate(table):
-        attrs = {"axes": table.axes, "spec": st.spec.canonical(st.base), "spec_as_written": st.spec.described,
-                 "points": len(table), "failed": table.failed, "tail": st.tail if st.tail is not None else ""}
-        results.write_sweep(h5, st.base, table.columns, table.arrays(), table.wall_s, attrs, COMMAND)
+        results.write_sweep(h5, st.base, table.columns, table.arrays(), table.wall_s,
+                            table.file_attrs(st.spec, st.base), COMMAND)
         table.write_csv(h5.with_suffix(".csv"))
         table.write_markdown(h5.with_suffix(".md"), f"{COMMAND}: {h5.name} ({len(table)} points)")
 

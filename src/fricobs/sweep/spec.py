@@ -30,8 +30,9 @@ import numpy as np
 
 from .. import config, engine
 from ..errors import UserError
+from ..model import loop
+from ..model.layout import Layout
 
-IC_NAMES = ("x1", "x2", "xh")
 IC_KINDS = ("list", "grid", "random")
 SECTION_KEYS = ("axes", "zip", "initial_conditions", "tail")
 RANGE_KEYS = ("start", "stop", "num", "log")
@@ -223,42 +224,54 @@ def parse_axis_option(text: str) -> Axis:
 # ------------------------------------------------------------------ initial conditions
 
 
-def _triple(value, what: str) -> list[float]:
+def _states(layout: Layout) -> str:
+    """``[x1, x2, xh]``: the states an initial state lists, for messages."""
+    return "[" + ", ".join(layout.names) + "]"
+
+
+def _numbers(n: int) -> str:
+    return {1: "one number", 2: "two numbers", 3: "three numbers", 4: "four numbers"}.get(n, f"{n} numbers")
+
+
+def _state_vector(value, what: str, layout: Layout) -> list[float]:
+    n = len(layout)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return [float(value)] * 3
-    if not isinstance(value, list) or len(value) != 3:
-        raise ValueError(f"{what}: expected three numbers [x1, x2, xh] (or one for all), got {value!r}")
+        return [float(value)] * n
+    if not isinstance(value, list) or len(value) != n:
+        raise ValueError(f"{what}: expected {_numbers(n)} {_states(layout)} (or one for all), got {value!r}")
     return [float(_number(v, what)) for v in value]
 
 
-def _ic_list(value) -> list[list[float]]:
+def _ic_list(value, layout: Layout) -> list[list[float]]:
+    n = len(layout)
     if not isinstance(value, list) or not value:
-        raise ValueError("list: expected a list of [x1, x2, xh] triples")
+        raise ValueError(f"list: expected a list of initial states {_states(layout)}")
     out = []
     for i, item in enumerate(value):
-        if not isinstance(item, list) or len(item) != 3:
-            raise ValueError(f"list[{i}]: expected three numbers [x1, x2, xh], got {item!r}")
+        if not isinstance(item, list) or len(item) != n:
+            raise ValueError(f"list[{i}]: expected {_numbers(n)} {_states(layout)}, got {item!r}")
         out.append([float(_number(v, f"list[{i}]")) for v in item])
     return out
 
 
-def _ic_grid(value, x0) -> list[list[float]]:
+def _ic_grid(value, x0, layout: Layout) -> list[list[float]]:
+    names = layout.names
     if not isinstance(value, dict):
-        raise ValueError("grid: expected a mapping {x1: ..., x2: ..., xh: ...}")
-    unknown = [k for k in value if k not in IC_NAMES]
+        raise ValueError("grid: expected a mapping {" + ", ".join(f"{n}: ..." for n in names) + "}")
+    unknown = [k for k in value if k not in names]
     if unknown:
-        raise ValueError(f"grid: unknown key(s) {', '.join(map(str, unknown))}; expected x1, x2, xh")
+        raise ValueError(f"grid: unknown key(s) {', '.join(map(str, unknown))}; expected {', '.join(names)}")
     comps = []
-    for i, name in enumerate(IC_NAMES):
+    for name in names:
         try:
-            vals = axis_values(value[name]) if name in value else [x0[i]]
+            vals = axis_values(value[name]) if name in value else [float(layout.column(x0, name))]
             comps.append([float(_number(v, name)) for v in vals])
         except ValueError as exc:
             raise ValueError(f"grid.{name}: {exc}") from None
     return [list(p) for p in itertools.product(*comps)]
 
 
-def _ic_random(value) -> list[list[float]]:
+def _ic_random(value, layout: Layout) -> list[list[float]]:
     if not isinstance(value, dict):
         raise ValueError("random: expected {n, low, high, seed}")
     unknown = [k for k in value if k not in ("n", "low", "high", "seed")]
@@ -268,26 +281,28 @@ def _ic_random(value) -> list[list[float]]:
                          + (f"; unknown: {', '.join(map(str, unknown))}" if unknown else "")
                          + (f"; missing: {', '.join(missing)}" if missing else ""))
     n = _count(value["n"], "random.n")
-    low, high = _triple(value["low"], "random.low"), _triple(value["high"], "random.high")
+    low, high = _state_vector(value["low"], "random.low", layout), _state_vector(value["high"], "random.high", layout)
     if any(lo > hi for lo, hi in zip(low, high, strict=True)):
         raise ValueError(f"random: expected low <= high componentwise, got low = {low}, high = {high}")
     seed = value["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"random.seed: expected an integer >= 0, got {seed!r}")
-    return np.random.default_rng(seed).uniform(low, high, size=(n, 3)).tolist()
+    return np.random.default_rng(seed).uniform(low, high, size=(n, len(layout))).tolist()
 
 
-def initial_conditions(value, x0) -> list[list[float]]:
-    """Expand ``initial_conditions:`` (one of list / grid / random) into [x1, x2, xh] triples."""
+def initial_conditions(value, x0, layout: Layout = loop.LAYOUT) -> list[list[float]]:
+    """Expand ``initial_conditions:`` (one of list / grid / random) into initial states of ``layout``
+    (the base config's loop, :func:`fricobs.model.loop.layout`)."""
     if not isinstance(value, dict) or len(value) != 1 or next(iter(value)) not in IC_KINDS:
-        raise ValueError("expected exactly one of list: [[x1, x2, xh], ...], grid: {x1, x2, xh} or "
+        names = ", ".join(layout.names)
+        raise ValueError(f"expected exactly one of list: [[{names}], ...], grid: {{{names}}} or "
                          "random: {n, low, high, seed}")
     kind, body = next(iter(value.items()))
     if kind == "list":
-        return _ic_list(body)
+        return _ic_list(body, layout)
     if kind == "grid":
-        return _ic_grid(body, x0)
-    return _ic_random(body)
+        return _ic_grid(body, x0, layout)
+    return _ic_random(body, layout)
 
 
 # ------------------------------------------------------------------ the section
@@ -323,7 +338,7 @@ def parse(section: config.Section, base, extra_axes: list[Axis] = (), zip_: bool
     ics = None
     if data.get("initial_conditions") is not None:
         try:
-            ics = initial_conditions(data["initial_conditions"], base.simulation.x0)
+            ics = initial_conditions(data["initial_conditions"], base.simulation.x0, loop.layout(base))
         except ValueError as exc:
             errors.append(_fail(section, top + ("initial_conditions",), str(exc)))
     zipped = data.get("zip", False) if zip_ is None else zip_

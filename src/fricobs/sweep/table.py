@@ -24,11 +24,16 @@ from pathlib import Path
 import numpy as np
 
 from .._files import atomic_path
+from ..model import loop
 from .spec import Spec
 from .worker import COUNTERS, METRICS
 
 CLASSES = ("rest_origin", "rest_set", "periodic", "unresolved", "failed")
-IC_COLUMNS = ("ic", "x0_1", "x0_2", "x0_3")
+
+
+def ic_columns(n: int) -> tuple[str, ...]:
+    """``ic`` (the initial state's number) and ``x0_1 .. x0_n``: the initial state as the config lists it."""
+    return ("ic", *(f"x0_{k + 1}" for k in range(n)))
 RESULT_COLUMNS = ("status", "classification", *METRICS, *COUNTERS, "message")
 
 
@@ -40,9 +45,17 @@ class Table:
     data: dict[str, list]
     axes: list[str]
     wall_s: list[float]
+    states: tuple[str, ...] = ("x1", "x2", "xh")  # the loop's states: x0_k is the k-th of them
 
     def __len__(self) -> int:
         return len(self.data["index"])
+
+    def file_attrs(self, spec: Spec, base) -> dict:
+        """The ``sweep`` group's attributes (:func:`fricobs.results.write_sweep`): swept keys, the expanded spec
+        and the spec as written, counts, the tail and the loop's ``states`` (what ``x0_1 .. x0_n`` are)."""
+        return {"axes": self.axes, "spec": spec.canonical(base), "spec_as_written": spec.described,
+                "points": len(self), "failed": self.failed, "tail": spec.tail if spec.tail is not None else "",
+                "states": list(self.states)}
 
     @property
     def failed(self) -> int:
@@ -91,7 +104,8 @@ def _cell(value) -> str:
 def build(spec: Spec, base, rows: dict[int, dict]) -> Table:
     """The table of every point of ``spec`` from the journal's ``rows`` (by index); all must be there."""
     axes = spec.keys
-    columns = ["index", *axes, *IC_COLUMNS, *RESULT_COLUMNS]
+    layout = loop.layout(base)
+    columns = ["index", *axes, *ic_columns(len(layout)), *RESULT_COLUMNS]
     data = {c: [] for c in columns}
     wall = []
     ics = spec.ics(base)
@@ -103,13 +117,13 @@ def build(spec: Spec, base, rows: dict[int, dict]) -> Table:
             for key, value in zip(axes, combo, strict=True):
                 data[key].append(value)
             data["ic"].append(ic)
-            for k in range(3):
-                data[f"x0_{k + 1}"].append(float(x0[k]))
+            for k, value in enumerate(x0):
+                data[f"x0_{k + 1}"].append(float(value))
             for c in RESULT_COLUMNS:
                 data[c].append(row[c])
             wall.append(float(row.get("wall_s", math.nan)))
             index += 1
-    return Table(columns, data, list(axes), wall)
+    return Table(columns, data, list(axes), wall, layout.names)
 
 
 # ------------------------------------------------------------------ Markdown summary

@@ -91,7 +91,8 @@ def _why_crossing(o):
 
 
 def _t2(o):
-    t2 = M.first_sign_change_of_xh_alone(o.sim("fig3.3").t, o.sim("fig3.3").x)
+    s = o.sim("fig3.3")
+    t2 = M.first_sign_change_of_xh_alone(s.t, s.x, s.layout)
     return Value(t2 is not None, detail=f"first at t = {t2:.4g} s" if t2 is not None else "never")
 
 

@@ -126,7 +126,7 @@ def _state(s):
 
 
 def _returns(s):
-    r = M.returns(s.t, s.x, after=60.0 if s.t[-1] > 100 else s.t[-1] / 2)
+    r = M.returns(s.t, s.x, after=60.0 if s.t[-1] > 100 else s.t[-1] / 2, layout=s.layout)
     return r
 
 

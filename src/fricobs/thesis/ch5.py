@@ -190,13 +190,14 @@ def _at101(o):
 
 def _smoothing(o):
     at = _at101(o)
+    layout = o.branch("fig5.2", 0)["layouts"]["at"]
     eps = o.cfg("fig5.2", 0).friction.eps
     out = []
     for j in range(len(at["value"])):
-        x = np.asarray(at["x"][j])
-        fx2 = float(eps * np.max(np.abs(x[:, 1])))
-        fxh = float(eps * np.max(np.abs(x[:, 2])))
-        out.append((bool(at["stable"][j]), fx2, fxh, float(np.max(np.abs(x[:, 0]))), float(at["period"][j]),
+        x1, x2, xh = layout.columns(np.asarray(at["x"][j]), "x1", "x2", "xh")
+        fx2 = float(eps * np.max(np.abs(x2)))
+        fxh = float(eps * np.max(np.abs(xh)))
+        out.append((bool(at["stable"][j]), fx2, fxh, float(np.max(np.abs(x1))), float(at["period"][j]),
                     float(at["leading"][j])))
     return out
 
@@ -240,7 +241,7 @@ def _ns_closest(o, name):
 
 def _ns_stable(o, name):
     v, a, st, mu, stop = _ns(o, name)
-    mod = np.hypot(mu[..., 0], mu[..., 1])
+    mod = np.abs(mu @ np.array([1.0, 1j]))  # multipliers stored as [re, im]
     return Value(bool(st.all() and np.all(mod < 1.0)), detail=f"{int(st.sum())} of {len(st)} stable; largest "
                  f"non-trivial |mu| = {mod.max():.2g}")
 
@@ -311,7 +312,7 @@ def _at_rest_in_set(o):
     worst_line, outside, n = 0.0, 0, 0
     for s in o.sims("fig5.7"):
         eq = equilibria.equilibrium_set(s.cfg)
-        x1, xh = float(s.x[-1, 0]), float(s.x[-1, 2])
+        x1, xh = s.final("x1"), s.final("xh")
         n += 1
         worst_line = max(worst_line, abs(x1 + eq.x1_per_xh * xh))
         outside += not (eq.x1_min - 1e-9 <= x1 <= eq.x1_max + 1e-9)
@@ -323,8 +324,9 @@ def _rest_all(o):
     kinds = [s.steady.classification for s in sims]
     ok = all(k in ("rest_set", "rest_origin") for k in kinds)
     line, outside, n = _at_rest_in_set(o)
+    finals = ", ".join(f"{s.final('x1'):.3g}" for s in sims)
     return Value(ok and outside == 0, detail=f"{sum(k != 'periodic' for k in kinds)} of {n} at rest; final x1 "
-                 f"{', '.join(f'{s.x[-1, 0]:.3g}' for s in sims)} rad; {outside} outside the set; distance from the "
+                 f"{finals} rad; {outside} outside the set; distance from the "
                  f"line (5.9) at most {line:.2g} rad")
 
 
@@ -506,7 +508,8 @@ def _fig54(o, path):
     at = _at101(o)
     if at is None:
         raise ValueError("the branch has no cycles at r = 1.01")
-    figures.cycles_at(at, o.cfg("fig5.2", 0), path, "Figure 5.4: the cycles of branch I at r = 1.01 (eps = 1e4)")
+    figures.cycles_at(at, o.branch("fig5.2", 0)["layouts"]["at"], o.cfg("fig5.2", 0), path,
+                      "Figure 5.4: the cycles of branch I at r = 1.01 (eps = 1e4)")
 
 
 def _fig59(o, path):

@@ -6,6 +6,7 @@ import numpy as np
 
 from .. import config
 from ..analysis import equilibria
+from ..analysis.measured import measured
 from . import figures
 from . import measures as M
 from .checks import Chapter, Check, Figure, Run, Value
@@ -316,11 +317,13 @@ def _projection(o, path, pairs, title):
     for name, i in pairs:
         r = _r(o, name, i)
         if o.cfg(name, i).sampling is not None:
-            smp = o.samples(name, i)
-            curves.append((smp["y"], smp["x"][:, 2], f"virtual experiment, r = {r:g} (sampled, quantized)", False))
+            s, smp = o.sim(name, i), o.samples(name, i)["data"]
+            m = measured(s.t, s.x, s.layout, smp)
+            curves.append((m.y, m.xh, f"virtual experiment, r = {r:g} (sampled, quantized)", False))
         else:
-            x = o.sim(name, i).x
-            curves.append((x[:, 0], x[:, 2], f"continuous (5.7), r = {r:g}", True))
+            s = o.sim(name, i)
+            m = measured(s.t, s.x, s.layout)
+            curves.append((m.y, m.xh, f"continuous (5.7), r = {r:g}", True))
     figures.projection(curves, path, title)
 
 

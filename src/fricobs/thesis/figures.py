@@ -33,9 +33,9 @@ def phase_overlay(sims, labels, path, title: str, after: float | None = None, eq
         for ax in axes:
             for k, (sim, label) in enumerate(zip(sims, labels, strict=True)):
                 sel = np.ones(len(sim.t), bool) if after is None else np.asarray(sim.t) >= after
-                x = np.asarray(sim.x)[sel]
-                ax.plot(x[:, 0], x[:, 2], color=f"C{k % 10}", lw=1.0, label=label)
-                ax.plot(x[-1:, 0], x[-1:, 2], "x", color=f"C{k % 10}", ms=7, mew=2)
+                x1, xh = sim.state("x1")[sel], sim.state("xh")[sel]
+                ax.plot(x1, xh, color=f"C{k % 10}", lw=1.0, label=label)
+                ax.plot(x1[-1:], xh[-1:], "x", color=f"C{k % 10}", ms=7, mew=2)
             if eq_set is not None and not eq_set.empty:
                 xh = np.array([eq_set.xh_min, eq_set.xh_max])
                 ax.plot(-eq_set.x1_per_xh * xh, xh, color="k", lw=3, alpha=0.45, label="equilibrium set (5.8)-(5.10)")
@@ -110,8 +110,9 @@ def branch_overlay(branches, labels, path, title: str, zoom: tuple[float, float]
         plots.save(fig, path)
 
 
-def cycles_at(at: dict, cfg, path, title: str):
-    """Figure 5.4: the cycles of a branch at one r (group ``at``): x1, x2, e against t and f(x2) against x2."""
+def cycles_at(at: dict, layout, cfg, path, title: str):
+    """Figure 5.4: the cycles of a branch at one r (group ``at``, states in ``layout``): x1, x2, e against t and
+    f(x2) against x2."""
     from .. import params as P
     from ..model import friction as fr
 
@@ -124,14 +125,15 @@ def cycles_at(at: dict, cfg, path, title: str):
             x, T = np.asarray(at["x"][j]), float(at["period"][j])
             t = np.asarray(at["tau"]) * T
             kind = "stable" if bool(at["stable"][j]) else "unstable"
-            ys = (x[:, 0], x[:, 1], x[:, 1] - x[:, 2])
+            x1, x2, xh = layout.columns(x, "x1", "x2", "xh")
+            ys = (x1, x2, x2 - xh)
             for ax, y, name in zip(grid[:3, j], ys, (plots.X1, "$x_2$ [rad/s]", "$e$ [rad/s]"), strict=True):
                 ax.plot(t, y, color="C0" if kind == "stable" else "C3", lw=1.2)
                 ax.set_ylabel(name)
                 ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useMathText=True)
             grid[0, j].set_title(f"{kind} cycle, r = {at['value'][j]:g}, T = {T:.4g} s")
             grid[2, j].set_xlabel("t [s]")
-            v = np.linspace(x[:, 1].min(), x[:, 1].max(), 400)
+            v = np.linspace(x2.min(), x2.max(), 400)
             grid[3, j].plot(v, [fr.smooth(float(s), p) for s in v], color="k", lw=1.2)
             grid[3, j].set_xlabel("$x_2$ [rad/s]")
             grid[3, j].set_ylabel("$f(x_2)$ [Nm]")

@@ -15,6 +15,9 @@ import numpy as np
 from .. import config, experiment
 from .. import params as P
 from ..model import friction as fr
+from ..model import loop
+from ..model.layout import Layout
+from ..model.loop import LAYOUT as LOOP
 
 OSCILLATING = ("periodic", "unresolved")
 
@@ -70,10 +73,10 @@ def rises_after_min(w, t, below: float = -15.0) -> float:
     return float(rest.max()) if rest.size else -math.inf
 
 
-def section(t, x):
-    """Downward crossings of x2 = 0: times and x1 there (linear interpolation)."""
-    t, x = np.asarray(t), np.asarray(x)
-    x1, x2 = x[:, 0], x[:, 1]
+def section(t, x, layout: Layout = LOOP):
+    """Downward crossings of x2 = 0: times and x1 there (linear interpolation); ``x`` in ``layout``."""
+    t = np.asarray(t)
+    x1, x2 = layout.columns(x, "x1", "x2")
     s = np.nonzero((x2[:-1] > 0.0) & (x2[1:] <= 0.0))[0]
     w = x2[s] / (x2[s] - x2[s + 1])
     return t[s] + w * (t[s + 1] - t[s]), x1[s] + w * (x1[s + 1] - x1[s])
@@ -87,9 +90,9 @@ class Returns:
     spread: float  # spread of the period-k return times, relative to the mean return time, for the best k
 
 
-def returns(t, x, after: float, rtol: float = 1e-3, kmax: int = 12) -> Returns:
+def returns(t, x, after: float, rtol: float = 1e-3, kmax: int = 12, layout: Layout = LOOP) -> Returns:
     """Poincare returns on x2 = 0 after ``after``: is the orbit periodic with k crossings per period?"""
-    tc, xc = section(t, x)
+    tc, xc = section(t, x, layout)
     keep = tc >= after
     tc, xc = tc[keep], xc[keep]
     dt = np.diff(tc)
@@ -110,9 +113,9 @@ def returns(t, x, after: float, rtol: float = 1e-3, kmax: int = 12) -> Returns:
     return Returns(len(tc), distinct, loops, best)
 
 
-def first_sign_change_of_xh_alone(t, x) -> float | None:
+def first_sign_change_of_xh_alone(t, x, layout: Layout = LOOP) -> float | None:
     """The first time xh changes sign while x2 keeps its sign (figure 3.5, t = t2); None if never."""
-    x2, xh = np.asarray(x)[:, 1], np.asarray(x)[:, 2]
+    x2, xh = layout.columns(x, "x2", "xh")
     for i in range(1, len(t)):
         if xh[i - 1] * xh[i] < 0 and x2[i - 1] * x2[i] > 0 and np.sign(x2[i]) != np.sign(xh[i]):
             return float(t[i])
@@ -188,11 +191,11 @@ def attractors(sweep: dict, values: tuple | None = None, rtol: float = 0.02, kno
         key = str(int(data["index"][i]))
         if key not in known:
             point = {a: _plain(data[a][i]) for a in axes}
-            point["simulation.x0"] = [float(data[f"x0_{k}"][i]) for k in (1, 2, 3)]
+            point["simulation.x0"] = [float(data[f"x0_{k + 1}"][i]) for k in range(len(loop.layout(base)))]
             run = experiment.run(config.override(base, point), tail=tail)
             traj, st = run.trajectory, run.steady
             late = traj.t >= traj.t[-1] - st.tail
-            known[key] = [side(traj.e[late]), len(section(traj.t[late], traj.x[late])[0])]
+            known[key] = [side(traj.e[late]), len(section(traj.t[late], traj.x[late], traj.layout)[0])]
         where, crossings = known[key]
         amp = float(data["x1_max_abs"][i])
         period = None if cls != "periodic" or math.isnan(float(data["period"][i])) else float(data["period"][i])
@@ -289,12 +292,14 @@ class Sampled:
 
 
 def sampled(samples: dict, tail: float, count: float) -> Sampled:
-    """:class:`Sampled` of a run's ``samples`` group (t, x = [x1, x2, xh] at t_k, y)."""
-    t, x, y = np.asarray(samples["t"]), np.asarray(samples["x"]), np.asarray(samples["y"])
+    """:class:`Sampled` of a run's ``samples`` group (:meth:`fricobs.thesis.runner.Outputs.samples`: ``data``
+    with t, x at t_k, y; ``layout``)."""
+    data, layout = samples["data"], samples["layout"]
+    t, x, y = np.asarray(data["t"]), np.asarray(data["x"]), np.asarray(data["y"])
     late = t >= t[-1] - tail
-    xh = x[late, 2]
+    xh = layout.column(x, "xh")[late]
     d1, d2 = np.diff(xh), np.diff(xh, 2)
     yl = y[late]
     rms = lambda d: float(np.sqrt(np.mean(d**2))) if d.size else 0.0  # noqa: E731
     return Sampled(float(yl.min()), float(yl.max()), bool(np.ptp(yl) > 1.5 * max(count, 1e-300)), rms(d2), rms(d1),
-                   float(y[-1]), float(x[-1, 2]), float(x[-1, 0]), count)
+                   float(y[-1]), layout.final(x, "xh"), layout.final(x, "x1"), count)

@@ -97,6 +97,15 @@ class Sim:
     cfg: config.Config
     steady: object
     path: Path
+    layout: object  # the states of x (fricobs.model.layout.Layout)
+
+    def state(self, name: str):
+        """The column of state ``name`` of ``x``."""
+        return self.layout.column(self.x, name)
+
+    def final(self, name: str) -> float:
+        """State ``name`` at the end of the run."""
+        return self.layout.final(self.x, name)
 
 
 @dataclass
@@ -155,17 +164,23 @@ class Outputs:
     def sim(self, name: str, i: int = 0) -> Sim:
         def make():
             path = self.paths(name)[i]
-            tr = results.read(path)["groups"]["trajectory"]["data"]
+            group = results.read(path)["groups"]["trajectory"]
+            tr, layout = group["data"], results.layout_of(group)
             cfg = self.cfg(name, i)
-            steady = classify(tr["t"], tr["x"], tr["e"], tail=self.tail(name), grid=bool(cfg.simulation.output_dt))
-            return Sim(tr["t"], tr["x"], tr["e"], tr["log10_abs_e"], tr["u"], tr["mode"], cfg, steady, path)
+            steady = classify(tr["t"], tr["x"], tr["e"], tail=self.tail(name), grid=bool(cfg.simulation.output_dt),
+                              layout=layout)
+            return Sim(tr["t"], tr["x"], tr["e"], tr["log10_abs_e"], tr["u"], tr["mode"], cfg, steady, path, layout)
 
         return self._memoized(("sim", name, i), make)
 
     def samples(self, name: str, i: int = 0) -> dict:
-        """The ``samples`` group (sampled-data runs: t, x = [x1, x2, xh] at t_k, y, u, ...) of a simulation."""
-        return self._memoized(("samples", name, i),
-                              lambda: results.read(self.paths(name)[i])["groups"]["samples"]["data"])
+        """The ``samples`` group of a sampled-data run: ``data`` (t, x at t_k, y, u, ...), ``attrs`` and
+        ``layout`` (the states of x)."""
+        def make():
+            group = results.read(self.paths(name)[i])["groups"]["samples"]
+            return {**group, "layout": results.layout_of(group)}
+
+        return self._memoized(("samples", name, i), make)
 
     def sims(self, name: str) -> list[Sim]:
         return [self.sim(name, i) for i in range(len(self.loaded(name).points))]
@@ -220,6 +235,7 @@ class Outputs:
             got = results.read(self.paths(name)[i])["groups"]
             out = {g: v["data"] for g, v in got.items()}
             out["attrs"] = {g: {k: _json(v) for k, v in got[g]["attrs"].items()} for g in got}
+            out["layouts"] = {g: results.layout_of(v) for g, v in got.items()}
             out["cfg"] = self.cfg(name, i)
             return out
 
@@ -318,9 +334,8 @@ def _sweep(path: Path, ld: Loaded, workers: int | None, command: str) -> None:
     base, spec = ld.base, ld.spec
 
     def consolidate(table):
-        attrs = {"axes": table.axes, "spec": spec.canonical(base), "spec_as_written": spec.described,
-                 "points": len(table), "failed": table.failed, "tail": spec.tail if spec.tail is not None else ""}
-        results.write_sweep(path, base, table.columns, table.arrays(), table.wall_s, attrs, command)
+        results.write_sweep(path, base, table.columns, table.arrays(), table.wall_s, table.file_attrs(spec, base),
+                            command)
         table.write_csv(path.with_suffix(".csv"))
         table.write_markdown(path.with_suffix(".md"), f"{command}: {path.name} ({len(table)} points)")
 
@@ -341,6 +356,7 @@ def _branch(path: Path, cfg: config.Config, opts: dict, command: str) -> None:
     at = _cycles_at(res, opts.get("at", ()))
     if at:
         groups["at"] = at
+        attrs["at"] = {"states": list(res.branch.system.layout.names)}
     results.write_branch(path, cfg, groups, attrs, command)
 
 

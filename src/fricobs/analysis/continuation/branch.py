@@ -266,7 +266,7 @@ class Continuation:
             except (NewtonFailure, ValueError) as exc:
                 self.log.append(f"fold between points {i} and {i + 1} not refined: {exc}")
                 self.special.append(SpecialPoint("fold", 0.5 * (prev.value + point.value), point.period,
-                                                 point.maxima[0], point.norm, i, math.nan))
+                                                 point.maxima[self.system.amplitude], point.norm, i, math.nan))
             return
         kind = floquet.crossing(prev.multipliers, point.multipliers)
         if kind in ("period_doubling", "torus"):
@@ -275,8 +275,9 @@ class Continuation:
             b = abs(point.multipliers.leading) - 1.0
             w = a / (a - b) if a != b else 0.5
             v = prev.value + w * (point.value - prev.value)
+            a = self.system.amplitude
             self.special.append(SpecialPoint(kind, v, prev.period + w * (point.period - prev.period),
-                                             prev.maxima[0] + w * (point.maxima[0] - prev.maxima[0]),
+                                             prev.maxima[a] + w * (point.maxima[a] - prev.maxima[a]),
                                              prev.norm + w * (point.norm - prev.norm), i, math.nan))
 
     def refine_fold(self, i: int, *, xtol: float = 1e-13) -> SpecialPoint:

@@ -53,12 +53,15 @@ class Result:
         br = self.branch
         pts = br.points
         n = br.system.n
+        col = br.system.index_of
         mult = np.array([[[z.real, z.imag] for z in p.multipliers.values] for p in pts]).reshape(len(pts), n, 2)
         branch = {
             "value": br.column("value"), "period": br.column("period"), "norm": br.column("norm"),
-            "x1_max": np.array([p.maxima[0] for p in pts]), "x1_min": np.array([p.minima[0] for p in pts]),
-            "x2_max": np.array([p.maxima[1] for p in pts]), "x2_min": np.array([p.minima[1] for p in pts]),
-            "xh_max": np.array([p.maxima[2] for p in pts]), "multipliers": mult,
+            "x1_max": np.array([p.maxima[col("x1")] for p in pts]),
+            "x1_min": np.array([p.minima[col("x1")] for p in pts]),
+            "x2_max": np.array([p.maxima[col("x2")] for p in pts]),
+            "x2_min": np.array([p.minima[col("x2")] for p in pts]),
+            "xh_max": np.array([p.maxima[col("xh")] for p in pts]), "multipliers": mult,
             "trivial_error": np.array([p.multipliers.trivial_error for p in pts]),
             "stable": np.array([p.stable for p in pts]), "unstable": np.array([p.multipliers.unstable for p in pts]),
             "intervals": np.array([p.orbit.N for p in pts]), "newton_iterations": br.column("iterations"),
@@ -86,9 +89,9 @@ class Result:
         summary = self.summary()
         attrs = {
             "branch": {"parameter": self.parameter, "start": self.start, "stop": br.stop, "wall_s": br.wall_s,
-                       "columns": list(branch), "states": ["x1", "x2", "xh"]},
+                       "columns": list(branch), "states": list(br.system.layout.names)},
             "special": {"hopf": summary["hopf"], "folds": summary["folds"]},
-            "orbits": {"stride": stride, "states": ["x1", "x2", "xh"]},
+            "orbits": {"stride": stride, "states": list(br.system.layout.names)},
             "origin": {"parameter": self.parameter},
         }
         return {"branch": branch, "special": special, "orbits": orbits, "origin": origin}, attrs
@@ -119,14 +122,14 @@ def orbit_from_simulation(cfg, system: System, settings: B.Settings) -> col.Orbi
 
     sim_cfg = config_mod.override(cfg, {"simulation.method": "radau5", "simulation.coordinates": "estimate"})
     traj = engine.simulate(sim_cfg)
-    t, x = traj.t, traj.x
+    t, x2 = traj.t, traj.state("x2")
     # downward zero crossings of x2: maxima of x1
-    s = np.sign(x[:, 1])
+    s = np.sign(x2)
     idx = np.nonzero((s[:-1] > 0) & (s[1:] <= 0))[0]
     if idx.size < 4:
         raise RunError(f"{cfg.source}: --from simulation: the simulation (t_end = {cfg.simulation.t_end:g} s) "
                        f"shows {idx.size} oscillations; a periodic attractor needs more (raise simulation.t_end)")
-    w = x[idx, 1] / (x[idx, 1] - x[idx + 1, 1])
+    w = x2[idx] / (x2[idx] - x2[idx + 1])
     tc = t[idx] + w * (t[idx + 1] - t[idx])
     periods = np.diff(tc)
     T = float(periods[-1])
@@ -136,7 +139,7 @@ def orbit_from_simulation(cfg, system: System, settings: B.Settings) -> col.Orbi
     t0 = tc[-2]
     fine = 400
     grid = t0 + np.linspace(0.0, T, 8 * fine + 1)
-    y = np.column_stack([np.interp(grid, t, x[:, c]) for c in range(3)])
+    y = np.column_stack([np.interp(grid, t, traj.state(name)) for name in system.layout.names])
     orb = col.from_samples(grid - t0, y, T, system.value, fine, settings.degree)
     return col.adapt(orb, settings.intervals)
 

@@ -118,7 +118,9 @@ def cycle(cfg, r: float, z0, tol: float = 1e-6, max_iter: int = 12) -> CyclePoin
         if res < tol:
             jac = _jacobian(pmap, z, scale)
             _, T, rows = pmap(z, record=True)
-            return CyclePoint(r, z, T, float(np.max(np.abs(rows[:, 0]))), float(np.max(np.abs(rows[:, 1]))),
+            x = loop.to_layout(rows, loop.ERROR, pmap.p)[0]
+            return CyclePoint(r, z, T, float(np.max(np.abs(loop.LAYOUT.column(x, "x1")))),
+                              float(np.max(np.abs(loop.LAYOUT.column(x, "x2")))),
                               np.linalg.eigvals(jac), it, res)
         jac = _jacobian(pmap, z, scale)
         try:
@@ -138,7 +140,7 @@ def start_from_simulation(cfg, r: float, t_settle: float = 150.0) -> np.ndarray:
 
     sim = config_mod.override(cfg, {"compensation.r": float(r), "simulation.t_end": t_settle})
     traj = engine.simulate(sim, detail=False)
-    y = np.array([traj.x[-1, 0], traj.x[-1, 1], traj.e[-1]])
+    y = np.array([traj.state("x1")[-1], traj.state("x2")[-1], traj.e[-1]])  # error coordinates, e as integrated
     pmap = ReturnMap(cfg, r)
     if y[1] <= 0.0:  # go up through 0 first
         _, y, _ = pmap._to_crossing(y, -1.0, False)

@@ -135,7 +135,8 @@ def shoot(system: System, y0, T: float, value: float, *, amplitude: float | None
 
 
 def from_orbit(orbit) -> tuple[np.ndarray, float, float]:
-    """Starting guess ``(y0, T, value)`` of a collocation orbit: the state where the first component is maximal."""
+    """Starting guess ``(y0, T, value)`` of a collocation orbit: the state where the first component is maximal
+    (shooting's phase condition fixes the first component, which is the position of a loop's layout)."""
     t = np.linspace(0.0, 1.0, 4001)
     y = orbit(t)
     k = int(np.argmax(y[:, 0]))

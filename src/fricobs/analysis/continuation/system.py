@@ -15,6 +15,7 @@ import numpy as np
 
 from ... import params as P
 from ...model import kernels, loop
+from ...model.layout import POSITION, Layout
 
 PARAMETERS = {
     "compensation.r": P.R,
@@ -34,6 +35,19 @@ class System:
     index: int  # position of the continuation parameter in the record
     n: int  # number of states
     name: str = "compensation.r"  # the parameter's config key (labels only)
+    layout: Layout | None = None  # the states by name (None: a test model, states by position only)
+
+    def index_of(self, name: str) -> int:
+        """Column of state ``name`` (models with a layout)."""
+        if self.layout is None:
+            raise KeyError(f"the model {kernels.FAMILY_NAMES[kernels.family(self.model)]} has no named states")
+        return self.layout.index(name)
+
+    @property
+    def amplitude(self) -> int:
+        """The state whose maximum measures a cycle and starts a shot: the position where the model has one,
+        else its first state."""
+        return self.layout.index(self.layout.by_role(POSITION).name) if self.layout is not None else 0
 
     @property
     def value(self) -> float:
@@ -46,7 +60,7 @@ class System:
         return tuple(rec)
 
     def with_value(self, value: float) -> System:
-        return System(self.model, self.at(value), self.index, self.n, self.name)
+        return System(self.model, self.at(value), self.index, self.n, self.name, self.layout)
 
     def field(self, y, value: float) -> np.ndarray:
         out = np.empty(self.n)
@@ -64,7 +78,7 @@ class System:
 
 
 def loop_system(cfg, param: str = "compensation.r") -> System:
-    """The smooth closed loop (5.1) of a config in estimate coordinates ``[x1, x2, xh]``.
+    """The smooth closed loop (5.1) of a config in estimate coordinates (its layout, ``[x1, x2, xh]``).
 
     Raises ``KeyError`` for a parameter that cannot be continued and
     ``ValueError`` for a non-smooth model (no Jacobian across ``x2 = 0``).
@@ -74,4 +88,5 @@ def loop_system(cfg, param: str = "compensation.r") -> System:
     if cfg.friction.model != "smooth":
         raise ValueError("collocation needs the smooth friction model (3.1): set friction.model: smooth and eps")
     rec = P.frozen(P.from_config(cfg))
-    return System(kernels.loop_model(loop.ESTIMATE, rec[P.MODEL]), rec, PARAMETERS[param], 3, param)
+    layout = loop.layout(cfg)
+    return System(kernels.loop_model(loop.ESTIMATE, rec[P.MODEL]), rec, PARAMETERS[param], len(layout), param, layout)

@@ -1,0 +1,198 @@
+"""State layouts: which states a model has, in which order, with their units and roles.
+
+Each block declares its own states once (:data:`fricobs.model.plant.STATES`,
+:data:`fricobs.model.observer.STATES`, ...); a loop's layout is the blocks' states
+in the order of DESIGN.md section 8, ``[plant, friction, observer, controller]``:
+the thesis's loop is ``[x1, x2, xh]``. Everything outside :mod:`fricobs.model`
+(engine buffers, result files, steady-state classification, sweep tables, plots,
+reports) reads a state by its name through a :class:`Layout`, never by position.
+
+A layout is the *written* layout (what a Trajectory and a result file hold); the
+integrators may step other coordinates (error coordinates ``[x1, x2, e]``, log|e|),
+converted by :mod:`fricobs.model.loop`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+POSITION = "position"
+VELOCITY = "velocity"
+ESTIMATE = "velocity estimate"
+INTERNAL = "internal"
+ROLES = (POSITION, VELOCITY, ESTIMATE, INTERNAL)
+
+
+@dataclass(frozen=True)
+class State:
+    """One state of a block.
+
+    Attributes
+    ----------
+    name : str
+        Its name in configs, files and tables (``x1``, ``xh``).
+    unit : str
+        Its unit (``rad``, ``rad/s``).
+    role : str
+        One of :data:`ROLES`: what the analysis may assume about it.
+    label : str
+        Axis label for figures (matplotlib mathtext).
+    description : str
+        A few words for tables and documentation.
+    """
+
+    name: str
+    unit: str
+    role: str
+    label: str
+    description: str
+
+    def __post_init__(self):
+        if self.role not in ROLES:
+            raise ValueError(f"state {self.name!r}: role {self.role!r} is not one of {ROLES}")
+
+    @property
+    def axis_label(self) -> str:
+        """``label (unit)`` for a figure axis."""
+        return f"{self.label} ({self.unit})"
+
+
+class Layout:
+    """An ordered set of named states: the columns of a state array.
+
+    ``layout.index("xh")`` is the column of ``xh``; ``layout.column(x, "xh")`` that column of an
+    ``(N, n)`` array (or the entry of one state vector); ``layout.vector(x1=..., ...)`` builds a
+    state. Unknown names raise ``KeyError`` naming the states the layout has.
+    """
+
+    def __init__(self, states: Iterable[State]):
+        self.states: tuple[State, ...] = tuple(states)
+        names = [s.name for s in self.states]
+        if len(set(names)) != len(names):
+            raise ValueError(f"a layout names each state once: {names}")
+        self._index = {name: i for i, name in enumerate(names)}
+
+    # ---------------------------------------------------------------- lookups
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.states)
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    def __iter__(self):
+        return iter(self.states)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._index
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Layout) and self.states == other.states
+
+    def __hash__(self) -> int:
+        return hash(self.states)
+
+    def __repr__(self) -> str:
+        return f"Layout([{', '.join(self.names)}])"
+
+    def index(self, name: str) -> int:
+        """Column of state ``name``."""
+        try:
+            return self._index[name]
+        except KeyError:
+            raise KeyError(f"no state {name!r} in the layout [{', '.join(self.names)}]") from None
+
+    def state(self, name: str) -> State:
+        return self.states[self.index(name)]
+
+    def by_role(self, role: str) -> State:
+        """The (first) state with ``role``."""
+        for s in self.states:
+            if s.role == role:
+                return s
+        raise KeyError(f"no {role} state in the layout [{', '.join(self.names)}]")
+
+    # ---------------------------------------------------------------- arrays
+    def column(self, x, name: str) -> np.ndarray:
+        """State ``name`` of ``x``: a column of an ``(N, n)`` array or the entry of an ``(n,)`` vector."""
+        x = np.asarray(x)
+        self.check(x)
+        return x[..., self.index(name)]
+
+    def columns(self, x, *names: str) -> tuple[np.ndarray, ...]:
+        return tuple(self.column(x, name) for name in names)
+
+    def final(self, x, name: str) -> float:
+        """State ``name`` in the last row of ``x``."""
+        return float(self.column(np.asarray(x)[-1], name))
+
+    def vector(self, **values: float) -> np.ndarray:
+        """A state from its named entries (every state of the layout, no other)."""
+        missing = [n for n in self.names if n not in values]
+        extra = [n for n in values if n not in self._index]
+        if missing or extra:
+            raise KeyError(f"a state of [{', '.join(self.names)}] needs each entry once "
+                           f"(missing {missing}, unknown {extra})")
+        return np.array([float(values[n]) for n in self.names])
+
+    def stack(self, **columns) -> np.ndarray:
+        """An ``(N, n)`` state array from its named columns (every state of the layout, no other)."""
+        missing = [n for n in self.names if n not in columns]
+        extra = [n for n in columns if n not in self._index]
+        if missing or extra:
+            raise KeyError(f"the columns of [{', '.join(self.names)}] need each state once "
+                           f"(missing {missing}, unknown {extra})")
+        return np.column_stack([np.asarray(columns[n], dtype=float) for n in self.names])
+
+    def as_dict(self, x) -> dict[str, float]:
+        """``{name: value}`` of one state vector."""
+        x = np.asarray(x, dtype=float)
+        self.check(x)
+        return {n: float(x[i]) for i, n in enumerate(self.names)}
+
+    def check(self, x) -> None:
+        """Refuse an array whose last axis is not one entry per state."""
+        if np.ndim(x) == 0 or np.shape(x)[-1] != len(self):
+            raise ValueError(f"expected {len(self)} states [{', '.join(self.names)}], got shape {np.shape(x)}")
+
+    # ---------------------------------------------------------------- text
+    @property
+    def units(self) -> str:
+        """Units of the columns, comma separated (the ``units`` attribute of a file's ``x``)."""
+        return ", ".join(s.unit for s in self.states)
+
+    def describe(self) -> str:
+        """``[x1, x2, xh]`` with units, for messages."""
+        return "[" + ", ".join(f"{s.name} ({s.unit})" for s in self.states) + "]"
+
+
+def compose(*blocks: Sequence[State]) -> Layout:
+    """The layout of a loop: the blocks' states in order (DESIGN.md section 8:
+    plant, friction, observer, controller)."""
+    return Layout(s for block in blocks for s in block)
+
+
+# --------------------------------------------------------------- the states every block may declare
+X1 = State("x1", "rad", POSITION, "$x_1$", "link position")
+X2 = State("x2", "rad/s", VELOCITY, "$x_2$", "link velocity")
+XH = State("xh", "rad/s", ESTIMATE, r"$\hat{x}_2$", "estimated velocity")
+KNOWN: dict[str, State] = {s.name: s for s in (X1, X2, XH)}
+"""States by name, for reading a file's ``states`` attribute back into a layout (blocks add theirs
+with :func:`register`)."""
+
+
+def register(*states: State) -> None:
+    """Make block states known by name (for :func:`from_names`)."""
+    for s in states:
+        if s.name in KNOWN and KNOWN[s.name] != s:
+            raise ValueError(f"state {s.name!r} is declared twice, differently")
+        KNOWN[s.name] = s
+
+
+def from_names(names: Iterable[str]) -> Layout:
+    """The layout of a file's ``states`` attribute; a name no block declares becomes an internal state
+    without unit (the file still reads, by name)."""
+    return Layout(KNOWN.get(n, State(n, "", INTERNAL, n, n)) for n in names)
