@@ -26,9 +26,10 @@ run: $(VENV)/.installed
 	$(FRICOBS) critical-gain
 	$(FRICOBS) simulate -o results/default.h5 --plot
 
-## test: install the dev extras and run the whole suite
+## test: install the dev extras and run the whole suite, on every core (pytest-xdist; TEST_WORKERS=1: serial)
+TEST_WORKERS ?= auto
 test: $(VENV)/.installed-dev
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
 
 ## bench: fricobs against plain scipy.integrate.solve_ivp scripts, side by side (bench/RESULTS*.md)
 bench: $(VENV)/.installed-dev
