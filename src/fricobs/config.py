@@ -142,6 +142,11 @@ class Friction(_Section):
     positive: FrictionSide | None = None
     negative: FrictionSide | None = None
 
+    @property
+    def law(self) -> str:
+        """The friction law the engine runs: ``smooth``, ``switch`` or ``event``."""
+        return "smooth" if self.model == "smooth" else self.treatment
+
     @model_validator(mode="before")
     @classmethod
     def _shape(cls, data):

@@ -381,132 +381,197 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     check(cfg)
     if sink is not None:
         detail = True
-    sim = cfg.simulation
     method = choose_method(cfg)
-    treatment = "smooth" if cfg.friction.model == "smooth" else cfg.friction.treatment
     if cfg.sampling is not None:
-        return _write_whole(_simulate_sampled(cfg, method, treatment, progress, detail), sink)
-    if treatment == "event":
+        return _write_whole(_simulate_sampled(cfg, method, cfg.friction.law, progress, detail), sink)
+    if cfg.friction.law == "event":
         return _write_whole(_simulate_event(cfg, progress, detail), sink)
+    run = _prepare(cfg, method, detail)
     keep_from = None if keep_from is None or keep_from <= 0.0 else float(keep_from)
+    stream = None
+    if sink is not None:
+        # a margin against the rounding of t (classify's window starts at t[-1] - tail)
+        keep = None if keep_from is None else keep_from - 1e-6 * cfg.simulation.t_end
+        stream = _Stream(sink, keep, run.columns)
+    (end, rows), wall = run_timed(lambda: _run_chunks(run, keep_from, stream), run.prog, progress, threaded=detail)
+    return _finish(run, end, rows, wall, stream)
+
+
+@dataclass
+class _Continuous:
+    """A prepared run of the smooth or switch loop: the compiled integrator, its model and start."""
+
+    cfg: object
+    method: str
+    law: str  # smooth | switch
+    p: np.ndarray  # parameter record (its ESIGN, E_ABSOLUTE set for log-error coordinates)
+    pk: tuple  # the record as the kernels take it
+    coords: int  # internal coordinates (fricobs.model.loop.COORDINATES)
+    kernel: Callable
+    model: tuple
+    y0: np.ndarray  # start, in the internal coordinates
+    dt_out: float | None  # None: every accepted step
+    restart: bool  # the thesis's stop-and-restart at e = 0 (estimate coordinates, section 3.6)
+    ev_kinds: np.ndarray | None
+    ev_signs: np.ndarray | None
+    compile_s: float
+    detail: bool
+    prog: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    stats: np.ndarray = field(default_factory=lambda: np.zeros(C.NSTATS, np.int64))
+
+    def columns(self, ts_rows, ys_rows) -> dict[str, np.ndarray]:
+        """The Trajectory's per-row columns of kernel rows (without detail: no torques, modes 0)."""
+        n_rows = len(ts_rows)
+        tq = torques_along(ys_rows, self.pk, self.coords, np.zeros(n_rows, np.int64)) if self.detail \
+            else no_torques(n_rows)
+        x, e, log10_e = system.to_layout(ys_rows, self.coords, self.p)
+        mode = _modes_continuous(x, tq["u"], self.p, self.law) if self.detail else np.zeros(n_rows, np.int8)
+        return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": mode}
+
+
+def _prepare(cfg, method: str, detail: bool) -> _Continuous:
+    """Coordinates, start state, restart events and the compiled integrator of a smooth or switch run."""
     p = P.from_config(cfg)
     coords = internal_coordinates(cfg, p)
-    kernel = integrator(method)
-    xb0 = np.asarray(sim.x0, dtype=float)
+    xb0 = np.asarray(cfg.simulation.x0, dtype=float)
     e0 = float(system.observer_error(xb0))
     if coords == system.LOGERR:
         p[P.ESIGN] = np.sign(e0)
-        p[P.E_ABSOLUTE] = 1.0 if sim.error_accuracy == "absolute" else 0.0
+        p[P.E_ABSOLUTE] = 1.0 if cfg.simulation.error_accuracy == "absolute" else 0.0
     y0 = system.kernel_state(xb0, coords, p)
-    dt_out = sim.output_dt or None  # None: every accepted step (the integrator compiled without grid code)
-    restart = coords == system.ESTIMATE and treatment == "smooth" and p[P.R] == 1.0
+    dt_out = cfg.simulation.output_dt or None  # None: every accepted step (the integrator compiled without grid code)
+    restart = coords == system.ESTIMATE and cfg.friction.law == "smooth" and p[P.R] == 1.0
     if restart and e0 != 0.0:
         ev_kinds, ev_signs = np.array([kernels.ERR], np.int64), np.array([np.sign(e0)])
     else:
         ev_kinds = ev_signs = None  # the integrator's specialisation without event code
         restart = False
     pk = P.frozen(p)
-    model = kernels.loop_model(coords, p[P.MODEL])
+    kernel = integrator(method)
     compile_s = _warm_up(kernel, pk, coords, ev_kinds, dt_out)
-    ts, ys = _empty_buffers(kernels.nstates(model))
-    ts[0], ys[0] = 0.0, y0
+    return _Continuous(cfg, method, cfg.friction.law, p, pk, coords, kernel, kernels.loop_model(coords, p[P.MODEL]),
+                       y0, dt_out, restart, ev_kinds, ev_signs, compile_s, detail)
+
+
+@dataclass
+class _End:
+    """Where the chunk loop stopped."""
+
+    status: int
+    t: float
+    y: np.ndarray
+    restarts: int
+
+
+def _run_chunks(run: _Continuous, keep_from: float | None, stream: _Stream | None):
+    """Integrate in chunks of :data:`CHUNK_SPAN` of local time; returns ``(_End, (ts, ys, nout))``, the rows
+    not streamed. Ends on: the end time, a failure, the step budget, the output limit, or (estimate
+    coordinates) the last e = 0 restart."""
+    sim = run.cfg.simulation
+    ts, ys = _empty_buffers(kernels.nstates(run.model))
+    ts[0], ys[0] = 0.0, run.y0
     nout = 1
-    stats = np.zeros(C.NSTATS, np.int64)
-    prog = np.zeros(1)
-    row_limit = max_rows(cfg)
-    def columns(ts_rows, ys_rows):
-        """The Trajectory's per-row columns of kernel rows (without detail: no torques, modes 0)."""
-        n_rows = len(ts_rows)
-        tq = torques_along(ys_rows, pk, coords, np.zeros(n_rows, np.int64)) if detail else no_torques(n_rows)
-        x, e, log10_e = system.to_layout(ys_rows, coords, p)
-        return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, **tq,
-                "mode": _modes_continuous(x, tq["u"], p, treatment) if detail else np.zeros(n_rows, np.int8)}
+    row_limit = max_rows(run.cfg)
+    ev_kinds, ev_signs = run.ev_kinds, run.ev_signs
+    t, y, h = 0.0, run.y0, 0.0
+    origin = 0.0  # global time of the current chunk's local t = 0
+    restarts = 0
+    t_last = -1.0
+    while True:
+        t_stop = sim.t_end if origin + CHUNK_SPAN >= sim.t_end else origin + CHUNK_SPAN
+        budget = sim.step_budget - int(run.stats[C.STEPS])
+        if budget <= 0:
+            return _End(C.TOO_MANY_STEPS, t, y, restarts), (ts, ys, nout)
+        n0 = nout
+        # chunks that end before keep_from keep no rows (grid output: a grid beyond any time; every
+        # step: the chunk's rows are dropped): the steps are the same, the rows a caller does not need
+        # are not kept (with a sink every row is written: its rows are streamed, not stored)
+        skip = not (stream is not None or keep_from is None or t_stop > keep_from)
+        dt_call = NO_OUTPUT if skip and run.dt_out is not None else run.dt_out
+        out = run.kernel(y, t - origin, t_stop - origin, h, run.pk, run.model, 0.0, sim.rtol, sim.atol, budget,
+                         dt_call, -origin, ev_kinds, ev_signs, ts, ys, nout, run.stats, run.prog, origin)
+        status, y, h, nout, ts, ys = out.status, out.y, out.h, out.nout, out.ts, out.ys
+        if skip:
+            nout = n0
+        if origin != 0.0:
+            ts[n0:nout] += origin
+        if nout + (stream.rows if stream is not None else 0) > row_limit:
+            # checked per chunk: memory (or the streamed file) stays within the limit plus one chunk
+            return _End(C.OUTPUT_FULL, origin + out.t, y, restarts), (ts, ys, nout)
+        if stream is not None:  # this call's rows are final: to the sink, and the buffers are reused
+            stream.push(ts[:nout], ys[:nout])
+            nout = 0
+        t = t_stop if status == C.DONE else origin + out.t
+        if status == C.DONE and t_stop < sim.t_end:
+            origin = t_stop  # next chunk: local time restarts at 0, keeping its resolution
+            continue
+        if status == C.STEP_TOO_SMALL and out.t > 0.0:
+            # the step fell below the resolution of the local time: go on in a new chunk from here
+            # (its local time starts at 0 again; a step that fails there too is a real failure)
+            origin = t
+            continue
+        if status == C.EVENT and run.restart and restarts < MAX_RESTARTS:
+            # thesis section 3.6: stop at e = 0, restart from the last point before it
+            # with a fresh (very small) starting step; if that makes no progress the
+            # crossing is by rounding and the e = 0 events are switched off
+            restarts += 1
+            if t == t_last:
+                ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)  # (the same specialisation)
+            t_last = t
+            h = 0.0
+            continue
+        return _End(status, t, y, restarts), (ts, ys, nout)
 
-    stream = None
-    if sink is not None:
-        # a margin against the rounding of t (classify's window starts at t[-1] - tail)
-        keep = None if keep_from is None else keep_from - 1e-6 * sim.t_end
-        stream = _Stream(sink, keep, columns)
 
-    def work():
-        nonlocal ts, ys, nout, ev_kinds, ev_signs
-        t, y, h = 0.0, y0, 0.0
-        origin = 0.0  # global time of the current chunk's local t = 0
-        restarts = 0
-        t_last = -1.0
-        while True:
-            t_stop = sim.t_end if origin + CHUNK_SPAN >= sim.t_end else origin + CHUNK_SPAN
-            budget = sim.step_budget - int(stats[C.STEPS])
-            if budget <= 0:
-                return C.TOO_MANY_STEPS, t, y, restarts
-            n0 = nout
-            # chunks that end before keep_from keep no rows (grid output: a grid beyond any time; every
-            # step: the chunk's rows are dropped): the steps are the same, the rows a caller does not need
-            # are not kept (with a sink every row is written: its rows are streamed, not stored)
-            skip = not (stream is not None or keep_from is None or t_stop > keep_from)
-            dt_call = NO_OUTPUT if skip and dt_out is not None else dt_out
-            status, tl, y, h, nout, ts, ys, k_ev = kernel(
-                y, t - origin, t_stop - origin, h, pk, model, 0.0, sim.rtol, sim.atol, budget, dt_call, -origin,
-                ev_kinds, ev_signs, ts, ys, nout, stats, prog, origin,
-            )
-            if skip:
-                nout = n0
-            if origin != 0.0:
-                ts[n0:nout] += origin
-            if nout + (stream.rows if stream is not None else 0) > row_limit:
-                # checked per chunk: memory (or the streamed file) stays within the limit plus one chunk
-                return C.OUTPUT_FULL, origin + tl, y, restarts
-            if stream is not None:  # this call's rows are final: to the sink, and the buffers are reused
-                stream.push(ts[:nout], ys[:nout])
-                nout = 0
-            t = t_stop if status == C.DONE else origin + tl
-            if status == C.DONE and t_stop < sim.t_end:
-                origin = t_stop  # next chunk: local time restarts at 0, keeping its resolution
-                continue
-            if status == C.STEP_TOO_SMALL and tl > 0.0:
-                # the step fell below the resolution of the local time: go on in a new chunk from here
-                # (its local time starts at 0 again; a step that fails there too is a real failure)
-                origin = t
-                continue
-            if status == C.EVENT and restart and restarts < MAX_RESTARTS:
-                # thesis section 3.6: stop at e = 0, restart from the last point before it
-                # with a fresh (very small) starting step; if that makes no progress the
-                # crossing is by rounding and the e = 0 events are switched off
-                restarts += 1
-                if t == t_last:
-                    ev_kinds, ev_signs = np.zeros(0, np.int64), np.zeros(0)  # (the same specialisation)
-                t_last = t
-                h = 0.0
-                continue
-            return status, t, y, restarts
-
-    (status, t, y, restarts), wall = run_timed(work, prog, progress, threaded=detail)
-    if status == C.EVENT:
-        status = C.DONE if t >= sim.t_end else status
+def _finish(run: _Continuous, end: _End, rows, wall: float, stream: _Stream | None) -> Trajectory:
+    """The Trajectory of a finished smooth or switch run (its rows closed with the end point on a grid)."""
+    sim = run.cfg.simulation
+    status = C.DONE if end.status == C.EVENT and end.t >= sim.t_end else end.status
     if status < 0:
-        raise RunError(f"{cfg.source}: {method} failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
+        raise RunError(f"{run.cfg.source}: {run.method} failed at t = {end.t:.6g} s: {C.STATUS_MESSAGES[status]}")
     streamed = {}
     if stream is not None:
         wall -= stream.seconds  # wall_s is the integration alone, as without a sink
         if stream.last_t < sim.t_end:  # grid output: close with the end point
-            stream.push(np.array([t]), np.array(y, float).reshape(1, -1))
+            stream.push(np.array([end.t]), np.array(end.y, float).reshape(1, -1))
         cols = stream.columns()
         streamed = {"transitions": stream.transitions, "rows": stream.rows}
     else:
+        ts, ys, nout = rows
         ts, ys = ts[:nout], ys[:nout]
         if ts[-1] < sim.t_end:  # grid output: close with the end point
-            ts = np.append(ts, t)
-            ys = np.vstack([ys, y])
-        cols = columns(ts, ys)
+            ts = np.append(ts, end.t)
+            ys = np.vstack([ys, end.y])
+        cols = run.columns(ts, ys)
+    return _trajectory(
+        run.cfg, cols, method=run.method, treatment=run.law, stats=run.stats, status=status, wall_s=wall,
+        compile_s=run.compile_s, restarts=end.restarts,
+        extra={"internal_coordinates": {v: k for k, v in system.COORDINATES.items()}[run.coords],
+               "error_accuracy": sim.error_accuracy if run.coords == system.LOGERR else "n/a", **streamed})
+
+
+def _trajectory(cfg, cols: dict, *, method: str, treatment: str, stats, status: int = C.DONE, wall_s: float,
+                compile_s: float, coordinates: str | None = None, restarts: int = 0, extra: dict | None = None,
+                samples: dict | None = None, more_stats: dict | None = None) -> Trajectory:
+    """The one Trajectory builder of every path: the per-row columns ``cols`` (:data:`COLUMNS`), the
+    solver's counter array ``stats`` (plus the path's own counters ``more_stats``) and the run's settings
+    from ``cfg``."""
+    sim = cfg.simulation
+    statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
+    statd.update(more_stats or {})
     return Trajectory(
-        **cols,
-        method=method, coordinates=sim.coordinates,
-        treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt,
-        stats=dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True)), status=int(status),
-        message=C.STATUS_MESSAGES.get(int(status), ""), wall_s=wall, compile_s=compile_s, restarts=restarts,
-        extra={"internal_coordinates": {v: k for k, v in system.COORDINATES.items()}[coords],
-               "error_accuracy": sim.error_accuracy if coords == system.LOGERR else "n/a", **streamed},
+        **cols, method=method, coordinates=sim.coordinates if coordinates is None else coordinates,
+        treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt, stats=statd, status=int(status),
+        message=C.STATUS_MESSAGES.get(int(status), ""), wall_s=wall_s, compile_s=compile_s, restarts=restarts,
+        extra=extra or {}, samples=samples, layout=system.layout(cfg),
     )
+
+
+def _compile_time(call) -> float:
+    """Seconds a first (compiling or cache-loading) call of a kernel took."""
+    t0 = time.perf_counter()
+    call()
+    return time.perf_counter() - t0
 
 
 def _write_whole(traj: Trajectory, sink) -> Trajectory:
@@ -540,9 +605,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
                          counts, prog, row_limit)
         return out, stats, counts
 
-    t0 = time.perf_counter()
-    call(np.full(len(y0), 1e-3), 1e-6, 10)
-    compile_s = time.perf_counter() - t0
+    compile_s = _compile_time(lambda: call(np.full(len(y0), 1e-3), 1e-6, 10))
     ((status, t, y, nout, ts, ys, ks), stats, counts), wall = run_timed(
         lambda: call(y0, sim.t_end, sim.step_budget), prog, progress, threaded=detail)
     if status < 0:
@@ -554,15 +617,13 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
         ks = np.append(ks, ks[-1])
     tq = torques_along(ys, p, coords, ks) if detail else no_torques(len(ts))
     x, e, log10_e = system.to_layout(ys, coords, p)
-    statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
-    statd.update(stick_entries=int(counts[hybrid.N_STICK]), reversals=int(counts[hybrid.N_REVERSAL]),
-                 compensation_switches=int(counts[hybrid.N_COMP]), phases=int(counts[hybrid.N_PHASES]))
-    return Trajectory(
-        t=ts, x=x, e=e, log10_abs_e=log10_e, **tq,
-        mode=modes.recorded(ks), method="dopri5+stick", coordinates=sim.coordinates, treatment="event",
-        rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt, stats=statd, status=C.DONE,
-        message=C.STATUS_MESSAGES[C.DONE], wall_s=wall, compile_s=compile_s,
-    )
+    cols = {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": modes.recorded(ks)}
+    return _trajectory(cfg, cols, method="dopri5+stick", treatment="event", stats=stats, wall_s=wall,
+                       compile_s=compile_s,
+                       more_stats={"stick_entries": int(counts[hybrid.N_STICK]),
+                                   "reversals": int(counts[hybrid.N_REVERSAL]),
+                                   "compensation_switches": int(counts[hybrid.N_COMP]),
+                                   "phases": int(counts[hybrid.N_PHASES])})
 
 
 def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True) -> Trajectory:
@@ -600,9 +661,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
                           prog, row_limit)
         return out, samples, stats
 
-    t0 = time.perf_counter()
-    call(np.full(len(x0), 1e-3), 2, 10, np.zeros(3))
-    compile_s = time.perf_counter() - t0
+    compile_s = _compile_time(lambda: call(np.full(len(x0), 1e-3), 2, 10, np.zeros(3)))
     ((status, k, nout, ts, ys, ks), smp_rows, stats), wall = run_timed(
         lambda: call(x0, n, sim.step_budget, noise), prog, progress, threaded=detail)
     if status < 0:
@@ -630,21 +689,18 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         log10_e = np.log10(np.abs(e))
     samples = {
         "t": t_samples,
-        "x": smp_rows[:, [sampled.S_X1, sampled.S_X2, sampled.S_XH]].copy(),
+        "x": system.LAYOUT.stack(x1=smp_rows[:, sampled.S_X1], x2=smp_rows[:, sampled.S_X2],
+                                 xh=smp_rows[:, sampled.S_XH]),
         "y": smp_rows[:, sampled.S_Y].copy(),
         "u": u_computed.copy(),
         "u_applied": u_applied,
         "uc": smp_rows[:, sampled.S_UC].copy(),
         "compensation": smp_rows[:, sampled.S_FC].copy(),
     }
-    statd = dict(zip(C.STAT_NAMES, (int(v) for v in stats), strict=True))
-    statd["samples"] = n + 1
-    return Trajectory(
-        t=ts, x=x, e=e, log10_abs_e=log10_e, uc=smp_rows[idx, sampled.S_UC], u=u, friction=fric,
-        compensation=smp_rows[idx, sampled.S_FC], mode=mode, method=f"{method}+sampled", coordinates="plant",
-        treatment=treatment, rtol=sim.rtol, atol=sim.atol, output_dt=sim.output_dt, stats=statd, status=C.DONE,
-        message=C.STATUS_MESSAGES[C.DONE], wall_s=wall, compile_s=compile_s,
+    cols = {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, "u": u, "uc": smp_rows[idx, sampled.S_UC],
+            "friction": fric, "compensation": smp_rows[idx, sampled.S_FC], "mode": mode}
+    return _trajectory(
+        cfg, cols, method=f"{method}+sampled", treatment=treatment, stats=stats, wall_s=wall, compile_s=compile_s,
+        coordinates="plant", samples=samples, more_stats={"samples": n + 1},
         extra={"internal_coordinates": "plant [x1, x2], controller at the samples", "error_accuracy": "n/a",
-               "sampling": smp.model_dump(mode="json")},
-        samples=samples,
-    )
+               "sampling": smp.model_dump(mode="json")})

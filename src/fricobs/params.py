@@ -91,7 +91,7 @@ def from_config(cfg) -> np.ndarray:
     """Parameter record of a validated :class:`fricobs.config.Config`."""
     fr = cfg.friction
     pos, neg = fr.sides()
-    model = "smooth" if fr.model == "smooth" else fr.treatment
+    model = fr.law
     return make(
         J=cfg.plant.J,
         n1=cfg.controller.n1,
