@@ -83,5 +83,3 @@ def kernel(func):
     same results to the bit and the same speed, ``bench/cold_start.py``)."""
     return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(func)
 
-
-JIT_ENABLED = not numba.config.DISABLE_JIT

@@ -680,9 +680,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     x = system.with_held_estimate(ys, xh)
     e = system.observer_error(x)
     if treatment == "event":
-        mode = np.where(ks == modes.KERNEL_STICK, modes.STICK,
-                        np.where(ks == sampled.ROW_SLIP_NEG, modes.SLIP_NEG, modes.SLIP_POS)).astype(np.int8)
-        mode[(ks == modes.KERNEL_CONTINUOUS) & (system.LAYOUT.column(x, "x2") < 0)] = modes.SLIP_NEG
+        mode = modes.recorded_sampled(ks, system.LAYOUT.column(x, "x2"))
     else:
         mode = _modes_continuous(x, u, p, treatment)
     with np.errstate(divide="ignore"):

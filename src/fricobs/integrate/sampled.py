@@ -33,6 +33,8 @@ from ..model import controller, observer, plant
 from ..model import friction as fr
 from ..model.kernels import PLANT_SLIP, X2, plant_slip_model
 from ..modes import KERNEL_CONTINUOUS, KERNEL_STICK
+from ..modes import SAMPLED_SLIP_NEG as ROW_SLIP_NEG
+from ..modes import SAMPLED_SLIP_POS as ROW_SLIP_POS
 from . import common as C
 from . import dopri5, radau5
 
@@ -49,8 +51,6 @@ NSAMPLE_COLS = 7
 DOPRI5 = 0
 RADAU5 = 1
 
-ROW_SLIP_POS = 17  # kernel mode of a dense row in a slip phase of the exact treatment (x2 > 0)
-ROW_SLIP_NEG = 18  # (x2 < 0); stick rows are KERNEL_STICK, the smooth and switch models' KERNEL_CONTINUOUS
 
 
 @kernel
@@ -69,12 +69,8 @@ def control(y, z, p):
     ``u = uc + r fc`` (not yet saturated).
     """
     xh = z + p[P.L] * y
-    uc = controller.pd(y, xh, p)
-    if p[P.MODEL] == P.SMOOTH:
-        fc = fr.smooth(xh, p)
-    else:
-        fc = fr.compensation(uc, xh, p)
-    return xh, uc, fc, uc + p[P.R] * fc
+    uc, fc, u = controller.digital_torque(y, xh, p)
+    return xh, uc, fc, u
 
 
 @kernel

@@ -43,3 +43,13 @@ def torque(y, xh, p):
     uc = pd(y, xh, p)
     fc = compensation(uc, xh, p)
     return uc, fc, uc + p[R] * fc
+
+
+@kernel
+def digital_torque(y, xh, p):
+    """:func:`torque` of the digital controller (DESIGN.md section 7) at one sample: the compensation is
+    ``f(xh)`` (smooth) or rule (4.2) itself, ``Fs sgn(uc)`` only at ``xh = 0``, for the switch treatment
+    too (its band (4.52) belongs to the continuous loop, not to a controller that sees one sample)."""
+    uc = pd(y, xh, p)
+    fc = fr.smooth(xh, p) if p[MODEL] == SMOOTH else fr.compensation(uc, xh, p)
+    return uc, fc, uc + p[R] * fc
