@@ -144,10 +144,10 @@ def _breakdown_child(out_dir: Path) -> None:
     kernel = engine.integrator(method)
     # the default command's specialisation: no event functions, every accepted step as output (None, None)
     step(f"first call of the {method} integrator via engine._warm_up (the integrator minus the rows above)",
-         lambda: engine._warm_up(kernel, pk, coords, None, None if not cfg.simulation.output_dt else 0.0))
+         lambda: engine._warm_up(kernel, pk, model, None, None if not cfg.simulation.output_dt else 0.0))
     ys = np.tile(y0, (4, 1))
     step("first call of fricobs.engine.torques_along (kernels.trajectory_torques)",
-         lambda: engine.torques_along(ys, pk, coords, np.zeros(4, np.int64)))
+         lambda: engine.torques_along(ys, pk, model, np.zeros(4, np.int64)))
     run = step("experiment.run(default config), first call (anything else compiled on the way, and the run)",
                lambda: experiment.run(cfg))
     step("experiment.run(default config), second call (the run alone)", lambda: experiment.run(cfg))

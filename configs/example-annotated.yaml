@@ -148,3 +148,10 @@ simulation:
 #   delay: 0              # computational delay: 0 or 1 sample
 #   u_max: 2.0            # torque saturation, Nm (omit: none)
 # <<<
+
+# >>> actuator alternative (a block beyond the thesis): a first-order lag between the commanded
+# torque u and the torque ua on the link, ua' = (u - ua) / tau, adding the state ua (Nm): x0 then
+# lists [x1, x2, xh, ua] (omitted: all 0). Runs with smooth friction or the switch treatment.
+# actuator:
+#   tau: 0.005            # torque time constant, s; > 0
+# <<<

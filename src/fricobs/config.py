@@ -244,7 +244,9 @@ class Simulation(_Section):
     """Initial state and solver settings."""
 
     t_end: PosFloat = Field(20.0, description="end time, s")
-    x0: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="[x1, x2, xh] at t = 0")
+    x0: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0],
+                            description="the initial state, one number per state of the loop ([x1, x2, xh] for the "
+                            "thesis's loop; more with further blocks, their initial values 0 when x0 is not given)")
     rtol: Tolerance = 1e-10
     atol: Tolerance = 1e-12
     method: MethodName = "auto"
@@ -268,12 +270,6 @@ class Simulation(_Section):
             return self.max_steps
         return int(min(max(DEFAULT_MIN_STEPS, DEFAULT_STEPS_PER_SECOND * self.t_end), 10**12))
 
-    @field_validator("x0")
-    @classmethod
-    def _three(cls, v):
-        if len(v) != 3:
-            raise ValueError(f"expected three numbers [x1, x2, xh], got {len(v)}")
-        return v
 
 
 class Sampling(_Section):
@@ -289,6 +285,13 @@ class Sampling(_Section):
     u_max: PosFloat | None = Field(None, description="torque saturation, Nm (none: unsaturated)")
 
 
+class Actuator(_Section):
+    """A first-order lag between the commanded torque and the torque on the link (a block beyond the
+    thesis: ``ua' = (u - ua) / tau``, adding the state ``ua``)."""
+
+    tau: PosFloat = Field(description="torque time constant, s")
+
+
 class Config(_Section):
     """One closed-loop experiment."""
 
@@ -299,8 +302,34 @@ class Config(_Section):
     compensation: Compensation = Field(default_factory=Compensation)
     simulation: Simulation = Field(default_factory=Simulation)
     sampling: Sampling | None = None
+    actuator: Actuator | None = None
     # where the config came from (not a YAML key)
     _source: str = "<config>"
+
+    @model_validator(mode="after")
+    def _blocks(self):
+        """The initial state lists one number per state of the loop's blocks; combinations the engine cannot
+        run are refused with the reason."""
+        from .model.layout import THESIS_BLOCKS, blocks_of, for_config
+
+        layout = for_config(self)
+        x0 = self.simulation.x0
+        if len(x0) != len(layout):
+            if "x0" not in self.simulation.model_fields_set and len(x0) < len(layout):
+                self.simulation.x0 = list(x0) + [0.0] * (len(layout) - len(x0))
+            else:
+                names = ", ".join(layout.names)
+                count = {3: "three", 4: "four", 5: "five", 6: "six", 7: "seven"}.get(len(layout), str(len(layout)))
+                raise ValueError(f"@simulation.x0: expected {count} numbers [{names}], got {len(x0)} "
+                                 "(one per state of the loop)")
+        extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
+        if extra and self.sampling is not None:
+            raise ValueError(f"@sampling: the sampled-data loop drives the thesis's blocks; it does not compose "
+                             f"{', '.join(extra)} yet")
+        if extra and self.friction.law == "event":
+            raise ValueError(f"@friction.treatment: the event treatment's stick/slip mode machine covers the thesis's "
+                             f"loop; with {', '.join(extra)} use treatment: switch or model: smooth")
+        return self
 
     def observer_b(self) -> float:
         """Observer's viscous coefficient: ``observer.b``, else the plant's (mean) ``b``."""
@@ -422,7 +451,7 @@ def _format_errors(err: ValidationError | None, source: str, lines: dict, overri
         at = loc  # the key (or section) the check ran on
         if msg.startswith("@"):  # a model-level check that names its field
             key, _, msg = msg[1:].partition(": ")
-            loc = loc + (key,)
+            loc = loc + tuple(key.split("."))
         dotted = _dotted(loc)
         if item["type"] == "extra_forbidden":
             msg = _unknown_key_message(loc)

@@ -21,7 +21,7 @@ from . import modes
 from . import params as P
 from .errors import RunError, UserError
 from .integrate import common as C
-from .model import kernels
+from .model import assemble, kernels
 from .model import loop as system
 from .model import plant as plant_block
 from .model.layout import Layout
@@ -120,21 +120,7 @@ class Trajectory:
         }
 
 
-def internal_coordinates(cfg, p) -> int:
-    """Coordinates the kernels integrate in.
-
-    ``simulation.coordinates: error`` integrates ``w = log|e|`` where the sign of
-    ``e`` cannot change (smooth model, ``r = 1``, observer ``b`` equal to the
-    plant's on both sides, ``e(0) != 0``): then ``e = 0`` cannot be crossed by
-    rounding or by the integrator, and ``e`` is followed below 1e-308.
-    """
-    if cfg.simulation.coordinates == "estimate":
-        return system.ESTIMATE
-    e0 = system.observer_error(cfg.simulation.x0)
-    one_b = p[P.POS + P.B] == p[P.B_OBS] == p[P.NEG + P.B]
-    if cfg.friction.model == "smooth" and p[P.R] == 1.0 and one_b and e0 != 0.0:
-        return system.LOGERR
-    return system.ERROR
+internal_coordinates = assemble.coordinates  # (the coordinates the kernels step; fricobs.model.assemble)
 
 
 TIGHT_RTOL = 1e-9
@@ -166,7 +152,7 @@ def choose_method(cfg) -> str:
         return "dopri5"
     if cfg.friction.model != "smooth":
         return explicit if cfg.friction.treatment == "switch" else "dopri5"
-    return explicit if internal_coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
+    return explicit if assemble.coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
 
 
 DEFAULT_MAX_OUTPUT_MB = 1024.0
@@ -229,11 +215,11 @@ def _empty_buffers(n: int):
     return np.empty(256), np.empty((256, n))
 
 
-def _warm_up(kernel, p, coords, ev_kinds, dt_out) -> float:
-    """Compile (or load from cache) before timing; returns the seconds it took. ``ev_kinds``, ``dt_out``:
-    as the run will pass them (None: the specialisation without events, or with every step as output)."""
+def _warm_up(kernel, p, model, ev_kinds, dt_out) -> float:
+    """Compile (or load from cache) before timing; returns the seconds it took. ``model``, ``ev_kinds``,
+    ``dt_out``: as the run will pass them (None: the specialisation without events, or with every step as
+    output)."""
     t0 = time.perf_counter()
-    model = kernels.loop_model(coords, p[P.MODEL])
     ts, ys = _empty_buffers(kernels.nstates(model))
     stats = np.zeros(C.NSTATS, np.int64)
     y0 = np.full(kernels.nstates(model), 1e-3)
@@ -290,13 +276,11 @@ def _modes_continuous(x, u, p, treatment, layout: Layout = system.LAYOUT) -> np.
     return mode
 
 
-def torques_along(ys, p, coords, modes) -> dict[str, np.ndarray]:
+def torques_along(ys, p, model, modes) -> dict[str, np.ndarray]:
     """The torques (:data:`fricobs.model.kernels.TORQUES`: ``uc``, ``u``, ``friction``, ``compensation``) of
-    every output row, computed in one compiled call; ``modes``: the event treatment's kernel modes
-    (``p[MODEL]`` event), else unused."""
+    every output row of the loop ``model``, computed in one compiled call; ``modes``: the event treatment's
+    kernel modes (its model: any slip phase, the rows carry their own), else unused."""
     out = np.empty((ys.shape[0], len(kernels.TORQUES)))
-    law = p[P.MODEL]
-    model = kernels.loop_model(coords, law, 1 if law == P.EVENT else 0)  # (any slip mode: rows carry their own)
     kernels.trajectory_torques(np.ascontiguousarray(ys), p, model, np.asarray(modes, np.int64), out)
     return dict(zip(kernels.TORQUES, out.T, strict=True))
 
@@ -422,35 +406,33 @@ class _Continuous:
     def columns(self, ts_rows, ys_rows) -> dict[str, np.ndarray]:
         """The Trajectory's per-row columns of kernel rows (without detail: no torques, modes 0)."""
         n_rows = len(ts_rows)
-        tq = torques_along(ys_rows, self.pk, self.coords, np.zeros(n_rows, np.int64)) if self.detail \
+        tq = torques_along(ys_rows, self.pk, self.model, np.zeros(n_rows, np.int64)) if self.detail \
             else no_torques(n_rows)
-        x, e, log10_e = system.to_layout(ys_rows, self.coords, self.p)
-        mode = _modes_continuous(x, tq["u"], self.p, self.law) if self.detail else np.zeros(n_rows, np.int8)
+        x, e, log10_e = assemble.rows_to_layout(self.cfg, ys_rows, self.coords, self.p)
+        mode = _modes_continuous(x, tq["u"], self.p, self.law, assemble.layout(self.cfg)) if self.detail \
+            else np.zeros(n_rows, np.int8)
         return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": mode}
 
 
 def _prepare(cfg, method: str, detail: bool) -> _Continuous:
     """Coordinates, start state, restart events and the compiled integrator of a smooth or switch run."""
     p = P.from_config(cfg)
-    coords = internal_coordinates(cfg, p)
-    xb0 = np.asarray(cfg.simulation.x0, dtype=float)
-    e0 = float(system.observer_error(xb0))
-    if coords == system.LOGERR:
-        p[P.ESIGN] = np.sign(e0)
-        p[P.E_ABSOLUTE] = 1.0 if cfg.simulation.error_accuracy == "absolute" else 0.0
-    y0 = system.kernel_state(xb0, coords, p)
+    coords = assemble.coordinates(cfg, p)
+    assemble.prepare_record(cfg, coords, p)
+    y0 = assemble.start(cfg, coords, p)
     dt_out = cfg.simulation.output_dt or None  # None: every accepted step (the integrator compiled without grid code)
-    restart = coords == system.ESTIMATE and cfg.friction.law == "smooth" and p[P.R] == 1.0
-    if restart and e0 != 0.0:
+    restart = assemble.restarts_at_zero_error(cfg, coords, p)
+    if restart:
+        e0 = float(system.observer_error(cfg.simulation.x0))
         ev_kinds, ev_signs = np.array([kernels.ERR], np.int64), np.array([np.sign(e0)])
     else:
         ev_kinds = ev_signs = None  # the integrator's specialisation without event code
-        restart = False
     pk = P.frozen(p)
+    model = assemble.kernel_model(cfg, coords, p)
     kernel = integrator(method)
-    compile_s = _warm_up(kernel, pk, coords, ev_kinds, dt_out)
-    return _Continuous(cfg, method, cfg.friction.law, p, pk, coords, kernel, kernels.loop_model(coords, p[P.MODEL]),
-                       y0, dt_out, restart, ev_kinds, ev_signs, compile_s, detail)
+    compile_s = _warm_up(kernel, pk, model, ev_kinds, dt_out)
+    return _Continuous(cfg, method, cfg.friction.law, p, pk, coords, kernel, model, y0, dt_out, restart, ev_kinds,
+                       ev_signs, compile_s, detail)
 
 
 @dataclass
@@ -615,7 +597,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
         ts = np.append(ts, sim.t_end)
         ys = np.vstack([ys, y])
         ks = np.append(ks, ks[-1])
-    tq = torques_along(ys, p, coords, ks) if detail else no_torques(len(ts))
+    tq = torques_along(ys, p, kernels.loop_model(coords, p[P.MODEL], 1), ks) if detail else no_torques(len(ts))
     x, e, log10_e = system.to_layout(ys, coords, p)
     cols = {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": modes.recorded(ks)}
     return _trajectory(cfg, cols, method="dopri5+stick", treatment="event", stats=stats, wall_s=wall,

@@ -35,7 +35,8 @@ ETA = 17  # switch-band half width (4.50), rad/s
 MODEL = 18  # one of the model codes below
 ESIGN = 19  # sign of e in log-error coordinates (set by the engine)
 E_ABSOLUTE = 20  # 1.0: tolerances on the physical e in log-error coordinates (simulation.error_accuracy)
-NPAR = 21
+TAU_ACT = 21  # actuator lag time constant, s (actuator.tau; 0: no actuator block)
+NPAR = 22
 
 SMOOTH = 0
 SWITCH = 1
@@ -61,6 +62,7 @@ def make(
     eps: float = 0.0,
     eta: float = 0.0,
     model: str = "smooth",
+    tau_act: float = 0.0,
 ) -> np.ndarray:
     """Build a parameter record from plain numbers.
 
@@ -77,6 +79,7 @@ def make(
     p[B_OBS] = 0.5 * (positive[B] + negative[B]) if b_obs is None else b_obs
     p[EPS], p[ETA] = eps, eta
     p[MODEL] = MODEL_CODES[model]
+    p[TAU_ACT] = tau_act
     return p
 
 
@@ -104,4 +107,5 @@ def from_config(cfg) -> np.ndarray:
         eps=fr.eps or 0.0,
         eta=fr.eta or 0.0,
         model=model,
+        tau_act=cfg.actuator.tau if cfg.actuator is not None else 0.0,
     )

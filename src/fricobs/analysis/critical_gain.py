@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .. import params as P
+from ..model.layout import thesis_loop_only
 
 # scipy.optimize and the compiled friction model are imported where the smooth model's exact bound
 # needs them: the non-smooth bound is closed-form, and a warm `fricobs critical-gain` then starts
@@ -116,6 +117,7 @@ class CriticalGain:
 
 def critical_gain(cfg) -> CriticalGain:
     """Critical observer gain of a config, per side and overall, with the verdict."""
+    thesis_loop_only(cfg, "the critical gain (3.13)")
     pos, neg = cfg.friction.sides()
     J = cfg.plant.J
     b_obs = cfg.observer_b()

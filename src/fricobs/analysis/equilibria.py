@@ -23,6 +23,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..model.friction import stribeck_curve
+from ..model.layout import thesis_loop_only
 
 SCAN = 4001  # grid points per side before refinement
 
@@ -90,6 +91,7 @@ def side_intervals(side, k, r):
 
 def equilibrium_set(cfg) -> EquilibriumSet:
     """All equilibria of the non-smooth loop of ``cfg`` (5.8)-(5.10), both sides."""
+    thesis_loop_only(cfg, "the equilibrium set (5.8)-(5.10)")
     pos, neg = cfg.friction.sides()
     J, L, n1, n2 = cfg.plant.J, cfg.observer.L, cfg.controller.n1, cfg.controller.n2
     bo = cfg.observer_b()

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.friction import stribeck_curve
+from ..model.layout import thesis_loop_only
 from .critical_gain import critical_gain
 
 
@@ -78,6 +79,7 @@ def stretched_grid(half_width: float, n: int, stretch: float = 8.0) -> np.ndarra
 
 def regions(cfg, L_values, x2_max: float = 0.3, n: int = 301) -> Regions:
     """dV/dt over a symmetric stretched grid (axes on it) for each ``L`` in ``L_values``."""
+    thesis_loop_only(cfg, "the Lyapunov regions (figures 3.2, 4.5)")
     x2 = stretched_grid(x2_max, n)
     xh = x2.copy()
     L_values = np.asarray(sorted(L_values), float)

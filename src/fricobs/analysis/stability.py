@@ -8,6 +8,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from ..model.layout import thesis_loop_only
+
 
 @dataclass
 class Stability:
@@ -69,6 +71,7 @@ def _max_real(cfg, r):
 
 def stability(cfg) -> Stability:
     """Eigenvalues, Routh test and Hopf value of the smooth loop's origin."""
+    thesis_loop_only(cfg, "the stability of the origin (5.2)-(5.6)")
     r = cfg.compensation.r
     jac = jacobian_at_origin(cfg, r)
     eig = np.linalg.eigvals(jac)

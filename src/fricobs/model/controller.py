@@ -12,7 +12,7 @@ from .._jit import kernel
 from ..params import MODEL, N1, N2, SMOOTH, SWITCH, R
 from . import friction as fr
 
-STATES = ()
+STATES = ()  # = layout.BLOCK_STATES["controller.pd"]
 """PD control with compensation has no state (integral action will add ``q``)."""
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from .._jit import jit, kernel
 from ..params import BETA, EPS, ETA, FC, FS, NEG, POS, VS
 
-STATES = ()
+STATES = ()  # = layout.BLOCK_STATES["friction.static"]
 """Static friction laws have no state (a dynamic law, LuGre, will add its bristle state ``z``)."""
 
 TWO_OVER_PI = 2.0 / math.pi

@@ -14,7 +14,9 @@ A model is a tuple of ints ``(family, a, b, 0, ...)`` whose *length is its famil
 * the plant alone with ``u`` held (:mod:`.plant`, 2 states), ``plant_model(friction)``:
   ``PLANT_SMOOTH``, ``PLANT_SWITCH``, and ``PLANT_SLIP`` with ``a`` the side (+1 or -1:
   :data:`PLANT_SLIP_POS`, :data:`PLANT_SLIP_NEG`);
-* :data:`VAN_DER_POL` (:mod:`.testset`), a model from outside the thesis.
+* :data:`VAN_DER_POL` (:mod:`.testset`), a model from outside the thesis;
+* ``LOOP_COMPOSED`` (:mod:`.composed`): a loop of any other blocks, each block's rows written once,
+  with the friction law and the blocks' state columns as entries (:func:`fricobs.model.composed.model`).
 
 Why a tuple's length: numba rewrites ``len()`` of a tuple argument to a constant and
 prunes the branches of the other families before it types them, and the friction
@@ -34,7 +36,7 @@ import numpy as np
 
 from .._jit import jit, kernel
 from ..params import E_ABSOLUTE, EVENT, SMOOTH, SWITCH
-from . import loop, plant, testset
+from . import composed, loop, plant, testset
 
 # families: the length of the model tuple (at least 3: family, a, b)
 LOOP_SMOOTH = 3
@@ -44,9 +46,10 @@ PLANT_SMOOTH = 6
 PLANT_SWITCH = 7
 PLANT_SLIP = 8
 VAN_DER_POL_FAMILY = 9
+LOOP_COMPOSED = composed.FAMILY  # 10
 FAMILY_NAMES = {LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
                 PLANT_SMOOTH: "plant (smooth)", PLANT_SWITCH: "plant (switch)", PLANT_SLIP: "plant (slip phase)",
-                VAN_DER_POL_FAMILY: "van der Pol"}
+                VAN_DER_POL_FAMILY: "van der Pol", LOOP_COMPOSED: "loop (composed blocks)"}
 NSTATES = {LOOP_SMOOTH: len(loop.LAYOUT), LOOP_SWITCH: len(loop.LAYOUT), LOOP_SLIP: len(loop.LAYOUT),
            PLANT_SMOOTH: len(plant.LAYOUT), PLANT_SWITCH: len(plant.LAYOUT), PLANT_SLIP: len(plant.LAYOUT),
            VAN_DER_POL_FAMILY: testset.VAN_DER_POL_STATES}
@@ -92,8 +95,8 @@ def family(model: tuple) -> int:
 
 
 def nstates(model: tuple) -> int:
-    """Number of states the kernels of ``model`` step."""
-    return NSTATES[len(model)]
+    """Number of states the kernels of ``model`` step (a composed loop: its layout's, an entry of the tuple)."""
+    return int(model[composed.N]) if len(model) == LOOP_COMPOSED else NSTATES[len(model)]
 
 
 @kernel
@@ -131,6 +134,8 @@ def rhs(t, y, p, model, u, out):
         plant.field(t, y, p, u, SWITCH, out)
     elif len(model) == PLANT_SLIP:
         plant.slip_field(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
+    elif len(model) == LOOP_COMPOSED:
+        composed.field(t, y, p, model, out)
     else:
         testset.van_der_pol(t, y, p, out)
 
@@ -150,6 +155,8 @@ def jacobian(t, y, p, model, u, out):
         plant.jacobian(t, y, p, u, SWITCH, out)
     elif len(model) == PLANT_SLIP:
         plant.slip_jacobian(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
+    elif len(model) == LOOP_COMPOSED:
+        composed.jacobian(t, y, p, model, out)
     else:
         testset.van_der_pol_jacobian(t, y, p, out)
 
@@ -179,6 +186,9 @@ ERR = 2
 @jit
 def event_value(y, p, model, kind):
     """Value of event function ``kind``; closed loops: ``x2``, ``xh`` or ``e``; plant: ``x2``."""
+    if len(model) == LOOP_COMPOSED:
+        x2, xh = y[model[composed.X2]], y[model[composed.XH]]
+        return x2 if kind == X2 else (xh if kind == XH else x2 - xh)
     if len(model) > LOOP_SLIP:
         return y[1] if kind == X2 else 0.0
     x1, x2, xh, e = loop.split(y, model[1], p)
@@ -206,6 +216,8 @@ def trajectory_torques(ys, p, model, modes, out):
         elif len(model) == LOOP_SWITCH:
             x1, x2, xh, e = loop.split(ys[i], coords, p)
             uc, u, f, fc, d = loop.switch_torques(x1, x2, xh, e, p, coords)
+        elif len(model) == LOOP_COMPOSED:
+            uc, u, f, fc, u_command = composed.torques(ys[i], p, model)
         else:
             uc, u, f, fc = loop.event_torques(ys[i], p, coords, modes[i])
         out[i, 0] = uc

@@ -179,9 +179,46 @@ def compose(*blocks: Sequence[State]) -> Layout:
 X1 = State("x1", "rad", POSITION, "$x_1$", "link position")
 X2 = State("x2", "rad/s", VELOCITY, "$x_2$", "link velocity")
 XH = State("xh", "rad/s", ESTIMATE, r"$\hat{x}_2$", "estimated velocity")
-KNOWN: dict[str, State] = {s.name: s for s in (X1, X2, XH)}
+UA = State("ua", "Nm", INTERNAL, "$u_a$", "torque the actuator applies (first-order lag of u)")
+
+BLOCK_STATES: dict[str, tuple[State, ...]] = {
+    "plant": (X1, X2),
+    "friction.static": (),
+    "observer.reduced": (XH,),
+    "controller.pd": (),
+    "actuator.lag": (UA,),
+}
+"""Each block family's states, declared once (the block modules read theirs from here, and so does
+:func:`for_config`, which a config's validation calls without loading the compiled blocks)."""
+
+KNOWN: dict[str, State] = {s.name: s for block in BLOCK_STATES.values() for s in block}
 """States by name, for reading a file's ``states`` attribute back into a layout (blocks add theirs
 with :func:`register`)."""
+
+THESIS_BLOCKS = ("plant", "friction.static", "observer.reduced", "controller.pd")
+"""The thesis's loop: the blocks every config has unless it chooses others."""
+
+
+def blocks_of(cfg) -> tuple[str, ...]:
+    """The block families a config chooses, in layout order (DESIGN.md section 8: plant, friction,
+    observer, controller, then further blocks: ``actuator.lag`` with an ``actuator:`` section)."""
+    return THESIS_BLOCKS + (("actuator.lag",) if getattr(cfg, "actuator", None) is not None else ())
+
+
+def thesis_loop_only(cfg, what: str) -> None:
+    """Refuse, with one message, an analysis that covers the thesis's loop only for a config with other blocks."""
+    extra = [b for b in blocks_of(cfg) if b not in THESIS_BLOCKS]
+    if extra:
+        from ..errors import UserError
+
+        raise UserError(f"{getattr(cfg, 'source', '<config>')}: {what} covers the thesis's loop "
+                        f"[x1, x2, xh] only; this config adds the block(s) {', '.join(extra)} "
+                        f"(states [{', '.join(for_config(cfg).names)}]): simulate and sweep it instead")
+
+
+def for_config(cfg) -> Layout:
+    """The written state layout of ``cfg``'s loop: its blocks' states in order."""
+    return compose(*(BLOCK_STATES[b] for b in blocks_of(cfg)))
 
 
 def register(*states: State) -> None:

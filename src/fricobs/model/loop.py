@@ -36,7 +36,7 @@ from .._jit import jit, kernel
 from ..params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, SWITCH, B, J, L, R
 from . import controller, observer, plant
 from . import friction as fr
-from .layout import Layout, compose
+from .layout import Layout, compose, for_config
 from .observer import pole as observer_pole
 from .plant import viscous as plant_b
 
@@ -51,9 +51,9 @@ The kernels below step it in one of :data:`COORDINATES`; :func:`to_layout` conve
 
 
 def layout(cfg=None) -> Layout:
-    """The written state layout of ``cfg``'s closed loop (every loop fricobs composes today has the
-    thesis's blocks: ``[x1, x2, xh]``)."""
-    return LAYOUT
+    """The written state layout of ``cfg``'s closed loop (:func:`fricobs.model.layout.for_config`; without a
+    config the thesis's ``[x1, x2, xh]``)."""
+    return LAYOUT if cfg is None else for_config(cfg)
 
 
 @kernel
@@ -281,9 +281,9 @@ def jacobian_matrix(y, p, coords: str = "error") -> np.ndarray:
     return out
 
 
-def observer_error(x) -> np.ndarray:
-    """``e = x2 - xh`` of states in :data:`LAYOUT` (rows or one vector), rad/s."""
-    return LAYOUT.column(x, "x2") - LAYOUT.column(x, "xh")
+def observer_error(x, layout: Layout = LAYOUT) -> np.ndarray:
+    """``e = x2 - xh`` of states in ``layout`` (rows or one vector), rad/s."""
+    return layout.column(x, "x2") - layout.column(x, "xh")
 
 
 def to_error(xb) -> np.ndarray:
@@ -303,9 +303,10 @@ def kernel_state(x0, coords, p) -> np.ndarray:
     return x0.copy()
 
 
-def to_layout(ys, coords, p):
-    """``(x, e, log10|e|)`` of kernel rows ``ys`` (N x 3 in ``coords``): ``x`` in :data:`LAYOUT`,
-    ``e`` as integrated (not recomputed by subtraction where the kernels step it)."""
+def to_layout(ys, coords, p, layout: Layout = LAYOUT):
+    """``(x, e, log10|e|)`` of kernel rows ``ys`` in ``coords``: ``x`` in ``layout`` (error and log-error
+    coordinates: the thesis loop's :data:`LAYOUT`), ``e`` as integrated (not recomputed by subtraction
+    where the kernels step it)."""
     if coords == LOGERR:
         w = ys[:, 2]
         e = p[ESIGN] * np.exp(w)
@@ -316,7 +317,7 @@ def to_layout(ys, coords, p):
         e = ys[:, 2].copy()
     else:
         x = ys.copy()
-        e = ys[:, 1] - ys[:, 2]
+        e = observer_error(x, layout)
     with np.errstate(divide="ignore"):
         return x, e, np.log10(np.abs(e))
 

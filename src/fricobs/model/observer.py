@@ -13,10 +13,10 @@ from __future__ import annotations
 
 from .._jit import kernel
 from ..params import B_OBS, N1, N2, J, L
-from .layout import XH
+from .layout import BLOCK_STATES
 
-STATES = (XH,)
-"""The reduced-order observer's state: the velocity estimate."""
+STATES = BLOCK_STATES["observer.reduced"]
+"""The reduced-order observer's state: the velocity estimate ``xh``."""
 
 
 @kernel

@@ -21,10 +21,10 @@ from __future__ import annotations
 from .._jit import kernel
 from ..params import ETA, NEG, POS, SMOOTH, VS, B, J
 from . import friction as fr
-from .layout import X1, X2, Layout
+from .layout import BLOCK_STATES, Layout
 
-STATES = (X1, X2)
-"""The plant's states: position and velocity of the link."""
+STATES = BLOCK_STATES["plant"]
+"""The plant's states: position ``x1`` and velocity ``x2`` of the link."""
 LAYOUT = Layout(STATES)
 
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from ... import config as config_mod
 from ...errors import RunError, UserError
+from ...model.layout import thesis_loop_only
 from . import branch as B
 from . import collocation as col
 from . import shooting as SH
@@ -152,6 +153,7 @@ def run(cfg, param: str = "compensation.r", start: str = "hopf", settings: B.Set
     eigenvector) or ``simulation`` (the cycle the config's simulation settles on).
     ``confirm``: re-locate every fold by shooting (:func:`.shooting.fold`).
     """
+    thesis_loop_only(cfg, "continuation")
     if param not in PARAMETERS:
         raise UserError(f"--param {param!r}: expected one of {', '.join(PARAMETERS)}")
     if start not in STARTS:
