@@ -29,7 +29,7 @@ run: $(VENV)/.installed
 ## test: install the dev extras and run the whole suite, on every core (pytest-xdist; TEST_WORKERS=1: serial)
 TEST_WORKERS ?= auto
 test: $(VENV)/.installed-dev
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 ## bench: fricobs against plain scipy.integrate.solve_ivp scripts, side by side (bench/RESULTS*.md)
 bench: $(VENV)/.installed-dev

@@ -54,3 +54,31 @@ def smooth_params():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests that share a module-scoped fixture run in one xdist worker (``make test`` runs with
+    ``--dist loadgroup``): otherwise every worker would compute the fixture (a reduced thesis chapter
+    takes a minute) again. Fixtures used together by one test join one group (union-find), so a
+    group is the smallest set of tests that must share a worker."""
+    parent: dict[str, str] = {}
+
+    def root(key):
+        while parent.setdefault(key, key) != key:
+            key = parent[key]
+        return key
+
+    shared = {}
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        if info is None:
+            continue
+        keys = [f"{item.module.__name__}:{name}" for name, defs in info.name2fixturedefs.items()
+                if defs and defs[-1].scope in ("module", "package", "session") and name in item.fixturenames
+                and defs[-1].baseid]  # the suite's own fixtures, not pytest's (tmp_path_factory, ...)
+        for key in keys[1:]:
+            parent[root(key)] = root(keys[0])
+        if keys:
+            shared[item] = keys[0]
+    for item, key in shared.items():
+        item.add_marker(pytest.mark.xdist_group(root(key)))
