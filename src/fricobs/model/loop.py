@@ -36,7 +36,7 @@ from .._jit import jit, kernel
 from ..params import B_OBS, ESIGN, ETA, MODEL, N1, N2, SMOOTH, SWITCH, B, J, L, R
 from . import controller, observer, plant
 from . import friction as fr
-from .layout import Layout, compose, for_config
+from .layout import INTERNAL, Layout, State, compose, for_config
 from .observer import pole as observer_pole
 from .plant import viscous as plant_b
 
@@ -48,6 +48,10 @@ COORDINATES = {"error": ERROR, "estimate": ESTIMATE, "log-error": LOGERR}
 LAYOUT = compose(plant.STATES, fr.STATES, observer.STATES, controller.STATES)
 """The closed loop's written states, its blocks' in order (DESIGN.md section 8): ``[x1, x2, xh]``.
 The kernels below step it in one of :data:`COORDINATES`; :func:`to_layout` converts back."""
+
+ERROR_STATES = Layout([*plant.STATES, State("e", "rad/s", INTERNAL, "$e$", "observer error x2 - xh")])
+"""The kernels' state in error coordinates ``[x1, x2, e]`` (for code that steps them directly, such as a
+return map)."""
 
 
 def layout(cfg=None) -> Layout:

@@ -60,6 +60,14 @@ class NonsmoothBranch:
     log: list[str] = field(default_factory=list)
 
 
+ERR = loop.ERROR_STATES  # the kernels' [x1, x2, e]
+
+
+def section_point(y) -> np.ndarray:
+    """The section coordinates ``z = (x1, e)`` of a kernel state on ``x2 = 0``."""
+    return np.array([ERR.column(y, "x1"), ERR.column(y, "e")])
+
+
 class ReturnMap:
     """The return map of the section ``x2 = 0`` (downwards) of one config's loop."""
 
@@ -85,13 +93,14 @@ class ReturnMap:
         return t, y1, (ys[:nout] if record else None)
 
     def __call__(self, z, record: bool = False):
-        """``(P(z), T, rows)``: the next downward crossing from ``(x1, 0, e)``, the time to it."""
-        y = np.array([z[0], 0.0, z[1]])
+        """``(P(z), T, rows)``: the next downward crossing from the section point ``z = (x1, e)`` (the
+        state ``(x1, 0, e)`` in error coordinates), the time to it."""
+        y = ERR.vector(x1=z[0], x2=0.0, e=z[1])
         t1, y1, rows1 = self._to_crossing(y, -1.0, record)  # x2 < 0 until it comes back up through 0
-        y1[1] = 0.0
+        y1[ERR.index("x2")] = 0.0
         t2, y2, rows2 = self._to_crossing(y1, 1.0, record)  # x2 > 0 until it goes down through 0
         rows = np.vstack([rows1, rows2]) if record else None
-        return np.array([y2[0], y2[2]]), t1 + t2, rows
+        return section_point(y2), t1 + t2, rows
 
 
 def _jacobian(pmap: ReturnMap, z, scale):
@@ -140,13 +149,14 @@ def start_from_simulation(cfg, r: float, t_settle: float = 150.0) -> np.ndarray:
 
     sim = config_mod.override(cfg, {"compensation.r": float(r), "simulation.t_end": t_settle})
     traj = engine.simulate(sim, detail=False)
-    y = np.array([traj.state("x1")[-1], traj.state("x2")[-1], traj.e[-1]])  # error coordinates, e as integrated
+    # error coordinates, e as integrated
+    y = ERR.vector(x1=traj.state("x1")[-1], x2=traj.state("x2")[-1], e=traj.e[-1])
     pmap = ReturnMap(cfg, r)
-    if y[1] <= 0.0:  # go up through 0 first
+    if ERR.column(y, "x2") <= 0.0:  # go up through 0 first
         _, y, _ = pmap._to_crossing(y, -1.0, False)
-        y[1] = 0.0
+        y[ERR.index("x2")] = 0.0
     _, y, _ = pmap._to_crossing(y, 1.0, False)
-    return np.array([y[0], y[2]])
+    return section_point(y)
 
 
 def follow(cfg, r_start: float = 1.05, r_min_offset: float = 1e-7, ratio: float = 0.5, progress=None
