@@ -54,6 +54,19 @@ class Outcome(NamedTuple):
     event: int  # index in ev_kinds of the event that stopped the run, -1 if none
 
 
+def python_entry(integrate_in):
+    """The Python ``integrate`` of a method whose compiled ``integrate_in`` takes the contract's arguments as
+    they are (item 7 of :mod:`fricobs.integrate`: it returns an :class:`Outcome`)."""
+
+    def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
+                  ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset) -> Outcome:
+        return Outcome(*integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
+                                     ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset))
+
+    integrate.__doc__ = f":func:`{integrate_in.__module__}.integrate_in` for Python callers, as an Outcome."
+    return integrate
+
+
 @kernel
 def rms_norm(err, scale):
     acc = 0.0

@@ -174,13 +174,6 @@ def _dense(t, h, y, y_new, K, yt, p, model, u, coef):
     return 3
 
 
-def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
-              ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset) -> C.Outcome:
-    """:func:`integrate_in` for Python callers (the contract of :mod:`fricobs.integrate`)."""
-    return C.Outcome(*integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
-                                   ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset))
-
-
 @jit
 def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
                  ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
@@ -265,3 +258,6 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
             return C.DONE, t, y, max(h, h_wanted), nout, ts, ys, -1
         h = h_next
         facmax = FAC_MAX
+
+
+integrate = C.python_entry(integrate_in)

@@ -139,13 +139,6 @@ def _newton(t, y, h, Z, p, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats
     return False, NEWTON_MAXITER, rate
 
 
-def integrate(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
-              ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset) -> C.Outcome:
-    """:func:`integrate_in` for Python callers (the contract of :mod:`fricobs.integrate`)."""
-    return C.Outcome(*integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
-                                   ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset))
-
-
 @jit
 def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_grid0,
                  ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_offset):
@@ -299,3 +292,6 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
         else:
             jac_current = False
         h *= max(MIN_FACTOR, factor)
+
+
+integrate = C.python_entry(integrate_in)
