@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 FRICOBS := $(BIN)/fricobs
 
-.PHONY: run test lint bench clean install dev chapter2 chapter3 chapter4 chapter5 chapter6 thesis report
+.PHONY: run test test-slow lint bench clean install dev chapter2 chapter3 chapter4 chapter5 chapter6 thesis report
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -26,10 +26,16 @@ run: $(VENV)/.installed
 	$(FRICOBS) critical-gain
 	$(FRICOBS) simulate -o results/default.h5 --plot
 
-## test: install the dev extras and run the whole suite, on every core (pytest-xdist; TEST_WORKERS=1: serial)
+## test: install the dev extras and run the suite on every core (pytest-xdist; TEST_WORKERS=1: serial),
+## all but the tests marked slow (the long documentation examples as written, a few long branches)
+## test-slow: the tests marked slow (CI runs both: .ci/run)
 TEST_WORKERS ?= auto
+PYTEST = $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 test: $(VENV)/.installed-dev
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
+	$(PYTEST) -m "not slow"
+
+test-slow: $(VENV)/.installed-dev
+	$(PYTEST) -m slow
 
 ## bench: fricobs against plain scipy.integrate.solve_ivp scripts, side by side (bench/RESULTS*.md)
 bench: $(VENV)/.installed-dev
