@@ -134,7 +134,9 @@ def _breakdown_child(out_dir: Path) -> None:
     cfg = step("load and validate the packaged default config", lambda: config.load(None, []))
     method = engine.choose_method(cfg)
     p = params.from_config(cfg)
-    coords = engine.internal_coordinates(cfg, p)
+    from fricobs.model import assemble
+
+    coords = assemble.coordinates(cfg, p)
     pk = params.frozen(p)
     model = kernels.loop_model(coords, pk[params.MODEL])
     y0 = np.array([1e-3, 1e-3, 1e-3])

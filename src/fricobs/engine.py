@@ -120,9 +120,6 @@ class Trajectory:
         }
 
 
-internal_coordinates = assemble.coordinates  # (the coordinates the kernels step; fricobs.model.assemble)
-
-
 TIGHT_RTOL = 1e-9
 """``method: auto`` takes the 8th-order pair (DOP853) at ``rtol`` up to this, the 5th-order one (DOPRI5)
 above it, for the switch model and in log-error coordinates: at the thesis's tolerances (1e-10 to
@@ -409,7 +406,7 @@ class _Continuous:
         tq = torques_along(ys_rows, self.pk, self.model, np.zeros(n_rows, np.int64)) if self.detail \
             else no_torques(n_rows)
         x, e, log10_e = assemble.rows_to_layout(self.cfg, ys_rows, self.coords, self.p)
-        mode = _modes_continuous(x, tq["u"], self.p, self.law, assemble.layout(self.cfg)) if self.detail \
+        mode = _modes_continuous(x, tq["u"], self.p, self.law, system.layout(self.cfg)) if self.detail \
             else np.zeros(n_rows, np.int8)
         return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": mode}
 

@@ -18,12 +18,7 @@ import numpy as np
 
 from .. import params as P
 from . import kernels, loop
-from .layout import THESIS_BLOCKS, Layout, blocks_of, for_config
-
-
-def layout(cfg) -> Layout:
-    """The written state layout of ``cfg``'s loop."""
-    return for_config(cfg)
+from .layout import THESIS_BLOCKS, blocks_of, for_config
 
 
 def is_thesis_loop(cfg) -> bool:
