@@ -58,9 +58,59 @@ def _construct_mapping(loader, node, deep=False):
 _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+MAX_CONFIG_BYTES = 1_000_000  # a config is a few kB; sweep lists stay far below this
+MAX_DEPTH = 32  # nesting of sections, lists and mappings (a config uses about 5)
+MAX_NODES = 100_000  # scalars and collections after expanding aliases
+
+
+def _check_shape(text: str) -> str | None:
+    """Why ``text`` is refused before it is composed (None: it is not): too large, nested too deep, or
+    expanding through aliases (``&a`` / ``*a``) beyond :data:`MAX_NODES` or into itself. Reads the
+    parser's events only, in time and memory linear in the text: an alias bomb (nested anchors, each
+    aliased many times) or a self-referential alias is refused before anything is built from it."""
+    if len(text) > MAX_CONFIG_BYTES:
+        return f"the file is {len(text) / 1e6:.3g} MB; a config is expected below {MAX_CONFIG_BYTES / 1e6:g} MB"
+    sizes: dict[str, int] = {}  # anchor -> nodes it stands for, aliases expanded
+    open_: list[list] = []  # the collections being read: [anchor, nodes so far]
+    total = 0
+    for event in yaml.parse(text, Loader=_Loader):
+        if isinstance(event, yaml.AliasEvent):
+            if any(entry[0] == event.anchor for entry in open_):
+                return f"line {event.start_mark.line + 1}: the alias *{event.anchor} refers to its own anchor"
+            weight = sizes.get(event.anchor, 1)
+        elif isinstance(event, (yaml.ScalarEvent, yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            weight = 1
+        elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            anchor, count = open_.pop()
+            if anchor is not None:
+                sizes[anchor] = count
+            continue
+        else:
+            continue
+        total += weight
+        for entry in open_:
+            entry[1] += weight
+        if total > MAX_NODES:
+            return (f"line {event.start_mark.line + 1}: the document expands to more than {MAX_NODES:,} values "
+                    "(YAML aliases repeating anchors); a config is expected to be far smaller")
+        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            open_.append([event.anchor, 1])
+            if len(open_) > MAX_DEPTH:
+                return f"line {event.start_mark.line + 1}: nested deeper than {MAX_DEPTH} levels"
+        elif isinstance(event, yaml.ScalarEvent) and event.anchor is not None:
+            sizes[event.anchor] = 1
+    return None
+
+
 def parse_scalar(text: str) -> Any:
-    """Parse one ``--set`` value as a YAML scalar (or flow sequence)."""
-    return yaml.load(text, Loader=_Loader) if text.strip() else None
+    """Parse one ``--set`` value as a YAML scalar (or flow sequence); raises ``yaml.YAMLError`` for a value
+    :func:`_check_shape` refuses."""
+    if not text.strip():
+        return None
+    refused = _check_shape(text)
+    if refused is not None:
+        raise yaml.YAMLError(refused)
+    return yaml.load(text, Loader=_Loader)
 
 
 def _line_map(node, prefix=(), lines=None) -> dict[tuple, int]:
@@ -486,7 +536,8 @@ def _apply_set(data: dict, item: str, source: str) -> tuple:
     try:
         value = parse_scalar(text)
     except yaml.YAMLError as exc:
-        raise UserError(f"--set {key}: value {text!r} is not a valid YAML scalar ({exc.problem})") from None
+        why = getattr(exc, "problem", None) or str(exc)
+        raise UserError(f"--set {key}: value {text[:80]!r} is not a valid YAML scalar ({why})") from None
     node = data
     for part in path[:-1]:
         child = node.get(part) if isinstance(node, dict) else None
@@ -522,6 +573,9 @@ def _read(path: str | Path | None) -> tuple[str, str]:
 def _parse(text: str, source: str, overrides) -> tuple[dict, dict, set]:
     """``(data, lines, overridden)``: the YAML mapping with ``--set`` applied, its line map."""
     try:
+        refused = _check_shape(text)
+        if refused is not None:
+            raise UserError(f"{source}: refused: {refused}")
         node = yaml.compose(text, Loader=_Loader)
         data = yaml.load(text, Loader=_Loader)
     except yaml.YAMLError as exc:

@@ -1,0 +1,73 @@
+"""Hostile configs (issue 21): alias bombs, self-referential aliases and deep nesting are refused before
+anything is built from them, with one message and exit 2, in bounded memory."""
+
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+
+import pytest
+
+from conftest import FIG413_YAML
+from fricobs import config
+from fricobs.errors import UserError
+
+
+def bomb(levels: int = 9, fan: int = 9) -> str:
+    """Nested anchors, each level aliasing the one below ``fan`` times: ``fan ** levels`` values."""
+    lines = ["a0: &a0 [" + ", ".join(["x"] * fan) + "]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * fan) + "]" for i in range(1, levels + 1)]
+    return "\n".join(lines) + "\n"
+
+
+HOSTILE = {
+    "alias bomb": (bomb(), "expands to more than 100,000 values"),
+    "self-referential alias": ("a: &a [*a]\n", "refers to its own anchor"),
+    "5000 brackets deep": ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested deeper than 32 levels"),
+    "a mapping nested deeper than 32": ("".join("  " * i + f"k{i}:\n" for i in range(40)) + "  " * 40 + "v: 1\n",
+                                        "nested deeper than 32 levels"),
+}
+
+
+def _limit_memory():
+    # 400 MB of address space: an expanded bomb (GBs) would fail with MemoryError, i.e. a traceback and exit 1
+    resource.setrlimit(resource.RLIMIT_AS, (400 * 2**20, 400 * 2**20))
+
+
+@pytest.mark.parametrize("name", list(HOSTILE))
+def test_hostile_config_is_refused_by_a_real_process_in_bounded_memory(tmp_path, name):
+    text, message = HOSTILE[name]
+    path = tmp_path / "hostile.yaml"
+    path.write_text(text)
+    out = subprocess.run([sys.executable, "-m", "fricobs", "validate", str(path), "--json"], capture_output=True,
+                         text=True, timeout=60, preexec_fn=_limit_memory)
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr and message in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+    assert json.loads(out.stdout)["valid"] is False
+
+
+def test_a_deep_set_value_is_one_message():
+    with pytest.raises(UserError, match="nested deeper than 32 levels"):
+        config.loads(FIG413_YAML, "a.yaml", ["simulation.x0=" + "[" * 100 + "]" * 100])
+
+
+def test_anchors_in_moderation_still_load():
+    """One friction side aliased as the other: an ordinary use of anchors."""
+    text = FIG413_YAML.replace(
+        "friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,\n           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, "
+        "b: 0.0809, beta: 1}",
+        "friction:\n  model: nonsmooth\n  treatment: switch\n  eta: 1.0e-9\n"
+        "  positive: &side {Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}\n  negative: *side")
+    cfg = config.loads(text, "anchors.yaml")
+    assert cfg.friction.positive == cfg.friction.negative
+
+
+def test_the_limits_leave_room_for_real_configs():
+    """Just inside the limit (four levels: about 66,000 values with the aliases expanded) the shape check
+    lets a document through, one level more (about 600,000) it refuses it: the limit refuses what no config
+    needs, not large sweeps written out by hand."""
+    assert config._check_shape(bomb(levels=4)) is None
+    assert config._check_shape(bomb(levels=5)) is not None
