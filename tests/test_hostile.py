@@ -71,3 +71,38 @@ def test_the_limits_leave_room_for_real_configs():
     needs, not large sweeps written out by hand."""
     assert config._check_shape(bomb(levels=4)) is None
     assert config._check_shape(bomb(levels=5)) is not None
+
+
+# ------------------------------------------------------------- validate reads every config the tool reads
+
+
+def test_validate_accepts_every_thesis_config_and_says_what_it_is_for():
+    from pathlib import Path
+
+    from typer.testing import CliRunner
+
+    from fricobs.cli import app
+
+    cli = CliRunner()
+    kinds = {}
+    for path in sorted((Path(__file__).resolve().parent.parent / "configs" / "thesis").glob("*.yaml")):
+        res = cli.invoke(app, ["validate", str(path), "--json"])
+        assert res.exit_code == 0, (path.name, res.output)
+        out = json.loads(res.stdout)
+        kinds[path.name] = (out["kind"], out.get("points"))
+    assert len(kinds) == 36
+    assert kinds["fig6.8.yaml"][0] == "sweep" and kinds["fig6.8.yaml"][1] > 1
+    assert kinds["fig4.13.yaml"] == ("simulation", None)
+
+
+def test_validate_refuses_a_bad_sweep_point_naming_the_axis(tmp_path):
+    from typer.testing import CliRunner
+
+    from fricobs.cli import app
+
+    path = tmp_path / "s.yaml"
+    path.write_text(FIG413_YAML + "sweep:\n  axes:\n    observer.L: [35, -1]\n")
+    res = CliRunner().invoke(app, ["validate", str(path), "--json"])
+    assert res.exit_code == 2
+    out = json.loads(res.stdout)
+    assert out["valid"] is False and any("observer.L" in e["msg"] for e in out["errors"])

@@ -17,17 +17,31 @@ from .options import ConfigArg, JsonOpt, SetOpt, app, command, load_config
 @app.command()
 @command
 def validate(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
-    """Validate a config and print it fully resolved (YAML), or its errors."""
+    """Validate a config (and its sweep: section, every point, as sweep --dry-run does); print it fully
+    resolved (YAML) and what the file is for, or its errors."""
+    from .. import config as config_mod
+
     try:
-        conf = load_config(cfg, set_)
+        conf, sections = config_mod.load_with_sections(cfg, set_ or [], ("sweep",))
+        points = None
+        if sections["sweep"].data is not None:
+            from ..sweep import spec as spec_mod
+
+            spec = spec_mod.parse(sections["sweep"], conf)
+            spec_mod.validate(conf, spec)
+            points = len(spec.points(conf))
     except UserError as exc:
         exc.json = {"valid": False, "errors": [{"loc": d["loc"], "msg": d["msg"]} for d in exc.details]}
         raise
+    kind = "simulation" if points is None else "sweep"
+    use = "fricobs simulate, the analysis commands" if points is None else \
+        f"fricobs sweep, {points} points, each a valid config"
     if json_out:
-        report.print_json({"valid": True, "errors": [], "config": conf.resolved()})
+        extra = {} if points is None else {"points": points, "sweep": spec.canonical(conf)}
+        report.print_json({"valid": True, "errors": [], "kind": kind, **extra, "config": conf.resolved()})
     else:
         sys.stdout.write(conf.to_yaml())
-        report.err.print(f"[green]{conf.source}: valid[/]")
+        report.err.print(f"{conf.source}: valid: a {kind} config ({use})", markup=False, soft_wrap=True)
 
 
 @app.command("critical-gain")
