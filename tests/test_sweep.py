@@ -298,6 +298,23 @@ def test_sigint_exit_130_and_resume(tmp_path):
     assert json.loads(res.stdout)["resumed"] >= 8
 
 
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_in_process_sweep_stops_on_a_signal_with_exit_130_and_resumes(tmp_path, signum):
+    """--workers 1: the signal arrives in the main thread, often inside numba's dispatcher, where it surfaces
+    as a SystemError caused by the KeyboardInterrupt; it is still the signal (exit 130, journal intact)."""
+    cfg = write(tmp_path, "slow.yaml", SLOW)
+    out = tmp_path / "out.h5"
+    proc = run_cli(cfg, "-o", out, "--workers", "1")
+    wait_for_points(journal_mod.journal_path(out), 3, proc)
+    proc.send_signal(signum)
+    _, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr
+    res = invoke("sweep", cfg, "-o", out, "--workers", "1", "--resume", "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["resumed"] >= 3
+
+
 def test_lock_refuses_a_second_sweep(tmp_path):
     cfg = write(tmp_path, "s.yaml", SMALL)
     out = tmp_path / "out.h5"

@@ -34,6 +34,21 @@ class Interrupted(Exception):
         super().__init__(signal.Signals(signum).name)
 
 
+def interrupt_cause(exc: BaseException) -> BaseException | None:
+    """The KeyboardInterrupt or :class:`Interrupted` behind ``exc``, if a signal caused it.
+
+    A signal handler that raises while the interpreter is inside numba's dispatcher (loading a kernel
+    from the cache, or between compiled calls) surfaces as ``SystemError: ... returned a result with an
+    exception set``, with the handler's exception as its cause: it is the signal, not a failure."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, (KeyboardInterrupt, Interrupted)):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def _alive(pid: int) -> bool:
     if pid == os.getpid():
         return True

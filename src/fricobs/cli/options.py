@@ -11,7 +11,7 @@ import typer
 
 from .. import __version__, report
 from .. import config as config_mod
-from .._files import Interrupted
+from .._files import Interrupted, interrupt_cause
 from ..errors import RunError, UserError
 
 app = typer.Typer(
@@ -63,10 +63,21 @@ def command(func):
         except KeyboardInterrupt:
             _fail(kwargs, "interrupted", ["interrupted (SIGINT); files being written were left as they were"], 130)
         except Interrupted as exc:
-            _fail(kwargs, "interrupted", [f"interrupted ({exc}); files being written were left as they were"],
-                  SIGNAL_EXIT.get(exc.signum, 128 + exc.signum))
+            _interrupted(kwargs, exc)
+        except SystemError as exc:  # a signal raised inside numba's dispatcher (_files.interrupt_cause)
+            cause = interrupt_cause(exc)
+            if cause is None:
+                raise
+            _interrupted(kwargs, cause)
 
     return wrapper
+
+
+def _interrupted(kwargs, exc: BaseException):
+    if isinstance(exc, Interrupted):
+        _fail(kwargs, "interrupted", [f"interrupted ({exc}); files being written were left as they were"],
+              SIGNAL_EXIT.get(exc.signum, 128 + exc.signum))
+    _fail(kwargs, "interrupted", ["interrupted (SIGINT); files being written were left as they were"], 130)
 
 
 def _terminate(signum, frame):

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__
+from .._files import interrupt_cause
 from ..errors import UserError
 from . import executors
 from .journal import Journal, OutputLock, changes, journal_path
@@ -124,7 +125,9 @@ def run(base, spec: Spec, output: str | Path, *, workers: int | None = None, sch
             try:
                 _execute(base, spec, points, missing, rows, journal, outcome, workers, scheduler, lock, progress,
                          batch_size)
-            except KeyboardInterrupt:
+            except (KeyboardInterrupt, SystemError) as exc:
+                if interrupt_cause(exc) is None:
+                    raise
                 journal.close()
                 raise Interrupted(outcome) from None
         table = build(spec, base, rows)
