@@ -106,3 +106,33 @@ def test_validate_refuses_a_bad_sweep_point_naming_the_axis(tmp_path):
     assert res.exit_code == 2
     out = json.loads(res.stdout)
     assert out["valid"] is False and any("observer.L" in e["msg"] for e in out["errors"])
+
+
+# ------------------------------------------------------------- a second signal while the first is reported
+
+
+def test_once_a_signal_is_taken_further_ones_cannot_interrupt_its_message():
+    """``timeout`` signals a command and its process group, so a second SIGTERM can arrive while the first
+    one's message is printed (a traceback, exit 1 instead of 143): the command ignores further signals
+    from the moment it takes the first."""
+    import signal
+
+    import typer
+
+    from fricobs._files import Interrupted
+    from fricobs.cli import options
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    @options.command
+    def stopped(json_out: bool = False):
+        raise Interrupted(signal.SIGTERM)
+
+    try:
+        with pytest.raises(typer.Exit) as exit_:
+            stopped()
+        assert exit_.value.exit_code == 143
+        assert signal.getsignal(signal.SIGTERM) == signal.SIG_IGN and signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    finally:
+        for signum, handler in before.items():
+            signal.signal(signum, handler)

@@ -39,8 +39,17 @@ OutOpt = Annotated[Optional[Path], typer.Option("-o", "--output", help="HDF5 res
 SIGNAL_EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
+def ignore_further_signals() -> None:
+    """After the first SIGINT / SIGTERM has been taken: let a second one (``timeout`` signals the process and
+    its group) not interrupt the message about the first."""
+    for signum in SIGNAL_EXIT:
+        signal.signal(signum, signal.SIG_IGN)
+
+
 def _fail(kwargs, kind: str, lines: list[str], code: int, field: str | None = None, payload: dict | None = None):
     """One message per problem on stderr; with ``--json`` also one JSON object on stdout."""
+    if kind == "interrupted":
+        ignore_further_signals()
     if kwargs.get("json_out"):
         report.print_json(payload or {"error": {"kind": kind, "message": "\n".join(lines), "field": field}})
     report.print_errors(lines)

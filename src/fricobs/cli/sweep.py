@@ -13,7 +13,7 @@ import typer
 
 from .. import report
 from ..errors import UserError
-from .options import ConfigArg, JsonOpt, SetOpt, app, command
+from .options import ConfigArg, JsonOpt, SetOpt, app, command, ignore_further_signals
 
 DRY_RUN_SHOWN = 5
 
@@ -96,6 +96,7 @@ def sweep(
             outcome = runner.run(base, spec, out_path, workers=workers, scheduler=scheduler, resume=resume,
                                  fresh=fresh, progress=progress, notify=notify, consolidate=consolidate)
     except runner.Interrupted as exc:
+        ignore_further_signals()
         if json_out:
             report.print_json({**exc.outcome.as_json(), "interrupted": True})
         report.print_errors([str(exc)])
