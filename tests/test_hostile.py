@@ -136,3 +136,43 @@ def test_once_a_signal_is_taken_further_ones_cannot_interrupt_its_message():
     finally:
         for signum, handler in before.items():
             signal.signal(signum, handler)
+
+
+# ------------------------------------------------------------- a full disk or a file-size limit
+
+
+def _file_size_limit(nbytes: int):
+    def limit():
+        import signal
+
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails with EFBIG, as on a full disk
+        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, nbytes))
+    return limit
+
+
+def test_simulate_past_the_file_size_limit_is_one_message_and_leaves_the_old_file(tmp_path):
+    """HDF5 does not survive a failed write (an h5py traceback, then a segmentation fault): the writer checks
+    the room before each block, stops with exit 1 and one message, removes its temporary file, and the
+    previous result stays as it was."""
+    out = tmp_path / "big.h5"
+    out.write_text("the previous result")
+    run = subprocess.run([sys.executable, "-m", "fricobs", "simulate", "--set", "simulation.t_end=2000",
+                          "--set", "compensation.r=1.05", "--set", "observer.L=73.5", "-o", str(out)],
+                         capture_output=True, text=True, timeout=300, preexec_fn=_file_size_limit(8 * 2**20))
+    assert run.returncode == 1, run.stderr
+    assert "Traceback" not in run.stderr and len(run.stderr.strip().splitlines()) == 1
+    assert f"{out}: cannot write: File too large" in run.stderr
+    assert out.read_text() == "the previous result"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.h5"]
+
+
+def test_a_sweep_whose_journal_cannot_grow_stops_with_one_message(tmp_path):
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(FIG413_YAML.replace("t_end: 20", "t_end: 2")
+                   + "sweep:\n  axes:\n    compensation.r: {start: 0.9, stop: 1.05, num: 40}\n")
+    run = subprocess.run([sys.executable, "-m", "fricobs", "sweep", str(cfg), "-o", str(tmp_path / "s.h5"),
+                          "--workers", "1"], capture_output=True, text=True, timeout=300,
+                         preexec_fn=_file_size_limit(40 * 1024))
+    assert run.returncode == 1, run.stderr
+    assert "Traceback" not in run.stderr and "s.journal.sqlite: cannot write" in run.stderr
+    assert not (tmp_path / "s.h5").exists() and not list(tmp_path.glob(".*tmp*"))

@@ -15,8 +15,10 @@ Guarantees (README, "After a crash"):
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import re
+import resource
 import signal
 import threading
 from pathlib import Path
@@ -101,6 +103,34 @@ def deferred_signals():
             signal.signal(sig, handler)
     if caught:
         raise Interrupted(caught[0])
+
+
+METADATA_MARGIN = 4 * 2**20  # bytes kept free beyond a write's data, for the HDF5 metadata written with it
+
+
+def ensure_room(path: str | Path, nbytes: float) -> None:
+    """Raise ``OSError`` (``ENOSPC``, or ``EFBIG`` for the process's file-size limit) before ``nbytes`` more
+    are written to ``path`` where they would not fit.
+
+    HDF5 does not survive a failed write (ENOSPC or EFBIG in the middle of a chunk or of its metadata):
+    the file is left inconsistent and closing it can crash the process. Writers of result files therefore
+    check before each block they hand to h5py (the data's uncompressed size, plus
+    :data:`METADATA_MARGIN`), so that a full disk stops the write cleanly: the caller removes its
+    temporary file and reports the error.
+    """
+    path = Path(path)
+    m = _TMP.match(path.name)
+    shown = str(path.parent / m["name"]) if m else str(path)  # the file the user asked for, not its temporary name
+    need = float(nbytes) + METADATA_MARGIN
+    size = path.stat().st_size if path.exists() else 0
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit != resource.RLIM_INFINITY and size + need > limit:
+        raise OSError(errno.EFBIG, f"{os.strerror(errno.EFBIG)} (the file-size limit, ulimit -f, is {limit} bytes)",
+                      shown)
+    st = os.statvfs(path.parent)
+    if need > st.f_bavail * st.f_frsize:
+        raise OSError(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} ({st.f_bavail * st.f_frsize / 1e6:.3g} MB free, "
+                      f"about {need / 1e6:.3g} MB needed)", shown)
 
 
 def temporary_path(path: str | Path) -> Path:

@@ -17,7 +17,7 @@ import h5py
 import numpy as np
 
 from . import __version__, modes
-from ._files import atomic_path, deferred_signals, remove_stale, temporary_path
+from ._files import atomic_path, deferred_signals, ensure_room, remove_stale, temporary_path
 from .model import layout as state_layout
 from .names import TRAJECTORY_COLUMNS
 
@@ -44,11 +44,25 @@ def _set_attrs(group, values: dict) -> None:
         group.attrs[key] = value
 
 
-def atomic_write(path: str | Path, fill) -> Path:
-    """Create ``path`` via a temporary file; ``fill(h5file)`` writes the content."""
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        fill(f)
+def atomic_write(path: str | Path, fill, nbytes: float = 0.0) -> Path:
+    """Create ``path`` via a temporary file; ``fill(h5file)`` writes the content, about ``nbytes`` of data
+    (checked against the free space and the file-size limit first, :func:`fricobs._files.ensure_room`)."""
+    with atomic_path(path) as tmp:
+        ensure_room(tmp, nbytes)
+        with h5py.File(tmp, "w") as f:
+            fill(f)
     return Path(path)
+
+
+def _nbytes(*arrays) -> int:
+    """Bytes of data the arrays take in a file, about (text: 64 bytes an entry)."""
+    total = 0
+    for a in arrays:
+        if a is None:
+            continue
+        a = np.asarray(a)
+        total += 64 * a.size if a.dtype == object or a.dtype.kind in "SU" else a.nbytes
+    return total
 
 
 def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
@@ -63,7 +77,8 @@ def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
         _trajectory_attrs(g, traj.layout)
         _finish_simulation(f, traj, summary)
 
-    return atomic_write(path, fill)
+    samples = list(traj.samples.values()) if traj.samples is not None else []
+    return atomic_write(path, fill, _nbytes(*(getattr(traj, n) for n in TRAJECTORY_DATASETS), *samples))
 
 
 def _state_attrs(d, layout) -> None:
@@ -130,6 +145,7 @@ class SimulationWriter:
     def __enter__(self) -> SimulationWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         remove_stale(self.path.parent, self.path.name)
+        ensure_room(self.tmp, 0)
         self._file = h5py.File(self.tmp, "w")
         self._file.create_group("trajectory")
         return self
@@ -152,6 +168,7 @@ class SimulationWriter:
         """Write the first ``n`` pending rows (the lock is held)."""
         cols = {name: np.concatenate([b[name] for b in self._pending]) if len(self._pending) > 1
                 else self._pending[0][name] for name in TRAJECTORY_DATASETS}
+        ensure_room(self.tmp, sum(data[:n].nbytes for data in cols.values()))  # before h5py writes any of it
         g = self._file["trajectory"]
         d = None
         for name, data in cols.items():
@@ -178,6 +195,8 @@ class SimulationWriter:
                 if self._pending_rows:
                     self._flush(self._pending_rows)
                 f = self._file
+                samples = list(traj.samples.values()) if traj.samples is not None else []
+                ensure_room(self.tmp, _nbytes(*samples))
                 _trajectory_attrs(f["trajectory"], traj.layout)
                 _root_attrs(f, self.cfg, self.command, "simulation")
                 _finish_simulation(f, traj, summary)
@@ -266,7 +285,7 @@ def write_gain_map(path, cfg, axes: list[tuple[str, np.ndarray]], x1_max: np.nda
             data.dims[i].label = key
         _set_attrs(g, extra)
 
-    return atomic_write(path, fill)
+    return atomic_write(path, fill, _nbytes(x1_max))
 
 
 def write_lyapunov_regions(path, cfg, x2: np.ndarray, xh: np.ndarray, L: np.ndarray, vdot: np.ndarray,
@@ -287,7 +306,7 @@ def write_lyapunov_regions(path, cfg, x2: np.ndarray, xh: np.ndarray, L: np.ndar
         g.create_dataset("positive", data=vdot > 0, compression="gzip")
         _set_attrs(g, extra)
 
-    return atomic_write(path, fill)
+    return atomic_write(path, fill, _nbytes(x2, xh, L, vdot))
 
 
 def read_dataset_attrs(path: str | Path, group: str) -> dict[str, dict]:
@@ -325,7 +344,7 @@ def write_sweep(path, cfg, columns: list[str], arrays: dict[str, np.ndarray], wa
         t = f.create_group("timing")
         t.create_dataset("wall_s", data=np.asarray(wall_s, float)).attrs["units"] = "s"
 
-    return atomic_write(path, fill)
+    return atomic_write(path, fill, _nbytes(*arrays.values()))
 
 
 def write_branch(path, cfg, groups: dict[str, dict[str, np.ndarray]], attrs: dict[str, dict], command: str) -> Path:
@@ -353,4 +372,4 @@ def write_branch(path, cfg, groups: dict[str, dict[str, np.ndarray]], attrs: dic
                     g.create_dataset(key, data=data, compression="gzip" if data.size > 1000 else None)
             _set_attrs(g, attrs.get(name, {}))
 
-    return atomic_write(path, fill)
+    return atomic_write(path, fill, _nbytes(*(v for g in groups.values() for v in g.values())))

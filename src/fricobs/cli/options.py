@@ -69,6 +69,9 @@ def command(func):
             _fail(kwargs, "usage", exc.lines, exc.exit_code, field, getattr(exc, "json", None))
         except RunError as exc:
             _fail(kwargs, "run", [str(exc)], RunError.exit_code)
+        except OSError as exc:  # the machine refused: a full disk, a file-size limit, a lost mount (exit 1)
+            where = f"{exc.filename}: " if exc.filename else ""
+            _fail(kwargs, "run", [f"{where}cannot write: {exc.strerror or exc}"], RunError.exit_code)
         except KeyboardInterrupt:
             _fail(kwargs, "interrupted", ["interrupted (SIGINT); files being written were left as they were"], 130)
         except Interrupted as exc:

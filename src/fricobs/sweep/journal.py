@@ -16,6 +16,7 @@ stale lock.
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import json
 import os
@@ -130,11 +131,18 @@ class Journal:
         return self.db.execute("SELECT COUNT(*) FROM points").fetchone()[0]
 
     def add(self, rows: list[dict]) -> None:
-        """Commit ``rows`` (one transaction): after this returns they survive a crash."""
-        with self.db:
-            self.db.execute("BEGIN")
-            self.db.executemany("INSERT OR REPLACE INTO points VALUES (?, ?)",
-                                [(int(r["index"]), json.dumps(r, allow_nan=True)) for r in rows])
+        """Commit ``rows`` (one transaction): after this returns they survive a crash. A full disk (or the
+        file-size limit) raises ``OSError`` naming the journal; the points committed before stay."""
+        try:
+            with self.db:
+                self.db.execute("BEGIN")
+                self.db.executemany("INSERT OR REPLACE INTO points VALUES (?, ?)",
+                                    [(int(r["index"]), json.dumps(r, allow_nan=True)) for r in rows])
+        except sqlite3.OperationalError as exc:
+            if "full" not in str(exc) and "disk" not in str(exc):
+                raise
+            raise OSError(errno.ENOSPC, f"{exc}; the points committed before are kept, finish with --resume "
+                          "once there is room", str(self.path)) from None
 
     def close(self) -> None:
         self.db.close()
