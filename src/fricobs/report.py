@@ -9,6 +9,7 @@ import contextlib
 import json
 import math
 import sys
+import threading
 import time
 
 from ._format import fmt
@@ -131,25 +132,54 @@ def _lazy_bar(enabled: bool, make_update):
             holder.bar.stop()
 
 
+COMPILING = "compiling the kernels (first run only)"
+
+
+@contextlib.contextmanager
 def progress_bar(t_end: float, enabled: bool = True, delay: float = 1.0):
     """A context yielding a callback ``progress(t)``; a bar appears on stderr after ``delay`` s (rich is
-    imported then: a short run never imports it)."""
+    imported then: a short run never imports it). If the run has not reported a time by then, the
+    engine is still compiling its kernels (the first run after an install or a change of the numerics):
+    the bar says so, instead of standing at t = 0, until the run's first report."""
     start = time.perf_counter()
+    lock = threading.Lock()
+    started = threading.Event()  # the run has reported a time: compilation is over
+
+    def show(holder, label: str) -> None:
+        from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+
+        holder.start(TextColumn("{task.fields[label]}"), BarColumn(), TextColumn("t = {task.completed:.3g} s"),
+                     TimeElapsedColumn(), total=t_end, label=label)
 
     def make(holder):
         def update(t: float) -> None:
-            if holder.bar is None:
-                if time.perf_counter() - start < delay:
-                    return
-                from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+            started.set()
+            with lock:
+                if holder.bar is None:
+                    if time.perf_counter() - start < delay:
+                        return
+                    show(holder, "simulating")
+                holder.update(completed=min(t, t_end), label="simulating")
 
-                holder.start(TextColumn("simulating"), BarColumn(), TextColumn("t = {task.completed:.3g} s"),
-                             TimeElapsedColumn(), total=t_end)
-            holder.update(completed=min(t, t_end))
+        def compiling() -> None:
+            with lock:
+                if holder.bar is None and not started.is_set():
+                    show(holder, COMPILING)
 
+        timers.append(threading.Timer(delay, compiling))
+        timers[0].daemon = True
+        timers[0].start()
         return update
 
-    return _lazy_bar(enabled, make)
+    timers: list[threading.Timer] = []
+    with _lazy_bar(enabled, make) as update:
+        try:
+            yield update
+        finally:
+            for timer in timers:
+                timer.cancel()
+            with lock:  # a timer that fired meanwhile shows nothing more
+                started.set()
 
 
 def simulation_table(res: dict, cfg) -> None:

@@ -8,14 +8,28 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
+import typer.core
 
 from .. import __version__, report
 from .. import config as config_mod
 from .._files import Interrupted, interrupt_cause
 from ..errors import RunError, UserError
 
+WORKFLOW = ("validate", "simulate", "plot", "critical-gain", "equilibrium-set", "stability", "lyapunov-regions",
+            "continue", "sweep", "reproduce", "report")
+"""The commands in the order a user meets them: check a config, run it, look at it, analyse it, run
+families of it, reproduce the thesis (``fricobs --help`` lists them so; others follow)."""
+
+
+class _WorkflowGroup(typer.core.TyperGroup):
+    def list_commands(self, ctx):
+        names = super().list_commands(ctx)
+        return sorted(names, key=lambda n: (WORKFLOW.index(n) if n in WORKFLOW else len(WORKFLOW), n))
+
+
 app = typer.Typer(
     name="fricobs",
+    cls=_WorkflowGroup,
     help="Friction-compensated motion control experiments: observer, PD control, stick/slip.",
     no_args_is_help=True,
     add_completion=False,

@@ -8,6 +8,7 @@ or software stamps, a fixed SVG hash salt.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import matplotlib as mpl
@@ -208,7 +209,30 @@ def _title(fig: Figure, data: dict, what: str, skip: tuple[str, ...] = (), extra
         sub += "; $x_b(0)$ = [" + ", ".join(_num(v) for v in x0) + "]"
     if extra:
         sub += "; " + extra
-    fig.suptitle(f"{line}\n{sub}")
+    fig.suptitle(f"{line}\n{wrap_title(sub, fig.get_figwidth())}")
+
+
+def _visible(text: str) -> int:
+    """Characters a title line shows (mathtext markup such as ``$n_1$`` or ``\\varepsilon`` counted as drawn)."""
+    return len(re.sub(r"\\[a-zA-Z]+", "x", text).replace("$", "").replace("_", "").replace("{", "").replace("}", ""))
+
+
+def wrap_title(text: str, width_in: float) -> str:
+    """Break a title's parameter line at ``; `` (within a part too long for a line, at ``, ``) so that no
+    line runs past the figure's edges (about 11 characters an inch at the title's font size)."""
+    limit = max(int(width_in * 11), 30)
+    pieces = []
+    for part in re.split(r"(?<=;) ", text):
+        pieces += re.split(r"(?<=,) ", part) if _visible(part) > limit else [part]
+    lines, line = [], ""
+    for piece in pieces:
+        if line and _visible(line + " " + piece) > limit:
+            lines.append(line)
+            line = piece
+        else:
+            line = f"{line} {piece}" if line else piece
+    lines.append(line)
+    return "\n".join(lines)
 
 
 # ------------------------------------------------------------ figures, files

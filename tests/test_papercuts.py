@@ -1,0 +1,69 @@
+"""Papercuts of issue 21: what a new user sees first."""
+
+from __future__ import annotations
+
+import time
+
+from fricobs import report
+
+
+class _FakeBar:
+    def stop(self):
+        pass
+
+
+def _record(monkeypatch):
+    labels = []
+
+    def start(self, *columns, **task):
+        labels.append(task["label"])
+        self.bar = _FakeBar()
+
+    monkeypatch.setattr(report._LazyBar, "start", start)
+    monkeypatch.setattr(report._LazyBar, "update", lambda self, **values: labels.append(values["label"]))
+    return labels
+
+
+def test_the_bar_says_compiling_until_the_run_reports_a_time(monkeypatch):
+    """The first command after an install compiles for seconds before the run reports t: the bar says so
+    instead of standing at t = 0, then turns into the simulation's bar."""
+    labels = _record(monkeypatch)
+    with report.progress_bar(10.0, delay=0.05) as update:
+        time.sleep(0.5)  # compiling: no time reported yet
+        update(1.0)
+    assert labels[0] == report.COMPILING and labels[-1] == "simulating"
+
+
+def test_a_warm_run_shows_only_the_simulation(monkeypatch):
+    labels = _record(monkeypatch)
+    with report.progress_bar(10.0, delay=0.05) as update:
+        update(0.0)  # the run started at once (kernels loaded from the cache)
+        time.sleep(0.3)
+        update(2.0)
+    assert labels and set(labels) == {"simulating"}
+
+
+def test_help_lists_the_commands_in_workflow_order():
+    from typer.testing import CliRunner
+
+    from fricobs.cli import app
+    from fricobs.cli.options import WORKFLOW
+
+    out = CliRunner().invoke(app, ["--help"]).stdout
+    listed = [line.split()[0] for line in out.split("Commands:")[1].splitlines() if line.startswith("  ")]
+    assert listed == list(WORKFLOW)  # every command has its place (a new one is added to WORKFLOW)
+
+
+def test_figure_titles_stay_inside_the_figure(tmp_path):
+    """A long parameter line (chapter 4's seeded random states) is wrapped, not cut off at both edges."""
+    from fricobs import config, experiment, plots, results
+
+    cfg = config.load(None, ["simulation.t_end=1", "simulation.x0=[0.0917371, -0.0472183, 0.0436827]",
+                             "friction.eta=1.234567e-9", "observer.L=35.123456", "compensation.r=0.987654"])
+    run = experiment.run(cfg)
+    path = results.write_simulation(tmp_path / "long-title-run.h5", run.trajectory, cfg, run.summary, "test")
+    for kind in ("states", "phase", "mode"):
+        fig = plots.figure(path, kind).figure
+        fig.canvas.draw()
+        box = fig._suptitle.get_window_extent(fig.canvas.get_renderer())
+        assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (kind, fig._suptitle.get_text())
