@@ -12,7 +12,7 @@ from fricobs.cli import app
 from fricobs.sweep import spec as sweep_spec
 from fricobs.thesis import chapters, runner
 from fricobs.thesis import report as thesis_report
-from fricobs.thesis.checks import STATUSES
+from fricobs.thesis.checks import STATUSES, Chapter, Check
 
 CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs" / "thesis").glob("*.yaml"))
 
@@ -90,6 +90,21 @@ def test_reduced_chapter_report_has_every_row(reduced, number):
 def test_chapter_2_agrees_except_nothing_unexplained(reduced):
     _, results, _, _ = reduced
     assert results[2]["counts"]["agree"] == 10 and results[2]["counts"]["disagree"] == 0
+    assert results[2]["counts"]["unexplained"] == results[2]["counts"]["error"] == 0
+
+
+# The reduced runs' counts as they are: every disagreement of a reduced run is noted "reduced run", so only
+# the agree counts tell whether a chapter still says what it did (a row that stops agreeing fails here).
+REDUCED_COUNTS = {
+    4: {"agree": 13, "disagree": 6, "new": 3, "pending": 0, "unexplained": 0, "error": 0},
+    5: {"agree": 57, "disagree": 6, "new": 3, "pending": 0, "unexplained": 0, "error": 0},
+    6: {"agree": 11, "disagree": 7, "new": 2, "pending": 0, "unexplained": 0, "error": 0},
+}
+
+
+def test_chapter_4_reduced_counts(reduced):
+    _, results, _, _ = reduced
+    assert results[4]["counts"] == REDUCED_COUNTS[4]
 
 
 def test_rerun_reuses_unchanged_results(reduced):
@@ -147,6 +162,12 @@ def test_no_row_of_chapters_5_and_6_is_pending(reduced56, number):
         assert (out / f"chapter{number}" / fig["file"]).stat().st_size > 1000
 
 
+@pytest.mark.parametrize("number", [5, 6])
+def test_chapters_5_and_6_reduced_counts(reduced56, number):
+    _, results = reduced56
+    assert results[number]["counts"] == REDUCED_COUNTS[number]
+
+
 def test_table_5_2_folds_agree_in_the_reduced_run(reduced56):
     out, _ = reduced56
     rows = json.loads((out / "chapter5" / "chapter.json").read_text())["rows"]
@@ -181,3 +202,119 @@ def test_attractor_grouping_by_side_amplitude_and_period_where_both_have_one():
     assert not M.same_oscillation(irregular, "e > 0", 0.2686, None, 0.02)  # the mirror image
     assert not M.same_oscillation(irregular, "e < 0", 0.30, None, 0.02)  # another amplitude
     assert not M.same_oscillation(M.Attractor("origin"), "e < 0", 0.2686, None, 0.02)
+
+
+def _made_up_chapter(number: int) -> Chapter:
+    """A chapter without runs whose checks cover every status: agree, an explained and an unexplained
+    disagreement, an error, a new and a pending row (evaluated by the same code as the thesis's chapters)."""
+    def broken(o):
+        raise ZeroDivisionError("division by zero")
+
+    checks = (Check("Table 9.1", "agrees", "1.0", lambda o: 1.0, expect=1.0, tol=1e-9),
+              Check("Table 9.1", "differs, explained", "1.0", lambda o: 2.0, expect=1.0, tol=1e-9,
+                    why="the thesis rounds"),
+              Check("Table 9.1", "differs without a reason", "1.0", lambda o: 2.0, expect=1.0, tol=1e-9),
+              Check("Table 9.1", "a check that fails", "1.0", broken, expect=1.0, tol=1e-9),
+              Check("Figure 9.2", "left open", "not stated", lambda o: 3.0),
+              Check("Figure 9.2", "not computable", "yes", pending="a model fricobs lacks"))
+    return Chapter(number, "A made-up chapter", (), checks)
+
+
+FAILING_COUNTS = {"agree": 1, "disagree": 1, "new": 1, "pending": 1, "unexplained": 1, "error": 1}
+
+
+def test_an_unexplained_row_and_an_error_are_counted_apart_and_fail_reproduce(tmp_path, monkeypatch):
+    made_up = _made_up_chapter(2)
+    monkeypatch.setattr(chapters, "get", lambda n: made_up)
+    cli = CliRunner()
+    res = cli.invoke(app, ["reproduce", "--chapter", "2", "--out", str(tmp_path), "--json"])
+    assert res.exit_code == 1, res.output
+    payload = json.loads(res.stdout)
+    assert payload["counts"] == FAILING_COUNTS
+    message = payload["error"]["message"]
+    assert "differs without a reason (unexplained)" in message and "a check that fails (error)" in message
+    assert "differs, explained" not in message
+    assert res.stderr.count("error: ") == 1 and "2 rows unexplained or failed" in res.stderr
+    data = json.loads((tmp_path / "chapter2" / "chapter.json").read_text())
+    assert data["counts"] == FAILING_COUNTS
+    status = {r["quantity"]: r["status"] for r in data["rows"]}
+    assert status["differs without a reason"] == "unexplained" and status["a check that fails"] == "error"
+    md = (tmp_path / "chapter2" / "REPORT.md").read_text()
+    assert thesis_report.summary_line(FAILING_COUNTS) in md
+    assert "1 disagree (explained)" in md and "1 unexplained" in md and "1 error" in md
+    assert "## Unexplained disagreements" in md and "## Errors" in md
+
+    # the same without --json: the summary on stdout, one message on stderr, exit 1
+    res = cli.invoke(app, ["reproduce", "--chapter", "2", "--out", str(tmp_path)])
+    assert res.exit_code == 1, res.output
+    assert "1 unexplained" in res.stdout and res.stderr.count("error: ") == 1
+
+    # the whole report counts them apart too (Markdown, HTML, --json) and exits 1 after writing both
+    res = cli.invoke(app, ["report", "--out", str(tmp_path), "--json"])
+    assert res.exit_code == 1, res.output
+    payload = json.loads(res.stdout)
+    assert payload["counts"] == FAILING_COUNTS
+    assert "chapter 2, Table 9.1, differs without a reason (unexplained)" in payload["error"]["message"]
+    md = (tmp_path / "REPORT.md").read_text()
+    assert f"**Summary: {thesis_report.summary_line(FAILING_COUNTS)}.**" in md
+    assert "| 2: A made-up chapter | 6 | 1 | 1 | 1 | 1 | 1 | 1 |" in md
+    page = (tmp_path / "REPORT.html").read_text()
+    summary = page[: page.index("</table>")]
+    for s in STATUSES:
+        assert f"1 {thesis_report.LABELS[s]}" in summary.replace("&#x27;", "'")
+    assert "differs without a reason</b> (unexplained)" in page
+
+
+def test_an_unexplained_row_stored_as_disagree_is_still_counted_apart(tmp_path, monkeypatch):
+    """chapter.json written before unexplained rows and errors had statuses of their own (both "disagree")."""
+    monkeypatch.setattr(chapters, "get", lambda n: _made_up_chapter(2))
+    CliRunner().invoke(app, ["reproduce", "--chapter", "2", "--out", str(tmp_path), "--json"])
+    path = tmp_path / "chapter2" / "chapter.json"
+    data = json.loads(path.read_text())
+    for row in data["rows"]:
+        row["status"] = "disagree" if row["status"] in ("unexplained", "error") else row["status"]
+    data["counts"] = {"agree": 1, "disagree": 3, "new": 1, "pending": 1}
+    path.write_text(json.dumps(data))
+    res = CliRunner().invoke(app, ["report", "--out", str(tmp_path), "--json"])
+    assert res.exit_code == 1, res.output
+    assert json.loads(res.stdout)["counts"] == FAILING_COUNTS
+
+
+def test_a_quick_run_explains_its_disagreements_but_not_its_errors(tmp_path, monkeypatch):
+    monkeypatch.setattr(chapters, "get", lambda n: _made_up_chapter(2))
+    res = CliRunner().invoke(app, ["reproduce", "--chapter", "2", "--out", str(tmp_path), "--quick", "--json"])
+    assert res.exit_code == 1, res.output
+    payload = json.loads(res.stdout)
+    assert payload["counts"] == {**FAILING_COUNTS, "disagree": 2, "unexplained": 0}
+    assert "a check that fails (error)" in payload["error"]["message"]
+
+
+def test_the_figure_5_4_branch_is_followed_past_r_1_01():
+    """Branch I of figure 5.2 is followed after its fold until it passes r = 1.01 (the cycles of figure 5.4),
+    not for a fixed count of points that may fall short; branch II (steps of 5e-6) keeps its count."""
+    run = next(r for r in chapters.get(5).runs if r.name == "fig5.2")
+    full, quick = runner.options(run, False), runner.options(run, True)
+    assert 1.01 in full["at"] and runner._point_options(full, 0)["until"] >= 1.01
+    assert runner._point_options(full, 1)["until"] is None
+    assert runner._point_options(quick, 0)["until"] is None
+
+
+def test_a_branch_short_of_until_is_followed_further(tmp_path):
+    """Ten points after the fold end short of r = 1.01 (at about 1.0058): the run is redone with more points,
+    repeating the first run's points, until the stable side passes 1.01 and the cycles there are found."""
+    import numpy as np
+
+    from fricobs import results
+
+    run = next(r for r in chapters.get(5).runs if r.name == "fig5.2")
+    opts = {**runner._point_options(runner.options(run, False), 0), "after_fold": 10}
+    path = tmp_path / "branch.h5"
+    runner._branch(path, runner.load(run, False).config(0), opts, "test")
+    got = results.read(path)["groups"]
+    v = np.asarray(got["branch"]["data"]["value"])
+    kinds = [k.decode() if isinstance(k, bytes) else str(k) for k in got["special"]["data"]["kind"]]
+    fold = int(got["special"]["data"]["index"][kinds.index("fold")])
+    assert got["branch"]["attrs"]["points_after_fold"] > 10
+    assert v[fold + 10] < 1.01 <= v[-1]  # ten points were not enough, the last one is past 1.01
+    at = got["at"]["data"]
+    assert sorted(bool(s) for s in at["stable"]) == [False, True] and np.allclose(at["value"], 1.01)

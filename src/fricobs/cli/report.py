@@ -9,10 +9,24 @@ from typing import Annotated
 import typer
 
 from .. import report as out_report
-from ..errors import UserError
+from ..errors import RunError, UserError
 from .options import JsonOpt, app, command
 
 OutDir = Annotated[Path, typer.Option("--out", help="Results folder (chapters go to OUT/chapterN/).")]
+
+
+def _fail_on_unexplained(message: str | None, payload: dict, json_out: bool) -> None:
+    """Exit 1 with one message naming the rows when a row is unexplained or an error (``message``); with
+    ``--json`` the payload (counts and all) is printed first, with the message under ``error``."""
+    if message is None:
+        if json_out:
+            out_report.print_json(payload)
+        return
+    if not json_out:
+        raise RunError(message)
+    out_report.print_json({**payload, "error": {"kind": "run", "message": message, "field": None}})
+    out_report.print_errors([message])
+    raise typer.Exit(RunError.exit_code)
 
 
 @app.command()
@@ -26,7 +40,9 @@ def reproduce(
     workers: Annotated[int, typer.Option("--workers", "-j", help="Sweep worker processes (1: in-process).")] = 1,
     json_out: JsonOpt = False,
 ):
-    """Run one thesis chapter into OUT/chapterN/: configs/thesis runs, figures, REPORT.md."""
+    """Run one thesis chapter into OUT/chapterN/: configs/thesis runs, figures, REPORT.md.
+
+    Exit 1 when a row is unexplained (fricobs disagrees without a reason) or its check failed."""
     from ..thesis import chapters, runner
 
     try:
@@ -46,20 +62,21 @@ def reproduce(
     payload = {"chapter": chapter, "report": str(res.folder / "REPORT.md"), "counts": data["counts"],
                "rows": len(res.rows), "wall_s": wall, "cached": sum(r["cached"] for r in res.runs),
                "runs": len(res.runs)}
-    if json_out:
-        out_report.print_json(payload)
-        return
-    from ..thesis.report import summary_line
+    from ..thesis.report import failure_message, summary_line
 
-    out_report.out.print(f"chapter {chapter}: {summary_line(data['counts'])}", markup=False, soft_wrap=True)
-    out_report.out.print(f"report: {payload['report']}; run time {wall:.1f} s ({payload['cached']} of "
-                         f"{payload['runs']} runs cached)", markup=False, soft_wrap=True)
+    if not json_out:
+        out_report.out.print(f"chapter {chapter}: {summary_line(data['counts'])}", markup=False, soft_wrap=True)
+        out_report.out.print(f"report: {payload['report']}; run time {wall:.1f} s ({payload['cached']} of "
+                             f"{payload['runs']} runs cached)", markup=False, soft_wrap=True)
+    _fail_on_unexplained(failure_message([data]), payload, json_out)
 
 
 @app.command("report")
 @command
 def report_cmd(out: OutDir = Path("results"), json_out: JsonOpt = False):
-    """Assemble OUT/chapterN/ into OUT/REPORT.md and a self-contained OUT/REPORT.html."""
+    """Assemble OUT/chapterN/ into OUT/REPORT.md and a self-contained OUT/REPORT.html.
+
+    Exit 1 when a row of any chapter is unexplained or an error (the report is written first)."""
     from ..thesis import report as thesis_report
 
     try:
@@ -67,8 +84,7 @@ def report_cmd(out: OutDir = Path("results"), json_out: JsonOpt = False):
     except FileNotFoundError as exc:
         raise UserError(str(exc)) from None
     payload = {"markdown": str(md), "html": str(page), "counts": totals}
-    if json_out:
-        out_report.print_json(payload)
-    else:
+    if not json_out:
         out_report.out.print(f"{thesis_report.summary_line(totals)}", markup=False, soft_wrap=True)
         out_report.out.print(f"written {md} and {page}", markup=False, soft_wrap=True)
+    _fail_on_unexplained(thesis_report.failure_message(thesis_report.load_chapters(out)), payload, json_out)

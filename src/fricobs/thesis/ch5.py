@@ -24,8 +24,11 @@ RUNS = (
     Run("table5.2-unrounded", "table5.2.yaml", "branch", sets=UNROUNDED,
         options={"after_fold": 1, "stride": 50, "confirm": False, "quick": None},
         caption="as Table 5.2 with Table 2.1's unrounded averages Fc = 0.39385, vs = 0.07525"),
-    Run("fig5.2", "fig5.2.yaml", "branch", options={"after_fold": 25, "stride": 1, "at": [1.01], "confirm": False,
-                                                    "quick": {"after_fold": 3, "stride": 5}},
+    # branch I is followed past the fold until it passes r = 1.01 (figure 5.4's cycles), at least 25 points; branch
+    # II's stable side creeps up from its fold at 1.000034 in steps of about 5e-6: 25 points, no such rule
+    Run("fig5.2", "fig5.2.yaml", "branch", options={"after_fold": 25, "until": [1.01, None], "stride": 1,
+                                                    "at": [1.01], "confirm": False,
+                                                    "quick": {"after_fold": 3, "stride": 5, "until": None}},
         figures=(("branch", "Figure 5.2 (fricobs plot --kind branch)"),),
         caption="branches I (eps = 1e4) and II (eps = 1e6) from the Hopf point past the fold"),
     Run("fig5.4", "fig5.4.yaml", "simulate", options={"tail": 20.0}, quick=("simulation.t_end=30",),
@@ -218,7 +221,11 @@ def _unstable_101(o):
 def _stable_101(o):
     cyc = [c for c in _smoothing(o) if c[0]]
     if not cyc:
-        return Value(None, shown="the branch did not reach r = 1.01 on its stable side")
+        br = o.branch("fig5.2", 0)
+        f = int(_folds(br)[0]["index"]) if _folds(br) else len(br["branch"]["value"]) - 1
+        top = float(np.max(np.asarray(br["branch"]["value"])[f:]))
+        return Value(None, shown=f"the branch did not reach r = 1.01 on its stable side (after the fold up to "
+                                 f"r = {top:.6f}; stopped: {br['attrs']['branch'].get('stop')})")
     _, _, _, amp, T, lead = cyc[0]
     sim = o.sim("fig5.4").steady
     ok = sim.period is not None and abs(T - sim.period) < 1e-3 * T and abs(amp - sim.x1_max_abs) < 1e-3 * amp

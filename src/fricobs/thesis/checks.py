@@ -6,7 +6,12 @@ A :class:`Check` compares one thing the thesis prints (a number, or a qualitativ
 * ``agree`` / ``disagree``: compared within the stated tolerance; a disagreement carries the
   explanation ``why`` (with evidence computed from the runs);
 * ``new``: the thesis leaves the question open (``expect is None``), fricobs answers it;
-* ``pending``: fricobs cannot compute it yet (``pending`` names what is missing).
+* ``pending``: fricobs cannot compute it yet (``pending`` names what is missing);
+* ``unexplained``: fricobs disagrees and the check gives no reason (or its evidence failed);
+* ``error``: the check itself failed (its fricobs value reads ``error: ...``).
+
+The last two are :data:`FAILING`: the reports count them apart from the explained disagreements and
+``fricobs reproduce`` / ``fricobs report`` exit 1 while any row is one of them.
 """
 
 from __future__ import annotations
@@ -18,7 +23,9 @@ from typing import Any
 
 from .._format import fmt
 
-STATUSES = ("agree", "disagree", "new", "pending")
+STATUSES = ("agree", "disagree", "new", "pending", "unexplained", "error")
+FAILING = ("unexplained", "error")  # rows that make fricobs reproduce / report exit 1
+UNEXPLAINED = "UNEXPLAINED: fricobs differs and the chapter gives no reason"
 
 
 @dataclass(frozen=True)
@@ -131,7 +138,7 @@ def evaluate(check: Check, outputs) -> Row:
     try:
         got = check.get(outputs)
     except Exception as exc:  # a broken check is reported in its row, not fatal for the chapter
-        return Row(check.item, check.quantity, check.thesis, f"error: {type(exc).__name__}: {exc}", "disagree",
+        return Row(check.item, check.quantity, check.thesis, f"error: {type(exc).__name__}: {exc}", "error",
                    "the check itself failed (a bug in the chapter definition or a missing run)")
     val = got if isinstance(got, Value) else Value(got)
     shown = val.shown or fmt(val.value)
@@ -141,17 +148,38 @@ def evaluate(check: Check, outputs) -> Row:
         return Row(check.item, check.quantity, check.thesis, shown, "new", check.basis)
     if compare(check, val.value):
         return Row(check.item, check.quantity, check.thesis, shown, "agree", check.basis)
+    status = "disagree"
     try:
         why = check.why(outputs) if callable(check.why) else check.why
-    except Exception as exc:
-        why = f"(the explanation's evidence failed: {type(exc).__name__}: {exc})"
+    except Exception as exc:  # an explanation without its evidence explains nothing
+        why, status = f"UNEXPLAINED: the explanation's evidence failed: {type(exc).__name__}: {exc}", "unexplained"
     if not why and getattr(outputs, "quick", False):
         why = "reduced run (--quick: shorter runs, fewer initial states): the full run decides this row"
-    note = why or "UNEXPLAINED: fricobs differs and the chapter gives no reason"
+    if not why:
+        why, status = UNEXPLAINED, "unexplained"
+    note = why
     if check.basis:
         note += f" [compared: {check.basis}]"
-    return Row(check.item, check.quantity, check.thesis, shown, "disagree", note)
+    return Row(check.item, check.quantity, check.thesis, shown, status, note)
 
 
-def counts(rows: list[Row]) -> dict[str, int]:
-    return {s: sum(1 for r in rows if r.status == s) for s in STATUSES}
+def status_of(row: dict) -> str:
+    """A stored row's status; rows stored before ``unexplained`` and ``error`` were statuses of their own
+    (both were ``disagree``) are told apart by their note and value."""
+    status = row.get("status", "")
+    if status == "disagree" and str(row.get("fricobs", "")).startswith("error:"):
+        return "error"
+    if status == "disagree" and str(row.get("note", "")).startswith("UNEXPLAINED"):
+        return "unexplained"
+    return status
+
+
+def counts(rows: list[Row] | list[dict]) -> dict[str, int]:
+    """Rows per status (every key of :data:`STATUSES`); ``rows``: :class:`Row` objects or stored dicts."""
+    got = [status_of(r) if isinstance(r, dict) else r.status for r in rows]
+    return {s: got.count(s) for s in STATUSES}
+
+
+def failing(rows: list[Row] | list[dict]) -> list:
+    """The rows that are unexplained or errors (:data:`FAILING`)."""
+    return [r for r in rows if (status_of(r) if isinstance(r, dict) else r.status) in FAILING]

@@ -13,10 +13,16 @@ import json
 from datetime import UTC, datetime
 from pathlib import Path
 
-from .checks import STATUSES
+from .checks import FAILING, STATUSES, counts, failing, status_of
 
 LABELS = {"agree": "agree", "disagree": "disagree (explained)", "new": "new (the thesis leaves it open)",
-          "pending": "pending"}
+          "pending": "pending", "unexplained": "unexplained (disagree, no reason given)",
+          "error": "error (the check itself failed)"}
+HEADS = {"agree": "yes", "disagree": "**no**", "new": "new", "pending": "pending", "unexplained": "**no**",
+         "error": "**error**"}
+# the sections listing rows by status, failures first
+SECTIONS = (("error", "Errors: checks that failed"), ("unexplained", "Unexplained disagreements"),
+            ("disagree", "Disagreements and why"), ("pending", "Pending"))
 
 
 def _cell(text) -> str:
@@ -24,9 +30,23 @@ def _cell(text) -> str:
 
 
 def _agreement(row: dict) -> str:
-    status = row["status"]
-    head = {"agree": "yes", "disagree": "**no**", "new": "new", "pending": "pending"}[status]
+    head = HEADS[row["status"]]
     return f"{head}: {row['note']}" if row["note"] else head
+
+
+def failures(chapters: list[dict]) -> list[str]:
+    """One entry per unexplained or error row of ``chapters`` (loaded or as_dict chapters): where it is."""
+    return [f"chapter {c['number']}, {r['item']}, {r['quantity']} ({status_of(r)})"
+            for c in chapters for r in failing(c["rows"])]
+
+
+def failure_message(chapters: list[dict]) -> str | None:
+    """The one message of a run with unexplained or error rows (``None``: there are none)."""
+    found = failures(chapters)
+    if not found:
+        return None
+    return (f"{len(found)} row{'s' if len(found) > 1 else ''} unexplained or failed (explain the disagreement in the "
+            f"chapter's check with evidence, or fix it): " + "; ".join(found))
 
 
 def summary_line(counts: dict) -> str:
@@ -54,7 +74,7 @@ def chapter_markdown(ch: dict, image_prefix: str = "", level: int = 1) -> str:
                 lines.append(f"| {_cell(r['quantity'])} | {_cell(r['thesis'])} | {_cell(r['fricobs'])} | "
                              f"{_cell(_agreement(r))} |")
         lines.append("")
-    for status, title in (("disagree", "Disagreements and why"), ("pending", "Pending")):
+    for status, title in SECTIONS:
         rows = [r for r in ch["rows"] if r["status"] == status]
         if rows:
             lines += [f"{h}# {title}", ""]
@@ -80,16 +100,31 @@ def write_chapter(result) -> Path:
 
 
 def load_chapters(out_root: Path) -> list[dict]:
+    """Every ``OUT/chapterN/chapter.json``; rows and counts read as :func:`fricobs.thesis.checks.status_of` reads
+    them (a chapter stored before unexplained rows and errors had statuses of their own is counted right)."""
     chapters = []
     for path in sorted(Path(out_root).glob("chapter*/chapter.json"), key=lambda p: int(p.parent.name[7:] or 0)):
         data = json.loads(path.read_text())
         data["folder"] = path.parent.name
+        for row in data["rows"]:
+            row["status"] = status_of(row)
+        data["counts"] = counts(data["rows"])
         chapters.append(data)
     return chapters
 
 
 def totals(chapters: list[dict]) -> dict:
     return {s: sum(c["counts"].get(s, 0) for c in chapters) for s in STATUSES}
+
+
+def _failure_lines(chapters: list[dict]) -> list[str]:
+    """The whole report's list of unexplained and error rows (Markdown), empty when there are none."""
+    rows = [(c, r) for c in chapters for r in failing(c["rows"])]
+    if not rows:
+        return []
+    return ["## Unexplained disagreements and errors (fricobs report exits 1 while there are any)", "",
+            *(f"* chapter {c['number']}, **{r['item']}, {r['quantity']}** ({r['status']}): fricobs {r['fricobs']}; "
+              f"{r['note']}" for c, r in rows), ""]
 
 
 def assemble(out_root: Path) -> tuple[Path, Path, dict]:
@@ -100,12 +135,12 @@ def assemble(out_root: Path) -> tuple[Path, Path, dict]:
         raise FileNotFoundError(f"{out_root}: no chapter results (run fricobs reproduce --chapter N first)")
     tot = totals(chapters)
     md = ["# The thesis, reproduced by fricobs", "", f"**Summary: {summary_line(tot)}.**", "",
-          "| chapter | rows | agree | disagree | new | pending | run time |", "|---|---:|---:|---:|---:|---:|---:|"]
+          "| chapter | rows | " + " | ".join(STATUSES) + " | run time |", "|---|" + "---:|" * (len(STATUSES) + 2)]
     for c in chapters:
         k = c["counts"]
         md.append(f"| {c['number']}: {c['title']}{' (quick)' if c['quick'] else ''} | {sum(k.values())} | "
-                  f"{k['agree']} | {k['disagree']} | {k['new']} | {k['pending']} | {c['wall_s']:.1f} s |")
-    md += ["", "## Where fricobs disagrees, and why", ""]
+                  + " | ".join(str(k.get(s, 0)) for s in STATUSES) + f" | {c['wall_s']:.1f} s |")
+    md += ["", *_failure_lines(chapters), "## Where fricobs disagrees, and why", ""]
     for c in chapters:
         md += [f"* chapter {c['number']}, **{r['item']}, {r['quantity']}**: {r['note']}"
                for r in c["rows"] if r["status"] == "disagree"]
@@ -131,9 +166,12 @@ tr.agree td:last-child{background:#e8f6e8}
 tr.disagree td:last-child{background:#fbe9e7}
 tr.new td:last-child{background:#e8f0fb}
 tr.pending td:last-child{background:#f4f4f4;color:#666}
+tr.unexplained td,tr.error td{background:#ffcdd2;font-weight:600}
 .summary{font-size:1.15em;padding:0.8em 1em;border:2px solid #888;border-radius:6px;background:#fafafa}
 .badge{display:inline-block;padding:2px 8px;border-radius:10px;margin-right:6px;font-weight:600}
 .b-agree{background:#c8e6c9}.b-disagree{background:#ffccbc}.b-new{background:#bbdefb}.b-pending{background:#e0e0e0}
+.b-unexplained,.b-error{background:#e53935;color:#fff}.b-unexplained.zero,.b-error.zero{background:#e0e0e0;color:#222}
+.failing{border:2px solid #e53935;background:#ffebee;padding:0.3em 1em;border-radius:6px}
 figure{margin:1em 0 2em}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:0.9em;color:#444}
 """
 
@@ -143,7 +181,10 @@ def _e(text) -> str:
 
 
 def _badges(counts: dict) -> str:
-    return " ".join(f'<span class="badge b-{s}">{counts.get(s, 0)} {_e(LABELS[s])}</span>' for s in STATUSES)
+    def cls(s):
+        return f"badge b-{s}" + (" zero" if s in FAILING and not counts.get(s, 0) else "")
+
+    return " ".join(f'<span class="{cls(s)}">{counts.get(s, 0)} {_e(LABELS[s])}</span>' for s in STATUSES)
 
 
 def _image(path: Path) -> str:
@@ -162,15 +203,23 @@ def render_html(chapters: list[dict], out_root: Path) -> str:
              "<title>The thesis, reproduced by fricobs</title>", f"<style>{CSS}</style></head><body>",
              "<h1>The thesis, reproduced by fricobs</h1>",
              f'<div class="summary"><p><b>{sum(tot.values())} checks</b>: {_badges(tot)}</p>',
-             "<table><tr><th>chapter</th><th>rows</th><th>agree</th><th>disagree</th><th>new</th><th>pending</th>"
-             "<th>run time</th></tr>"]
+             "<table><tr><th>chapter</th><th>rows</th>" + "".join(f"<th>{s}</th>" for s in STATUSES)
+             + "<th>run time</th></tr>"]
     for c in chapters:
         k = c["counts"]
         parts.append(f'<tr><td><a href="#ch{c["number"]}">{c["number"]}: {_e(c["title"])}</a>'
                      f'{" (quick)" if c["quick"] else ""}</td><td class="num">{sum(k.values())}</td>'
-                     + "".join(f'<td class="num">{k[s]}</td>' for s in STATUSES)
+                     + "".join(f'<td class="num">{k.get(s, 0)}</td>' for s in STATUSES)
                      + f'<td class="num">{c["wall_s"]:.1f} s</td></tr>')
-    parts.append("</table><p><b>Where fricobs disagrees, and why:</b></p><ul>")
+    parts.append("</table>")
+    bad = [(c, r) for c in chapters for r in failing(c["rows"])]
+    if bad:
+        parts.append('<div class="failing"><p><b>Unexplained disagreements and errors</b> (fricobs report exits 1 '
+                     "while there are any):</p><ul>")
+        parts += [f"<li>chapter {c['number']}, <b>{_e(r['item'])}, {_e(r['quantity'])}</b> ({_e(r['status'])}): "
+                  f"fricobs {_e(r['fricobs'])}; {_e(r['note'])}</li>" for c, r in bad]
+        parts.append("</ul></div>")
+    parts.append("<p><b>Where fricobs disagrees, and why:</b></p><ul>")
     for c in chapters:
         for r in c["rows"]:
             if r["status"] == "disagree":
