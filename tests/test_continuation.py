@@ -188,3 +188,22 @@ def test_cli_continue_refuses_what_it_cannot_follow():
     assert CliRunner().invoke(app, ["continue", "--param", "observer.L"]).exit_code == 2
     assert CliRunner().invoke(app, ["continue", "--set", "friction.treatment=event", "--set", "friction.eta=~"]
                               ).exit_code == 2
+
+
+@pytest.mark.parametrize("escaping, kind", [(-1.3, "period_doubling"), (1.3, "fold"),
+                                            (1.1 * np.exp(0.7j), "torus")])
+def test_the_kind_of_a_stability_change_is_read_from_the_escaping_multiplier(escaping, kind):
+    """A monodromy matrix with the trivial multiplier 1 and a second one inside the unit circle, then
+    outside it at -1.3 (period doubling), +1.3 (fold) or a complex pair (torus, Neimark-Sacker)."""
+    def monodromy(mu):
+        if np.iscomplexobj(mu) and mu.imag != 0.0:
+            r, a = abs(mu), np.angle(mu)
+            return np.block([[np.eye(1), np.zeros((1, 2))],
+                             [np.zeros((2, 1)), r * np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])]])
+        return np.diag([1.0, float(np.real(mu)), 0.2])
+
+    before = floquet.multipliers(monodromy(0.8 * escaping / abs(escaping)))
+    after = floquet.multipliers(monodromy(escaping))
+    assert before.unstable == 0 and after.unstable >= 1
+    assert floquet.crossing(before, after) == kind
+    assert floquet.crossing(after, before) == kind  # re-entering the circle: the same kind of point

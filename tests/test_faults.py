@@ -94,16 +94,20 @@ def test_stale_temporary_files_of_dead_processes_are_removed(tmp_path):
     ("FILE/x.h5", "is a file, not a folder"),
     ("out.txt", "expected a .h5 or .hdf5 file name"),
 ])
-def test_bad_output_paths_are_refused_before_the_run(tmp_path, target, piece):
+def test_bad_output_paths_are_refused_before_the_run(tmp_path, monkeypatch, target, piece):
+    from fricobs import engine
+
+    def ran(*args, **kwargs):
+        raise AssertionError("the run started before the output path was checked")
+
+    monkeypatch.setattr(engine, "simulate", ran)  # refused before a 1e6 s run: the engine is never called
     (tmp_path / "FILE").write_text("a file")
     (tmp_path / "DIR.h5").mkdir()
     target = target.replace("DIR", str(tmp_path / "DIR.h5")).replace("FILE", str(tmp_path / "FILE"))
     if not target.startswith("/"):
         target = str(tmp_path / target)
-    t0 = time.perf_counter()
     res = invoke("simulate", "-o", target, "--set", "simulation.t_end=1e6", "--json")
     assert res.exit_code == 2
-    assert time.perf_counter() - t0 < 5  # refused before a 1e6 s run
     assert json.loads(res.stdout)["error"]["kind"] == "usage"
     assert piece in res.stderr if res.stderr else piece in res.output
 

@@ -344,14 +344,10 @@ def test_resume_with_changed_spec_or_config_refused(tmp_path):
 
 
 def test_dask_local_cluster_identical(tmp_path):
-    pytest.importorskip("distributed")
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster  # a dependency of fricobs: a broken install fails here
 
-    try:  # skip only when dask.distributed cannot start here
-        cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None)
-        Client(cluster).close()
-    except Exception as exc:  # pragma: no cover - depends on the machine
-        pytest.skip(f"dask.distributed cannot start a LocalCluster: {exc}")
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None)
+    Client(cluster).close()
     cfg = write(tmp_path, "s.yaml", SMALL)
     local, dask, remote = tmp_path / "local.h5", tmp_path / "dask.h5", tmp_path / "remote.h5"
     axis = ("--axis", "compensation.r=0.98,1.04")  # 2 x 2 = 4 points
@@ -365,3 +361,24 @@ def test_dask_local_cluster_identical(tmp_path):
     assert json.loads(res.stdout)["executor"] == "dask"
     assert_same_outputs(local, dask)
     assert_same_outputs(local, remote)
+
+
+def test_zip_pairs_the_axes_instead_of_their_product(tmp_path):
+    cfg = write(tmp_path, "s.yaml", SMALL)
+    args = ("--axis", "compensation.r=0.9,1.0,1.05", "--axis", "observer.L=35,74,100", "--dry-run", "--json")
+    product = json.loads(invoke("sweep", cfg, *args).stdout)
+    zipped = json.loads(invoke("sweep", cfg, *args, "--zip").stdout)
+    n_ic = zipped["initial_conditions"]
+    assert product["points"] == 9 * n_ic and zipped["points"] == 3 * n_ic
+    pairs = [(p["compensation.r"], p["observer.L"]) for p in zipped["first"][::n_ic]]
+    assert pairs == [(0.9, 35), (1.0, 74), (1.05, 100)][:len(pairs)]
+
+
+@pytest.mark.slow
+def test_an_unreachable_scheduler_is_one_message_and_exit_2(tmp_path):
+    cfg = write(tmp_path, "s.yaml", SMALL)
+    proc = run_cli(cfg, "-o", tmp_path / "out.h5", "--scheduler", "tcp://127.0.0.1:9")  # nothing listens on 9
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 2, stderr
+    assert "cannot connect to the Dask scheduler" in stderr and "Traceback" not in stderr
+    assert not (tmp_path / "out.h5").exists()
