@@ -282,6 +282,21 @@ def test_overcompensation_limit_cycle_is_classified_periodic(treatment):
     assert st.x1_max_abs == pytest.approx(0.237474, abs=1e-5)
 
 
+def test_the_limit_cycle_pins_agree_with_the_fixed_point_of_the_return_map():
+    """The second method behind 6.933 s and 0.237474 rad: Newton on the return map of the section x2 = 0
+    (fricobs.analysis.continuation.nonsmooth, tolerances 1e-12/1e-14) finds the same stable cycle of the
+    switch model at r = 1.05, L = 73.5 without classifying a simulated tail."""
+    from fricobs import config
+    from fricobs.analysis.continuation import nonsmooth
+
+    cfg = config.load(None, ["observer.L=73.5"])
+    z0 = nonsmooth.start_from_simulation(cfg, 1.05)
+    cyc = nonsmooth.cycle(cfg, 1.05, z0, tol=1e-10)
+    assert cyc.stable
+    assert cyc.period == pytest.approx(6.933, abs=2e-3)
+    assert cyc.x1_max == pytest.approx(0.237474, abs=1e-5)
+
+
 def test_error_accuracy_absolute_matches_relative_on_the_physical_state():
     """error_accuracy: absolute controls e like every other state: same physical state to the
     tolerance, fewer steps, sign of e still never changes; relative follows log|e| more closely."""
