@@ -3,6 +3,7 @@ executor, worker count and interruption (SIGKILL / SIGINT and --resume), the loc
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -382,3 +383,64 @@ def test_an_unreachable_scheduler_is_one_message_and_exit_2(tmp_path):
     assert proc.returncode == 2, stderr
     assert "cannot connect to the Dask scheduler" in stderr and "Traceback" not in stderr
     assert not (tmp_path / "out.h5").exists()
+
+
+# ------------------------------------------------------------- a real Dask cluster on this machine
+
+
+def _dask(*args, **kw) -> subprocess.Popen:
+    """``dask scheduler`` / ``dask worker`` of this environment, in a process group of its own (a worker's
+    nanny and its worker process die together)."""
+    return subprocess.Popen([str(Path(sys.executable).with_name("dask")), *map(str, args)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, **kw)
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+
+
+@pytest.mark.slow
+def test_a_real_cluster_survives_a_killed_worker_and_a_killed_scheduler_is_resumed_locally(tmp_path):
+    """A scheduler and two workers started with the dask commands on 127.0.0.1: one worker SIGKILLed mid-run,
+    the sweep still finishes with the table of --workers 1; then the scheduler SIGKILLed mid-run: exit 1,
+    and --resume on the local pool finishes with the same table."""
+    cfg = write(tmp_path, "slow.yaml", SLOW.replace("t_end: 150", "t_end: 1500"))  # about 0.2 s a point
+    local = tmp_path / "local.h5"
+    assert invoke("sweep", cfg, "-o", local, "--workers", "2").exit_code == 0
+    address_file = tmp_path / "scheduler.json"
+    scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                      "--scheduler-file", address_file)
+    workers = []
+    try:
+        deadline = time.monotonic() + 60
+        while not address_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(address_file.read_text())["address"]
+        workers = [_dask("worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard")
+                   for _ in range(2)]
+        out = tmp_path / "cluster.h5"
+        proc = run_cli(cfg, "-o", out, "--scheduler", address)
+        wait_for_points(journal_mod.journal_path(out), 8, proc)
+        assert proc.poll() is None  # still running: the killed worker has a batch in flight
+        _kill(workers[0])  # its batch in flight goes to the other worker
+        _, stderr = proc.communicate(timeout=600)
+        assert proc.returncode == 0, stderr
+        assert_same_outputs(local, out)
+
+        again = tmp_path / "again.h5"
+        proc = run_cli(cfg, "-o", again, "--scheduler", address)
+        wait_for_points(journal_mod.journal_path(again), 8, proc)
+        assert proc.poll() is None
+        _kill(scheduler)
+        _, stderr = proc.communicate(timeout=600)
+        assert proc.returncode == 1, stderr
+        assert "Traceback" not in stderr and "--resume" in stderr
+        res = invoke("sweep", cfg, "-o", again, "--workers", "2", "--resume", "--json")
+        assert res.exit_code == 0, res.output
+        assert json.loads(res.stdout)["resumed"] >= 8
+        assert_same_outputs(local, again)
+    finally:
+        for p in [*workers, scheduler]:
+            _kill(p)

@@ -107,6 +107,9 @@ class Dask:
             raise UserError(f"--scheduler {scheduler}: dask.distributed is not available ({exc})") from None
         self.tail = tail
         self.cluster = None
+        self.scheduler = scheduler
+        # the client logs every failed reconnection with a traceback; fricobs says what happened itself
+        logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
         try:
             if scheduler == "local":
                 self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -128,7 +131,14 @@ class Dask:
                    for batch in batches]
         self._futures = futures
         for future in as_completed(futures):
-            yield future.result()
+            try:
+                result = future.result()
+            except Exception as exc:  # a lost scheduler cancels every future; a worker's failure is no point's
+                raise RunError(f"--scheduler {self.scheduler}: the Dask cluster failed ({type(exc).__name__}: "
+                               f"{str(exc).splitlines()[0]}); the journal keeps every finished point: run the same "
+                               "command with --resume (on a cluster, or on local processes with --workers N)"
+                               ) from None
+            yield result
 
     def close(self) -> None:
         client = getattr(self, "client", None)
