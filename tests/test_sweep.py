@@ -285,35 +285,24 @@ def test_kill_and_resume_identical(tmp_path):
     assert not journal_mod.journal_path(out).exists()
 
 
-def test_sigint_exit_130_and_resume(tmp_path):
+@pytest.mark.parametrize("workers, signum, after", [("2", signal.SIGINT, 8), ("1", signal.SIGINT, 3),
+                                                     ("1", signal.SIGTERM, 3)], ids=["pool-INT", "in-process-INT",
+                                                                                     "in-process-TERM"])
+def test_a_signal_stops_the_sweep_with_exit_130_and_resume_finishes_it(tmp_path, workers, signum, after):
+    """In-process (--workers 1) the signal arrives in the main thread, often inside numba's dispatcher, where
+    it surfaces as a SystemError caused by the KeyboardInterrupt; it is still the signal (exit 130, journal
+    intact), as with the process pool."""
     cfg = write(tmp_path, "slow.yaml", SLOW)
     out = tmp_path / "out.h5"
-    proc = run_cli(cfg, "-o", out, "--workers", "2")
-    wait_for_points(journal_mod.journal_path(out), 8, proc)
-    proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=30)
-    assert proc.returncode == 130, stderr
-    assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr
-    res = invoke("sweep", cfg, "-o", out, "--workers", "1", "--resume", "--json")
-    assert res.exit_code == 0, res.output
-    assert json.loads(res.stdout)["resumed"] >= 8
-
-
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-def test_in_process_sweep_stops_on_a_signal_with_exit_130_and_resumes(tmp_path, signum):
-    """--workers 1: the signal arrives in the main thread, often inside numba's dispatcher, where it surfaces
-    as a SystemError caused by the KeyboardInterrupt; it is still the signal (exit 130, journal intact)."""
-    cfg = write(tmp_path, "slow.yaml", SLOW)
-    out = tmp_path / "out.h5"
-    proc = run_cli(cfg, "-o", out, "--workers", "1")
-    wait_for_points(journal_mod.journal_path(out), 3, proc)
+    proc = run_cli(cfg, "-o", out, "--workers", workers)
+    wait_for_points(journal_mod.journal_path(out), after, proc)
     proc.send_signal(signum)
     _, stderr = proc.communicate(timeout=30)
     assert proc.returncode == 130, stderr
     assert "interrupted" in stderr and "--resume" in stderr and "Traceback" not in stderr
     res = invoke("sweep", cfg, "-o", out, "--workers", "1", "--resume", "--json")
     assert res.exit_code == 0, res.output
-    assert json.loads(res.stdout)["resumed"] >= 3
+    assert json.loads(res.stdout)["resumed"] >= after
 
 
 def test_lock_refuses_a_second_sweep(tmp_path):
