@@ -67,3 +67,15 @@ def test_figure_titles_stay_inside_the_figure(tmp_path):
         fig.canvas.draw()
         box = fig._suptitle.get_window_extent(fig.canvas.get_renderer())
         assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (kind, fig._suptitle.get_text())
+
+
+def test_the_simulation_table_shows_the_names_of_the_states(tmp_path):
+    """Brackets in a table cell are text: rich took "[x1, x2, xh]" for a style tag and dropped it."""
+    import os
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "fricobs", "simulate", "--set", "simulation.t_end=1", "-o",
+                          str(tmp_path / "s.h5")], capture_output=True, text=True, env={**os.environ, "COLUMNS": "200"})
+    assert out.returncode == 0, out.stderr
+    assert "final state [x1, x2, xh]" in out.stdout

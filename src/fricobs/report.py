@@ -207,7 +207,7 @@ def simulation_table(res: dict, cfg) -> None:
         ("output", res["output"]),
     ]
     for k, v in rows:
-        table.add_row(k, v)
+        table.add_row(escape(k), escape(v))  # "[x1, x2, xh]" is text, not a style tag
     out.print(table)
 
 
