@@ -2,7 +2,8 @@
 # and eps and with n1 = 0.4, n2 = 0.02 and for the average friction parameters of table 2.1": the table's
 # six (L, eps) rows as a zipped sweep. Computed by fricobs stability (Jacobian (5.2), Routh, r_b (5.6)).
 # Unstated, chosen here: r = 1 (the base value; r_b does not depend on it), x0 and t_end (not simulated).
-# Run: fricobs stability configs/thesis/table5.1.yaml --set observer.L=7.35 --set friction.eps=1e4 (per row)
+# Run per row: fricobs reproduce --chapter 5 computes all six; one row by hand (the same config without its
+# sweep: section): fricobs stability configs/table-5.2.yaml --set observer.L=7.35 --set friction.eps=1e4
 plant: {J: 0.026}
 friction: {model: smooth, eps: 1.0e4, Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
 controller: {n1: 0.4, n2: 0.02}
