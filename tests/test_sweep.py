@@ -126,6 +126,7 @@ def wait_for_points(journal: Path, at_least: int, proc: subprocess.Popen, timeou
     ("range(0.5, 1.0, 0.25)", [0.5, 0.75]),
     ("linspace(0, 1, 3)", [0.0, 0.5, 1.0]),
     ("geomspace(1, 100, 3)", [1.0, 10.0, 100.0]),
+    ("logspace(1, 3, 3)", [10.0, 100.0, 1000.0]),  # numpy's logspace: exponents of 10
     ("switch,event", ["switch", "event"]),
     ("35", [35]),
 ])

@@ -41,8 +41,9 @@ def sweep(
                                                    show_default=False)] = None,
     set_: SetOpt = None,
     axis: Annotated[Optional[list[str]], typer.Option("--axis", help="Sweep axis KEY=VALUES: a,b,c | start:stop:num "
-                                                      "| range(a,b,step) | linspace(a,b,n) | geomspace(a,b,n); "
-                                                      "repeatable; replaces the same key of the sweep: section.",
+                                                      "| range(a,b,step) | linspace(a,b,n) | geomspace(a,b,n) "
+                                                      "| logspace(a,b,n); repeatable; replaces the same key of the "
+                                                      "sweep: section.",
                                                       show_default=False)] = None,
     zip_: Annotated[bool, typer.Option("--zip", help="Pair the axes instead of their Cartesian product.")] = False,
     tail: Annotated[Optional[float], typer.Option("--tail", help="Seconds at the end for the steady-state metrics "

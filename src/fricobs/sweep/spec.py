@@ -149,7 +149,8 @@ def parse_text(text: str) -> list:
 
     ``a,b,c`` (YAML scalars), ``start:stop:num`` (inclusive, ``:log`` appended for
     geometric spacing), ``range(a, b[, step])`` (``b`` excluded), ``linspace(a, b, n)``,
-    ``geomspace(a, b, n)``; a single value is an axis of one.
+    ``geomspace(a, b, n)``, ``logspace(a, b, n)`` (numpy's: ``10**a`` to ``10**b``); a single value is an
+    axis of one.
     """
     call = _CALL.match(text)
     try:
@@ -161,6 +162,10 @@ def parse_text(text: str) -> list:
                 return arange(*([0] + args if len(args) == 1 else args))
             if len(args) != 3:
                 raise ValueError(f"{name} takes 3 arguments: {name}(start, stop, num)")
+            if name == "logspace":  # numpy's meaning: the exponents of 10 (geomspace took them as values)
+                if not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args[:2]):
+                    raise ValueError("logspace(a, b, n) takes the exponents a, b of 10 as numbers")
+                args = [10.0 ** args[0], 10.0 ** args[1], args[2]]
             return linspace(*args, log=name != "linspace")
         if ":" in text and not text.strip().startswith(("[", "{")):
             parts = text.split(":")
