@@ -79,3 +79,18 @@ def test_the_simulation_table_shows_the_names_of_the_states(tmp_path):
                           str(tmp_path / "s.h5")], capture_output=True, text=True, env={**os.environ, "COLUMNS": "200"})
     assert out.returncode == 0, out.stderr
     assert "final state [x1, x2, xh]" in out.stdout
+
+
+def test_a_chosen_cache_folder_is_keyed_by_the_numerics_too(tmp_path):
+    """With NUMBA_CACHE_DIR set the compiled copies go to <dir>/<source hash>: a copy compiled from other
+    numerics is never loaded (the folder used to be taken as it was)."""
+    import os
+    import subprocess
+    import sys
+
+    from fricobs import _jit
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    out = subprocess.run([sys.executable, "-c", "import numba, fricobs._jit; print(numba.config.CACHE_DIR)"],
+                         capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip() == str(tmp_path / "cache" / _jit.source_hash())

@@ -36,10 +36,15 @@ def source_hash(names: tuple[str, ...] = _NUMERIC_SOURCES) -> str:
 
 
 def _configure_cache() -> None:
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return  # the user chose a place; respect it
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    numba.config.CACHE_DIR = str(base / "fricobs" / "numba" / source_hash())
+    """The compile cache: ``<source hash>/`` under ``NUMBA_CACHE_DIR`` if set (the user chose the place),
+    else under ``~/.cache/fricobs/numba`` (``XDG_CACHE_HOME``); keyed by the hash either way, so a copy
+    compiled from other numerics is never loaded."""
+    chosen = os.environ.get("NUMBA_CACHE_DIR")
+    if chosen:
+        base = Path(chosen)
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "fricobs" / "numba"
+    numba.config.CACHE_DIR = str(base / source_hash())
 
 
 _configure_cache()
