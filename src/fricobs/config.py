@@ -335,6 +335,12 @@ class Sampling(_Section):
     u_max: PosFloat | None = Field(None, description="torque saturation, Nm (none: unsaturated)")
 
 
+def numbers(n: int) -> str:
+    """``three numbers``: how many numbers a message expects."""
+    words = {1: "one number", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven"}
+    return words[1] if n == 1 else f"{words.get(n, n)} numbers"
+
+
 class Actuator(_Section):
     """A first-order lag between the commanded torque and the torque on the link (a block beyond the
     thesis: ``ua' = (u - ua) / tau``, adding the state ``ua``)."""
@@ -369,8 +375,7 @@ class Config(_Section):
                 self.simulation.x0 = list(x0) + [0.0] * (len(layout) - len(x0))
             else:
                 names = ", ".join(layout.names)
-                count = {3: "three", 4: "four", 5: "five", 6: "six", 7: "seven"}.get(len(layout), str(len(layout)))
-                raise ValueError(f"@simulation.x0: expected {count} numbers [{names}], got {len(x0)} "
+                raise ValueError(f"@simulation.x0: expected {numbers(len(layout))} [{names}], got {len(x0)} "
                                  "(one per state of the loop)")
         extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
         if extra and self.sampling is not None:

@@ -418,10 +418,10 @@ def _prepare(cfg, method: str, detail: bool) -> _Continuous:
     assemble.prepare_record(cfg, coords, p)
     y0 = assemble.start(cfg, coords, p)
     dt_out = cfg.simulation.output_dt or None  # None: every accepted step (the integrator compiled without grid code)
-    restart = assemble.restarts_at_zero_error(cfg, coords, p)
+    sign = assemble.zero_error_restart_sign(cfg, coords, p)
+    restart = sign != 0.0
     if restart:
-        e0 = float(system.observer_error(cfg.simulation.x0))
-        ev_kinds, ev_signs = np.array([kernels.ERR], np.int64), np.array([np.sign(e0)])
+        ev_kinds, ev_signs = np.array([kernels.ERR], np.int64), np.array([sign])
     else:
         ev_kinds = ev_signs = None  # the integrator's specialisation without event code
     pk = P.frozen(p)

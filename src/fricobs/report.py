@@ -189,9 +189,11 @@ def simulation_table(res: dict, cfg) -> None:
     table = Table(title=title, show_header=False)
     table.add_column("", style="bold")
     table.add_column("")
-    names = res.get("states") or ["x1", "x2", "xh"]
-    units = dict(x1="rad", x2="rad/s", xh="rad/s")
-    state = ", ".join(f"{v:.6g} {units.get(n, '')}".rstrip() for n, v in zip(names, res["final_state"], strict=True))
+    from .model.layout import from_names
+
+    layout = from_names(res.get("states") or ["x1", "x2", "xh"])
+    names = layout.names
+    state = ", ".join(f"{v:.6g} {s.unit}".rstrip() for s, v in zip(layout, res["final_state"], strict=True))
     rows = [
         (f"final state [{', '.join(names)}]", f"[{state}] at t = {res['t_end']:g} s"),
         ("final |e|", f"{abs(res['final_error']):.3e} rad/s"),

@@ -71,9 +71,10 @@ def rows_to_layout(cfg, ys, coords: int, p):
     return loop.to_layout(ys, coords, p, for_config(cfg))
 
 
-def restarts_at_zero_error(cfg, coords: int, p) -> bool:
-    """Whether the run stops and restarts where ``e`` reaches 0 (the thesis's strategy, section 3.6: its
-    loop in estimate coordinates, smooth friction, ``r = 1``, ``e(0) != 0``)."""
+def zero_error_restart_sign(cfg, coords: int, p) -> float:
+    """The sign ``e`` keeps until the run stops and restarts where it reaches 0 (the thesis's strategy,
+    section 3.6: its loop in estimate coordinates, smooth friction, ``r = 1``, ``e(0) != 0``); 0.0 for a
+    run without such restarts."""
     e0 = float(loop.observer_error(cfg.simulation.x0, for_config(cfg)))
-    return (is_thesis_loop(cfg) and coords == loop.ESTIMATE and cfg.friction.law == "smooth" and p[P.R] == 1.0
-            and e0 != 0.0)
+    restarts = is_thesis_loop(cfg) and coords == loop.ESTIMATE and cfg.friction.law == "smooth" and p[P.R] == 1.0
+    return float(np.sign(e0)) if restarts else 0.0

@@ -54,11 +54,6 @@ class State:
         if self.role not in ROLES:
             raise ValueError(f"state {self.name!r}: role {self.role!r} is not one of {ROLES}")
 
-    @property
-    def axis_label(self) -> str:
-        """``label (unit)`` for a figure axis."""
-        return f"{self.label} ({self.unit})"
-
 
 class Layout:
     """An ordered set of named states: the columns of a state array.
@@ -129,22 +124,21 @@ class Layout:
         """State ``name`` in the last row of ``x``."""
         return float(self.column(np.asarray(x)[-1], name))
 
+    def _every_state(self, given, what: str) -> None:
+        missing = [n for n in self.names if n not in given]
+        extra = [n for n in given if n not in self._index]
+        if missing or extra:
+            raise KeyError(f"{what} of [{', '.join(self.names)}] need each state once "
+                           f"(missing {missing}, unknown {extra})")
+
     def vector(self, **values: float) -> np.ndarray:
         """A state from its named entries (every state of the layout, no other)."""
-        missing = [n for n in self.names if n not in values]
-        extra = [n for n in values if n not in self._index]
-        if missing or extra:
-            raise KeyError(f"a state of [{', '.join(self.names)}] needs each entry once "
-                           f"(missing {missing}, unknown {extra})")
+        self._every_state(values, "the entries of a state")
         return np.array([float(values[n]) for n in self.names])
 
     def stack(self, **columns) -> np.ndarray:
         """An ``(N, n)`` state array from its named columns (every state of the layout, no other)."""
-        missing = [n for n in self.names if n not in columns]
-        extra = [n for n in columns if n not in self._index]
-        if missing or extra:
-            raise KeyError(f"the columns of [{', '.join(self.names)}] need each state once "
-                           f"(missing {missing}, unknown {extra})")
+        self._every_state(columns, "the columns")
         return np.column_stack([np.asarray(columns[n], dtype=float) for n in self.names])
 
     def as_dict(self, x) -> dict[str, float]:
@@ -163,10 +157,6 @@ class Layout:
     def units(self) -> str:
         """Units of the columns, comma separated (the ``units`` attribute of a file's ``x``)."""
         return ", ".join(s.unit for s in self.states)
-
-    def describe(self) -> str:
-        """``[x1, x2, xh]`` with units, for messages."""
-        return "[" + ", ".join(f"{s.name} ({s.unit})" for s in self.states) + "]"
 
 
 def compose(*blocks: Sequence[State]) -> Layout:
@@ -192,8 +182,7 @@ BLOCK_STATES: dict[str, tuple[State, ...]] = {
 :func:`for_config`, which a config's validation calls without loading the compiled blocks)."""
 
 KNOWN: dict[str, State] = {s.name: s for block in BLOCK_STATES.values() for s in block}
-"""States by name, for reading a file's ``states`` attribute back into a layout (blocks add theirs
-with :func:`register`)."""
+"""States by name, for reading a file's ``states`` attribute back into a layout."""
 
 THESIS_BLOCKS = ("plant", "friction.static", "observer.reduced", "controller.pd")
 """The thesis's loop: the blocks every config has unless it chooses others."""
@@ -219,14 +208,6 @@ def thesis_loop_only(cfg, what: str) -> None:
 def for_config(cfg) -> Layout:
     """The written state layout of ``cfg``'s loop: its blocks' states in order."""
     return compose(*(BLOCK_STATES[b] for b in blocks_of(cfg)))
-
-
-def register(*states: State) -> None:
-    """Make block states known by name (for :func:`from_names`)."""
-    for s in states:
-        if s.name in KNOWN and KNOWN[s.name] != s:
-            raise ValueError(f"state {s.name!r} is declared twice, differently")
-        KNOWN[s.name] = s
 
 
 def from_names(names: Iterable[str]) -> Layout:

@@ -234,16 +234,12 @@ def _states(layout: Layout) -> str:
     return "[" + ", ".join(layout.names) + "]"
 
 
-def _numbers(n: int) -> str:
-    return {1: "one number", 2: "two numbers", 3: "three numbers", 4: "four numbers"}.get(n, f"{n} numbers")
-
-
 def _state_vector(value, what: str, layout: Layout) -> list[float]:
     n = len(layout)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return [float(value)] * n
     if not isinstance(value, list) or len(value) != n:
-        raise ValueError(f"{what}: expected {_numbers(n)} {_states(layout)} (or one for all), got {value!r}")
+        raise ValueError(f"{what}: expected {config.numbers(n)} {_states(layout)} (or one for all), got {value!r}")
     return [float(_number(v, what)) for v in value]
 
 
@@ -254,7 +250,7 @@ def _ic_list(value, layout: Layout) -> list[list[float]]:
     out = []
     for i, item in enumerate(value):
         if not isinstance(item, list) or len(item) != n:
-            raise ValueError(f"list[{i}]: expected {_numbers(n)} {_states(layout)}, got {item!r}")
+            raise ValueError(f"list[{i}]: expected {config.numbers(n)} {_states(layout)}, got {item!r}")
         out.append([float(_number(v, f"list[{i}]")) for v in item])
     return out
 
