@@ -350,52 +350,25 @@ def _point_options(opts: dict, i: int) -> dict:
     return opts
 
 
-def _past(res, until: float) -> bool:
-    """Whether the branch, after its last fold, has reached the parameter value ``until`` (crossed it, from the
-    fold's side)."""
-    folds = [s for s in res.branch.special if s.kind == "fold"]
-    if not folds:
-        return False
-    side = folds[-1].value - until
-    return any((p.value - until) * side <= 0.0 for p in res.branch.points[folds[-1].index + 1:])
-
-
-def _more_points(res, until: float, after: int) -> int:
-    """How many points after the fold a rerun takes to pass ``until``: the distance left over the mean step of
-    the last few points, with room to spare (at least 5 more)."""
-    import math
-
-    v = [p.value for p in res.branch.points[-6:]]
-    step = abs(v[-1] - v[0]) / max(len(v) - 1, 1)
-    left = abs(until - v[-1])
-    return after + max(5, math.ceil(1.5 * left / step) if step > 0 else 5)
-
-
 def _branch(path: Path, cfg: config.Config, opts: dict, command: str) -> None:
     """``fricobs continue`` from the Hopf point: the branch through its fold and ``after_fold`` points beyond
-    (and, with ``opts['until']``, as many more as it takes to pass that parameter value after the fold),
-    plus the cycles at each parameter value in ``opts['at']`` (group ``at``, Newton-corrected there).
-
-    The continuation only stops on a count of points after the fold, so a branch short of ``until`` is
-    recomputed with more points: it is deterministic, so the rerun repeats the first run's points and
-    continues (``max_points`` stays the cap)."""
+    (and, with ``opts['until']``, on until it passes that parameter value after the fold: the continuation's
+    ``until_after_fold`` stop rule; ``max_points`` stays the cap), plus the cycles at each parameter value in
+    ``opts['at']`` (group ``at``, Newton-corrected there)."""
     from ..analysis.continuation import branch as B
     from ..analysis.continuation import driver
 
-    after, until = opts.get("after_fold", 2), opts.get("until")
-    while True:
-        settings = B.Settings(max_points=opts.get("max_points", 150), intervals=opts.get("intervals", 32),
-                              stop_after_folds=1, points_after_fold=after)
-        res = driver.run(cfg, "compensation.r", "hopf", settings, confirm=opts.get("confirm", True))
-        short = until is not None and not _past(res, until)
-        if not short or res.branch.stop != f"{after} points after fold 1":  # reached, or stopped by another rule
-            break
-        after = _more_points(res, until, after)
+    until = opts.get("until")
+    settings = B.Settings(max_points=opts.get("max_points", 150), intervals=opts.get("intervals", 32),
+                          stop_after_folds=1, points_after_fold=opts.get("after_fold", 2), until_after_fold=until)
+    res = driver.run(cfg, "compensation.r", "hopf", settings, confirm=opts.get("confirm", True))
+    short = until is not None and not res.branch.stop.startswith("passed")
     groups, attrs = res.tables(opts.get("stride", 5))
     attrs["branch"]["messages"] = res.messages + res.branch.log
     if until is not None:
+        folds = [x.index for x in res.branch.special if x.kind == "fold"]
         attrs["branch"]["until"] = until
-        attrs["branch"]["points_after_fold"] = after
+        attrs["branch"]["points_after_fold"] = len(res.branch.points) - 1 - folds[0] if folds else 0
         if short:
             attrs["branch"]["messages"].append(f"did not reach {until:g} after the fold: stopped ({res.branch.stop})")
     at = _cycles_at(res, opts.get("at", ()))

@@ -57,6 +57,8 @@ class Settings:
     hopf_end_ratio: float = 1e-7  # orbit size, relative to the largest seen, that ends at a Hopf point
     stop_after_folds: int | None = None  # stop this many points after the k-th fold
     points_after_fold: int = 5
+    until_after_fold: float | None = None  # with stop_after_folds: go on after those points until the parameter
+    #                                         has passed this value (on the far side from the fold)
     direction: int = 1  # initial direction: +1 growing orbit (Hopf start) or growing parameter
 
 
@@ -255,7 +257,12 @@ class Continuation:
             if s.stop_after_folds is not None and nfolds >= s.stop_after_folds:
                 folds_seen_at = len(self.points) if folds_seen_at is None else folds_seen_at
                 if len(self.points) - folds_seen_at >= s.points_after_fold:
-                    return f"{s.points_after_fold} points after fold {nfolds}"
+                    until = s.until_after_fold
+                    if until is None:
+                        return f"{s.points_after_fold} points after fold {nfolds}"
+                    fold = [x for x in self.special if x.kind == "fold"][s.stop_after_folds - 1]
+                    if (point.value - until) * (fold.value - until) <= 0.0:
+                        return f"passed {until:g} after fold {s.stop_after_folds}"
 
     # ---- special points
     def _detect(self, prev: Point, point: Point):
