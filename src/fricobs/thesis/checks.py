@@ -163,9 +163,11 @@ def evaluate(check: Check, outputs) -> Row:
     return Row(check.item, check.quantity, check.thesis, shown, status, note)
 
 
-def status_of(row: dict) -> str:
-    """A stored row's status; rows stored before ``unexplained`` and ``error`` were statuses of their own
-    (both were ``disagree``) are told apart by their note and value."""
+def status_of(row) -> str:
+    """A row's status (a :class:`Row`, or a stored dict: rows stored before ``unexplained`` and ``error`` were
+    statuses of their own, both ``disagree``, are told apart by their note and value)."""
+    if not isinstance(row, dict):
+        return row.status
     status = row.get("status", "")
     if status == "disagree" and str(row.get("fricobs", "")).startswith("error:"):
         return "error"
@@ -176,10 +178,10 @@ def status_of(row: dict) -> str:
 
 def counts(rows: list[Row] | list[dict]) -> dict[str, int]:
     """Rows per status (every key of :data:`STATUSES`); ``rows``: :class:`Row` objects or stored dicts."""
-    got = [status_of(r) if isinstance(r, dict) else r.status for r in rows]
+    got = [status_of(r) for r in rows]
     return {s: got.count(s) for s in STATUSES}
 
 
 def failing(rows: list[Row] | list[dict]) -> list:
     """The rows that are unexplained or errors (:data:`FAILING`)."""
-    return [r for r in rows if (status_of(r) if isinstance(r, dict) else r.status) in FAILING]
+    return [r for r in rows if status_of(r) in FAILING]
