@@ -12,6 +12,7 @@ from typing import Annotated, Optional
 import typer
 
 from .. import report
+from .._files import check_output
 from ..errors import UserError
 from .options import ConfigArg, JsonOpt, SetOpt, app, command, ignore_further_signals
 
@@ -60,11 +61,16 @@ def sweep(
                      ] = False,
     dry_run: Annotated[bool, typer.Option("--dry-run", help="Validate, print the number of points and the first "
                                           "few, run nothing.")] = False,
+    junit: Annotated[Optional[Path], typer.Option("--junit", help="Also write a JUnit XML report: one test case per "
+                                                  "sweep.expect rule and one for failed points.",
+                                                  show_default=False)] = None,
     json_out: JsonOpt = False,
 ):
-    """Run a family of experiments (a sweep: section and/or --axis); write HDF5, CSV and a Markdown summary."""
+    """Run a family of experiments (a sweep: section and/or --axis); write HDF5, CSV and a Markdown summary;
+    check the section's expectations (exit 4 when one is violated)."""
     from .. import config as config_mod
-    from ..sweep import runner
+    from ..sweep import expect, runner
+    from ..sweep import junit as junit_mod
     from ..sweep import spec as spec_mod
 
     if resume and fresh:
@@ -76,18 +82,28 @@ def sweep(
     out_path = output or Path("results") / f"{base.name}-sweep.h5"
     if out_path.suffix not in (".h5", ".hdf5"):
         raise UserError(f"-o {out_path}: expected an .h5 file name")
+    if junit is not None:
+        check_output(junit, (".xml",), inputs=(cfg, out_path), what="--junit")
     if dry_run:
         return _dry_run(base, spec, out_path, json_out)
     command_line = "fricobs " + " ".join(sys.argv[1:])
     csv_path, md_path = out_path.with_suffix(".csv"), out_path.with_suffix(".md")
+    checked = []  # the expectations' outcomes, one per rule
 
     def consolidate(table):
         from .. import results
 
+        checked[:] = expect.check(spec.expect, table.data, table.axes, len(table.states))
         results.write_sweep(out_path, base, table.columns, table.arrays(), table.wall_s, table.file_attrs(spec, base),
                             command_line)
         table.write_csv(csv_path)
-        table.write_markdown(md_path, f"fricobs sweep: {out_path.name} ({base.name}, {len(table)} points)")
+        table.write_markdown(md_path, f"fricobs sweep: {out_path.name} ({base.name}, {len(table)} points)",
+                             checked if spec.expect else None)
+        if junit is not None:
+            failed = [(table.data["index"][i], table.data["message"][i]) for i, s in enumerate(table.data["status"])
+                      if s == "failed"]
+            cases = junit_mod.expectation_cases(checked, f"fricobs.sweep.{base.name}", failed)
+            junit_mod.write(junit, f"fricobs sweep {out_path.name}", cases, sum(table.wall_s))
 
     def notify(msg):
         report.err.print(msg, markup=False, soft_wrap=True)
@@ -103,13 +119,26 @@ def sweep(
         report.print_errors([str(exc)])
         raise typer.Exit(exc.exit_code) from None
     payload = {**outcome.as_json(), "csv": str(csv_path), "markdown": str(md_path)}
+    if spec.expect:
+        payload["expectations"] = expect.summary(checked)
+    if junit is not None:
+        payload["junit"] = str(junit)
     if json_out:
         report.print_json(payload)
     else:
         report.sweep_summary(payload, Counter(outcome.table.data["classification"]))
+        if spec.expect:
+            broken = sum(1 for o in checked if o.violated)
+            report.err.print(f"expectations: {len(checked)} rules checked, {broken} violated", markup=False)
+    violations = expect.messages(checked)
     if outcome.failed:
-        report.print_errors([f"{outcome.failed} of {outcome.points} points failed (see {md_path})"])
+        report.print_errors([f"{outcome.failed} of {outcome.points} points failed (see {md_path})"] + violations)
         raise typer.Exit(3)
+    if violations:
+        broken = [o.rule.label for o in checked if o.violated]
+        report.print_errors(violations + [f"{len(broken)} of {len(checked)} expectations violated "
+                                          f"({', '.join(broken)}; see {md_path})"])
+        raise typer.Exit(4)
 
 
 def _dry_run(base, spec, out_path: Path, json_out: bool):

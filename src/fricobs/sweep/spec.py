@@ -9,11 +9,14 @@ A sweep is a base config plus a ``sweep:`` section (or ``--axis`` options)::
       initial_conditions:                      # one of list / grid / random
         random: {n: 20, low: [-1, -0.5, -0.5], high: [1, 0.5, 0.5], seed: 1}
       tail: 10.0                               # s at the end for the steady-state metrics
+      expect:                                  # what must hold where (fricobs.sweep.expect)
+        - {where: "compensation.r < 1", classification: [rest_set]}
 
 Points are numbered in nested-loop order: the first axis varies slowest, the
 initial conditions fastest. Every point is a dict of dotted overrides for
 :func:`fricobs.config.override`; :func:`validate` builds each one before
-anything runs, so a bad value is reported with its axis, value and field.
+anything runs, so a bad value is reported with its axis, value and field; the
+expectations are parsed and checked against the axes and points in :func:`parse`.
 """
 
 from __future__ import annotations
@@ -32,9 +35,10 @@ from .. import config, engine
 from ..errors import UserError
 from ..model import loop
 from ..model.layout import Layout
+from . import expect as expect_mod
 
 IC_KINDS = ("list", "grid", "random")
-SECTION_KEYS = ("axes", "zip", "initial_conditions", "tail")
+SECTION_KEYS = ("axes", "zip", "initial_conditions", "tail", "expect")
 RANGE_KEYS = ("start", "stop", "num", "log")
 X0_KEY = "simulation.x0"
 
@@ -57,6 +61,7 @@ class Spec:
     initial_conditions: list[list[float]] | None = None  # None: the base config's x0
     tail: float | None = None
     described: dict = field(default_factory=dict)  # the section as written (provenance)
+    expect: list = field(default_factory=list)  # expect.Rule, checked on the table (not part of the points)
 
     @property
     def keys(self) -> list[str]:
@@ -352,14 +357,64 @@ def parse(section: config.Section, base, extra_axes: list[Axis] = (), zip_: bool
             errors.append(_fail(section, top + ("tail",), f"expected a number of seconds > 0, got {tail!r}"))
     elif not tail > 0:
         errors.append(UserError(f"--tail: expected a number of seconds > 0, got {tail!r}"))
+    rules = _rules(section, data.get("expect"), errors)
     if errors:
         raise UserError([line for e in errors for line in e.lines])
     for extra in extra_axes:
         axes = [a for a in axes if a.key != extra.key] + [extra]
     spec = Spec(axes, bool(zipped), ics, None if tail is None else float(tail),
-                described={"sweep": data, "axis_options": [[a.key, a.values] for a in extra_axes]})
+                described={"sweep": data, "axis_options": [[a.key, a.values] for a in extra_axes]}, expect=rules)
     _check_shape(spec)
+    _check_rules(spec, base)
     return spec
+
+
+def _rules(section: config.Section, value, errors: list) -> list:
+    """The ``expect:`` rules as written (syntax, keys, classes, metrics); :func:`_check_rules` fits them to the
+    sweep."""
+    if value is None:
+        return []
+    loc = ("sweep", "expect")
+    if not isinstance(value, list) or not value:
+        errors.append(_fail(section, loc, "expected a list of rules, each {where: CONDITION, classification: "
+                                          "[...], max: {...}, min: {...}}"))
+        return []
+    rules = []
+    for k, item in enumerate(value):
+        where = section.where(loc + (k,))
+        try:
+            rules.append(expect_mod.parse_rule(k, item, where))
+        except expect_mod.RuleError as exc:
+            errors.append(UserError(f"{where}: sweep.expect[{k}]: {exc}"))
+    return rules
+
+
+def _check_rules(spec: Spec, base) -> None:
+    """Every rule names only swept keys and initial-state columns, compares like with like and is about at
+    least one point (a rule that checks nothing cannot fail): before anything runs."""
+    if not spec.expect:
+        return
+    n_states = len(loop.layout(base))
+    names = expect_mod.condition_names(spec.keys, n_states)
+    problems = []
+    combos, ics = spec.combinations(), spec.ics(base)
+    for rule in spec.expect:
+        try:
+            expect_mod.check_names(rule, names)
+            hits = 0
+            for combo in combos:
+                values = dict(zip(spec.keys, combo, strict=True))
+                for ic, x0 in enumerate(ics):
+                    env = {**values, "ic": ic, **{f"x0_{j + 1}": float(v) for j, v in enumerate(x0)}}
+                    hits += expect_mod.matches(rule, env)
+            if hits == 0:
+                raise expect_mod.RuleError(f"where: {rule.where!r} holds at none of the {len(combos) * len(ics)} "
+                                           "points: a rule that checks nothing cannot fail; fix the condition "
+                                           "or the axes")
+        except expect_mod.RuleError as exc:
+            problems.append(f"{rule.location}: {rule.label}: {exc}")
+    if problems:
+        raise UserError(problems)
 
 
 def _check_shape(spec: Spec) -> None:

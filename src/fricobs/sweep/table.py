@@ -87,9 +87,9 @@ class Table:
             tmp.write_text(self.csv_text())
         return Path(path)
 
-    def write_markdown(self, path: Path, title: str) -> Path:
+    def write_markdown(self, path: Path, title: str, expectations: list | None = None) -> Path:
         with atomic_path(path) as tmp:
-            tmp.write_text(markdown(self, title))
+            tmp.write_text(markdown(self, title, expectations))
         return Path(path)
 
 
@@ -135,8 +135,10 @@ def _g(x) -> str:
     return f"{x:.4g}" if isinstance(x, float) else str(x)
 
 
-def markdown(table: Table, title: str) -> str:
-    """Counts per classification, overall and per combination of swept values, with extents."""
+def markdown(table: Table, title: str, expectations: list | None = None) -> str:
+    """Counts per classification, overall and per combination of swept values, with extents; with
+    ``expectations`` (:class:`fricobs.sweep.expect.Outcome` per rule) a section of the rules and their
+    violations."""
     from .attractors import group
 
     counts = Counter(table.data["classification"])
@@ -158,4 +160,27 @@ def markdown(table: Table, title: str) -> str:
     if failed:
         lines += ["", "## Failed points", "", "| index | message |", "|---:|---|"]
         lines += [f"| {table.data['index'][i]} | {table.data['message'][i].replace('|', '/')} |" for i in failed]
+    if expectations:
+        lines += _expectations(expectations)
     return "\n".join(lines) + "\n"
+
+
+def _expectations(outcomes: list) -> list[str]:
+    """The ``## Expectations`` section: one row per rule, then every violation (point, values, why)."""
+    from .expect import format_point
+
+    broken = sum(1 for o in outcomes if o.violated)
+    lines = ["", "## Expectations", "", f"{len(outcomes)} rules, {broken} violated.", "",
+             "| rule | where | must hold | points | violated |", "|---|---|---|---:|---:|"]
+    for o in outcomes:
+        lines.append(f"| {_md(o.rule.label)} | {_md(o.rule.where or 'every point')} | {_md(o.rule.requirement())} "
+                     f"| {o.points} | {o.violated} |")
+    if broken:
+        lines += ["", "### Violations", "", "| rule | point | why |", "|---|---|---|"]
+        lines += [f"| {_md(o.rule.label)} | {_md(format_point(i, values))} | {_md(why)} |"
+                  for o in outcomes for i, values, why in o.violations]
+    return lines
+
+
+def _md(text: str) -> str:
+    return str(text).replace("|", "/")

@@ -1,0 +1,72 @@
+"""JUnit XML reports of sweep expectations and sweep comparisons, for CI systems to show as test results.
+
+The file is the common subset that GitHub Actions (test-reporter actions), GitLab
+(``artifacts:reports:junit``) and Jenkins (the JUnit plugin) read: a ``testsuites`` root holding one
+``testsuite`` with ``name``, ``tests``, ``failures``, ``errors``, ``skipped`` and ``time``; each
+``testcase`` has ``name``, ``classname`` and ``time``, and a failing one a ``failure`` element with
+``message`` (one line) and ``type``, its text listing the points at fault.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+from .._files import atomic_path
+
+
+@dataclass
+class Case:
+    """One test case: ``failure`` is the one-line message (None: it passed), ``details`` the failure's text."""
+
+    name: str
+    classname: str
+    failure: str | None = None
+    details: str = ""
+    time: float = 0.0
+
+
+def document(suite: str, cases: list[Case], time: float = 0.0) -> ET.ElementTree:
+    failures = sum(1 for c in cases if c.failure is not None)
+    counts = {"tests": str(len(cases)), "failures": str(failures), "errors": "0", "skipped": "0",
+              "time": f"{time:.3f}"}
+    root = ET.Element("testsuites", {"name": suite, **counts})
+    node = ET.SubElement(root, "testsuite", {"name": suite, **counts})
+    for case in cases:
+        element = ET.SubElement(node, "testcase", {"name": case.name, "classname": case.classname,
+                                                   "time": f"{case.time:.3f}"})
+        if case.failure is not None:
+            failure = ET.SubElement(element, "failure", {"message": case.failure, "type": "AssertionError"})
+            failure.text = case.details or case.failure
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def write(path: str | Path, suite: str, cases: list[Case], time: float = 0.0) -> Path:
+    """Write the report atomically (UTF-8, with an XML declaration)."""
+    tree = document(suite, cases, time)
+    with atomic_path(path) as tmp:
+        tree.write(tmp, encoding="utf-8", xml_declaration=True)
+    return Path(path)
+
+
+def expectation_cases(outcomes: list, classname: str, failed_points: list[tuple[int, str]] = ()) -> list[Case]:
+    """One case per rule (its violations in the failure), and one that every point finished."""
+    from .expect import format_point
+
+    cases = []
+    for o in outcomes:
+        name = f"sweep.expect[{o.rule.number}]: {o.rule.title()}"
+        case = Case(name, classname)
+        if o.violated:
+            case.failure = (f"{o.violated} of {o.points} points violate {o.rule.describe()} "
+                            f"({o.rule.location})")
+            case.details = "\n".join(f"{format_point(i, values)}: {why}" for i, values, why in o.violations)
+        cases.append(case)
+    finished = Case("every point finished (no solver failure)", classname)
+    if failed_points:
+        finished.failure = f"{len(failed_points)} points failed"
+        finished.details = "\n".join(f"point {i}: {message}" for i, message in failed_points)
+    cases.append(finished)
+    return cases
