@@ -173,3 +173,172 @@ def monodromy(Y, h, T, p, model, Lr, a_radau, b_radau, substeps, out):
                     for col in range(n):
                         Phi[a, col] += hs * b_radau[st] * K[st * n + a, col]
     out[:, :] = Phi
+
+
+@jit
+def condense(vals, N, m, n, lu, piv, W, V, mono):
+    """Condense the collocation Jacobian interval by interval (AUTO's local elimination); returns False if singular.
+
+    Interval ``j``'s ``m n`` equations couple its left mesh point ``x_j``, its
+    ``m - 1`` interior points, its right mesh point ``x_{j+1}`` and ``z = (T,
+    value)``. The block ``K_j`` of the interior and right points is the stage
+    system of one implicit Runge-Kutta (Gauss collocation) step, nonsingular for
+    the A-stable method; it is factored (``lu``, ``piv``) and ``W_j = K_j^-1
+    L_left``, ``V_j = K_j^-1 L_z`` are stored, so that ``[interior; x_{j+1}] =
+    K_j^-1 b_j - W_j x_j - V_j z``. ``mono`` receives the product of the step maps
+    ``x_j -> x_{j+1}`` (``-W_j``'s last ``n`` rows): the monodromy matrix of the
+    discretised variational equation, whose eigenvalues are the Floquet
+    multipliers at no extra integration (Doedel's lecture notes).
+    """
+    width = (m + 1) * n + 2
+    q = m * n
+    col = np.empty(q)
+    tmp = np.empty((n, n))
+    for a in range(n):
+        for b in range(n):
+            mono[a, b] = 1.0 if a == b else 0.0
+    for j in range(N):
+        K = lu[j]
+        for r in range(q):
+            base = (j * q + r) * width
+            for c in range(q):
+                K[r, c] = vals[base + n + c]
+        if not lu_factor(K, piv[j]):
+            return False
+        for d in range(n + 2):
+            off = d if d < n else (m + 1) * n + d - n
+            for r in range(q):
+                col[r] = vals[(j * q + r) * width + off]
+            lu_solve(K, piv[j], col)
+            for r in range(q):
+                if d < n:
+                    W[j, r, d] = col[r]
+                else:
+                    V[j, r, d - n] = col[r]
+        for a in range(n):
+            for b in range(n):
+                acc = 0.0
+                for e in range(n):
+                    acc -= W[j, q - n + a, e] * mono[e, b]
+                tmp[a, b] = acc
+        for a in range(n):
+            for b in range(n):
+                mono[a, b] = tmp[a, b]
+    return True
+
+
+@jit
+def condensed_solve(lu, piv, W, V, b, D, bd, N, m, n, x):
+    """Solve the bordered collocation system factored by :func:`condense`; returns False if singular.
+
+    ``b``: right-hand side of the ``N m n`` collocation equations; ``D`` (2 rows
+    over all unknowns) and ``bd``: the two linear conditions. Every mesh point is
+    carried forward as an affine function ``x_j = A x_0 + B z + c`` of the first
+    mesh point and ``z = (T, value)``, the two conditions accumulate along the way,
+    and periodicity ``x_N = x_0`` closes an ``(n + 2)``-square system; then the
+    points are recovered interval by interval. ``x`` receives all unknowns.
+    """
+    q = m * n
+    k = 2
+    pn = N * m * n
+    A = np.zeros((n, n))
+    B = np.zeros((n, k))
+    c = np.zeros(n)
+    for a in range(n):
+        A[a, a] = 1.0
+    Dx = np.zeros((k, n))
+    Dz = np.zeros((k, k))
+    Dc = np.zeros(k)
+    for r in range(k):
+        for e in range(k):
+            Dz[r, e] = D[r, pn + e]
+    wloc = np.empty((N, q))
+    uA = np.empty((q, n))
+    uB = np.empty((q, k))
+    uc = np.empty(q)
+    for j in range(N):
+        w = wloc[j]
+        for r in range(q):
+            w[r] = b[j * q + r]
+        lu_solve(lu[j], piv[j], w)
+        left = j * m * n
+        for r in range(k):
+            for a in range(n):
+                dc = D[r, left + a]
+                if dc != 0.0:
+                    for e in range(n):
+                        Dx[r, e] += dc * A[a, e]
+                    for e in range(k):
+                        Dz[r, e] += dc * B[a, e]
+                    Dc[r] += dc * c[a]
+        for rr in range(q):
+            acc = w[rr]
+            for a in range(n):
+                acc -= W[j, rr, a] * c[a]
+            uc[rr] = acc
+            for e in range(n):
+                acc = 0.0
+                for a in range(n):
+                    acc -= W[j, rr, a] * A[a, e]
+                uA[rr, e] = acc
+            for e in range(k):
+                acc = -V[j, rr, e]
+                for a in range(n):
+                    acc -= W[j, rr, a] * B[a, e]
+                uB[rr, e] = acc
+        for rr in range(q - n):
+            idx = left + n + rr
+            for r in range(k):
+                dc = D[r, idx]
+                if dc != 0.0:
+                    for e in range(n):
+                        Dx[r, e] += dc * uA[rr, e]
+                    for e in range(k):
+                        Dz[r, e] += dc * uB[rr, e]
+                    Dc[r] += dc * uc[rr]
+        for a in range(n):
+            for e in range(n):
+                A[a, e] = uA[q - n + a, e]
+            for e in range(k):
+                B[a, e] = uB[q - n + a, e]
+            c[a] = uc[q - n + a]
+    S = np.zeros((n + k, n + k))
+    rhs = np.empty(n + k)
+    for a in range(n):
+        for e in range(n):
+            S[a, e] = A[a, e] - (1.0 if a == e else 0.0)
+        for e in range(k):
+            S[a, n + e] = B[a, e]
+        rhs[a] = -c[a]
+    for r in range(k):
+        for e in range(n):
+            S[n + r, e] = Dx[r, e]
+        for e in range(k):
+            S[n + r, n + e] = Dz[r, e]
+        rhs[n + r] = bd[r] - Dc[r]
+    spiv = np.empty(n + k, np.int64)
+    if not lu_factor(S, spiv):
+        return False
+    lu_solve(S, spiv, rhs)
+    xj = np.empty(n)
+    for a in range(n):
+        xj[a] = rhs[a]
+    for e in range(k):
+        x[pn + e] = rhs[n + e]
+    for j in range(N):
+        left = j * m * n
+        for a in range(n):
+            x[left + a] = xj[a]
+        w = wloc[j]
+        for rr in range(q):
+            acc = w[rr]
+            for a in range(n):
+                acc -= W[j, rr, a] * xj[a]
+            for e in range(k):
+                acc -= V[j, rr, e] * rhs[n + e]
+            uc[rr] = acc
+        for rr in range(q - n):
+            x[left + n + rr] = uc[rr]
+        for a in range(n):
+            xj[a] = uc[q - n + a]
+    return True

@@ -50,7 +50,9 @@ class Settings:
     tol: float = 1e-10  # relative Newton tolerance
     max_angle: float = 0.35  # rad between successive tangents (in the metric)
     fast_newton: int = 4  # the step grows after at most this many Newton iterations, shrinks after 3 more
-    substeps: int = 2  # Radau IIA sub-steps per mesh interval for the multipliers
+    substeps: int = 2  # Radau IIA sub-steps per mesh interval for the multipliers (monodromy = "radau")
+    monodromy: str = "condensed"  # multipliers from the condensed collocation Jacobian, or "radau": by
+    #                               integrating the variational equation along the orbit
     mesh_target: float = 1e-5  # refine the mesh when the trivial multiplier is farther from 1
     max_intervals: int = 512
     remesh_ratio: float = 2.0  # re-distribute the mesh when an interval's error share exceeds this times the mean
@@ -124,6 +126,17 @@ def metric(prob: Problem, orbit: Orbit, settings: Settings) -> np.ndarray:
     return np.concatenate([np.repeat(W, prob.n) / size**2, [1.0 / orbit.T**2, 1.0 / vscale**2]])
 
 
+def monodromy(prob: Problem, orbit: Orbit, settings: Settings, lin: col.Linearisation | None = None) -> np.ndarray:
+    """The monodromy matrix of ``orbit``: from the condensed Jacobian (``lin``, or computed) unless
+    ``settings.monodromy`` is ``"radau"`` or the condensation failed."""
+    if settings.monodromy == "condensed":
+        lin = lin if lin is not None else prob.linearise(prob.unknowns(orbit))
+        mono = lin.monodromy
+        if mono is not None:
+            return mono
+    return prob.monodromy(orbit, settings.substeps)
+
+
 def _normalise(t: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return t / math.sqrt(float(t @ (theta * t)))
 
@@ -154,9 +167,10 @@ class Continuation:
         self._states: dict[int, tuple[Problem, np.ndarray, np.ndarray, np.ndarray]] = {}
 
     # ---- points
-    def make_point(self, prob: Problem, U: np.ndarray, t: np.ndarray, it: int, ds: float) -> Point:
+    def make_point(self, prob: Problem, U: np.ndarray, t: np.ndarray, it: int, ds: float,
+                   lin: col.Linearisation | None = None) -> Point:
         orbit = prob.orbit(U)
-        mults = floquet.multipliers(prob.monodromy(orbit, self.s.substeps))
+        mults = floquet.multipliers(monodromy(prob, orbit, self.s, lin))
         ext = [orbit.extremes(c) for c in range(orbit.n)]
         return Point(value=orbit.value, period=orbit.T, norm=orbit.norm(), minima=np.array([e[0] for e in ext]),
                      maxima=np.array([e[1] for e in ext]), multipliers=mults, tangent_value=float(t[-1]),
@@ -170,14 +184,16 @@ class Continuation:
 
     # ---- one step
     def step(self, prob: Problem, U0: np.ndarray, t0: np.ndarray, theta: np.ndarray, ds: float):
-        """Predict ``U0 + ds t0`` and correct; returns ``(U, t, iterations)`` with the new unit tangent."""
+        """Predict ``U0 + ds t0`` and correct; returns ``(U, t, iterations, lin)`` with the new unit tangent and
+        the Jacobian at the new point (for its multipliers)."""
         ref = prob.orbit(U0)
         phase = prob.phase_row(ref)
         arc = theta * t0
         U, it, _ = prob.solve(U0 + ds * t0, [(phase, 0.0), (arc, float(arc @ U0) + ds)], tol=self.s.tol)
         orbit = prob.orbit(U)
-        t = prob.tangent(U, prob.phase_row(orbit), arc)
-        return U, t, it
+        lin = prob.linearise(U)
+        t = prob.tangent(U, prob.phase_row(orbit), arc, lin)
+        return U, t, it, lin
 
     def run(self, prob: Problem, U: np.ndarray, t: np.ndarray, it0: int = 0) -> str:
         """Continue from a solution ``U`` with unit tangent ``t`` until a stop condition; returns the reason.
@@ -208,7 +224,7 @@ class Continuation:
                 theta = metric(new, new.orbit(Us), s)
                 ts_ = _normalise(ts_, theta)
                 try:
-                    U1, t1, it = self.step(new, Us, ts_, theta, ds)
+                    U1, t1, it, lin = self.step(new, Us, ts_, theta, ds)
                     theta1 = metric(new, new.orbit(U1), s)
                     t1 = _normalise(t1, theta1)
                     cos = float(ts_ @ (theta1 * t1)) / math.sqrt(float(ts_ @ (theta1 * ts_)))
@@ -219,7 +235,7 @@ class Continuation:
                     if ds < s.ds_min:
                         return f"step size below {s.ds_min:g} ({exc})"
                     continue
-                point = self.make_point(new, U1, t1, it, ds)
+                point = self.make_point(new, U1, t1, it, ds, lin)
                 if point.multipliers.trivial_error > s.mesh_target:
                     # first re-adapt the mesh to the new orbit (the layer moves), then refine it
                     if not readapted:
@@ -308,17 +324,18 @@ class Continuation:
             if s in cache:
                 return cache[s]
             U, _, _ = prob.solve(U0 + s * t0, [(phase, 0.0), (arc, float(arc @ U0) + s)], tol=1e-12)
-            t = prob.tangent(U, prob.phase_row(prob.orbit(U)), arc)
-            cache[s] = (U, t)
+            lin = prob.linearise(U)
+            t = prob.tangent(U, prob.phase_row(prob.orbit(U)), arc, lin)
+            cache[s] = (U, t, lin)
             history.append(float(U[-1]))
-            return U, t
+            return U, t, lin
 
         s_end = self.points[i + 1].ds
         s_root = brentq(lambda s: solve(s)[1][-1], 0.0, s_end, xtol=xtol * max(s_end, 1e-300), rtol=1e-14)
-        U, t = solve(s_root)
+        U, t, lin = solve(s_root)
         orbit = prob.orbit(U)
         lo, hi = orbit.extremes(0)
-        mults = floquet.multipliers(prob.monodromy(orbit, self.s.substeps))
+        mults = floquet.multipliers(monodromy(prob, orbit, self.s, lin))
         conv = abs(history[-1] - history[-2]) if len(history) >= 2 else math.nan
         # the fold's parameter changes by O(ds^2) between brent iterates near the root: report the spread
         # of the last few iterates as its convergence

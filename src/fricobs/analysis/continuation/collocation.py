@@ -17,6 +17,7 @@ equidistributing the mesh (:func:`adapt`) instead of by an integrator's steps.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -120,6 +121,12 @@ class Basis:
         return out
 
 
+@functools.cache
+def basis(m: int) -> Basis:
+    """The interval basis of degree ``m`` (one shared instance per degree, its tables computed once)."""
+    return Basis(m)
+
+
 # ----------------------------------------------------------------- orbits
 
 
@@ -148,7 +155,7 @@ class Orbit:
 
     @property
     def basis(self) -> Basis:
-        return Basis(self.m)
+        return basis(self.m)
 
     def __call__(self, t) -> np.ndarray:
         """States at scaled times ``t`` in [0, 1] (wrapped)."""
@@ -201,7 +208,7 @@ def point_times(tau: np.ndarray, m: int) -> np.ndarray:
 
 
 def point_weights(tau: np.ndarray, m: int) -> np.ndarray:
-    q = Basis(m).quadrature
+    q = basis(m).quadrature
     h = np.diff(tau)
     N = h.size
     W = np.zeros(N * m)
@@ -288,13 +295,17 @@ class Problem:
         self.system = system
         self.tau = np.asarray(tau, float)
         self.m = m
-        self.basis = Basis(m)
+        self.basis = basis(m)
         self.h = np.diff(self.tau)
         self.N = self.h.size
         self.n = system.n
         self.P = self.N * m
         self.size = self.P * self.n + 2
-        self._build_pattern()
+        self._order = None  # the sparse pattern, built only for the SuperLU fallback
+
+    @property
+    def nnz_colloc(self) -> int:
+        return self.P * self.n * ((self.m + 1) * self.n + 2)
 
     def _build_pattern(self):
         N, m, n, P = self.N, self.m, self.n, self.P
@@ -330,12 +341,14 @@ class Problem:
         T, v = float(U[-2]), float(U[-1])
         dp = self.system.fd_step(v)
         res = np.empty(self.P * self.n)
-        vals = np.empty(self._nnz_colloc)
+        vals = np.empty(self.nnz_colloc)
         K.assemble(Y, self.h, T, self.system.at(v), self.system.at(v + dp), self.system.at(v - dp), dp,
                    self.system.model, self.basis.Lz, self.basis.Dz, res, vals)
         return res, vals
 
     def matrix(self, vals: np.ndarray, rows: list[np.ndarray]) -> sp.csc_matrix:
+        if self._order is None:
+            self._build_pattern()
         data = np.concatenate([vals] + rows)[self._order]
         return sp.csc_matrix((data, self._indices, self._indptr), shape=(self.size, self.size))
 
@@ -354,6 +367,12 @@ class Problem:
         np.add.at(row.reshape(P, n), idx.ravel(), coef.reshape(N * (m + 1), n))
         return np.concatenate([row, [0.0, 0.0]])
 
+    # ---- linear algebra
+    def linearise(self, U: np.ndarray, res_vals=None) -> Linearisation:
+        """The Jacobian at ``U``, condensed interval by interval (:class:`Linearisation`)."""
+        res, vals = self.residual_jacobian(U) if res_vals is None else res_vals
+        return Linearisation(self, vals, res)
+
     # ---- Newton
     def solve(self, U0: np.ndarray, conditions: list[tuple[np.ndarray, float]], *, tol: float = 1e-10,
               max_iter: int = 12, size: float | None = None):
@@ -361,18 +380,18 @@ class Problem:
 
         Convergence is relative: the state update is measured against ``size``
         (default: the largest state value of the orbit), so cycles of 1e-9 rad
-        converge as well as cycles of 1 rad. Returns ``(U, iterations, lu)``.
+        converge as well as cycles of 1 rad. Returns ``(U, iterations, lin)``
+        with ``lin`` the last iteration's :class:`Linearisation`.
         """
         U = U0.copy()
-        rows = [c for c, _ in conditions]
+        rows = np.array([c for c, _ in conditions])
         nY = self.P * self.n
         for it in range(1, max_iter + 1):
-            res, vals = self.residual_jacobian(U)
-            g = np.concatenate([res, [c @ U - b for c, b in conditions]])
+            lin = self.linearise(U)
+            g = np.concatenate([lin.res, [c @ U - b for c, b in conditions]])
             if not np.all(np.isfinite(g)):
                 raise NewtonFailure("non-finite residual")
-            lu = spla.splu(self.matrix(vals, rows), permc_spec="MMD_AT_PLUS_A")
-            dU = lu.solve(-g)
+            dU = lin.solve(-g[:nY], rows, -g[nY:])
             if not np.all(np.isfinite(dU)):
                 raise NewtonFailure("singular Jacobian")
             U += dU
@@ -383,18 +402,16 @@ class Problem:
             # the parameter to 1e-3 tol: near the Hopf point r - r_b is ~1e-10 (quadratic convergence:
             # one more iteration at most)
             if dy < tol and dT < tol and dv < 1e-3 * tol:
-                return U, it, lu
+                return U, it, lin
             if it >= 3 and dy > 1e3:
                 break
         raise NewtonFailure(f"no convergence in {max_iter} iterations (last relative update {dy:.2e})")
 
-    def tangent(self, U: np.ndarray, phase: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    def tangent(self, U: np.ndarray, phase: np.ndarray, direction: np.ndarray,
+                lin: Linearisation | None = None) -> np.ndarray:
         """Null vector of the collocation Jacobian and phase row, with ``direction . t = 1``."""
-        _, vals = self.residual_jacobian(U)
-        lu = spla.splu(self.matrix(vals, [phase, direction]), permc_spec="MMD_AT_PLUS_A")
-        rhs = np.zeros(self.size)
-        rhs[-1] = 1.0
-        return lu.solve(rhs)
+        lin = lin or self.linearise(U)
+        return lin.solve(np.zeros(self.P * self.n), np.array([phase, direction]), np.array([0.0, 1.0]))
 
     # ---- Floquet multipliers
     def monodromy(self, orbit: Orbit, substeps: int = 2) -> np.ndarray:
@@ -403,6 +420,42 @@ class Problem:
         K.monodromy(orbit.Y, self.h, orbit.T, self.system.at(orbit.value), self.system.model,
                     self.basis.radau_weights(substeps), RADAU_A, RADAU_B, substeps, out)
         return out
+
+
+class Linearisation:
+    """The collocation Jacobian at one point, condensed (:func:`._kernels.condense`): bordered solves and the
+    monodromy matrix of the discretised variational equation from one factorisation.
+
+    Where a local block is singular (not seen on the friction loop) the sparse
+    matrix is factored by SuperLU instead and the monodromy is not available.
+    """
+
+    def __init__(self, prob: Problem, vals: np.ndarray, res: np.ndarray):
+        self.prob, self.vals, self.res = prob, vals, res
+        N, m, n = prob.N, prob.m, prob.n
+        q = m * n
+        self.lu = np.empty((N, q, q))
+        self.piv = np.empty((N, q), np.int64)
+        self.W = np.empty((N, q, n))
+        self.V = np.empty((N, q, 2))
+        self.mono = np.empty((n, n))
+        self.ok = bool(K.condense(vals, N, m, n, self.lu, self.piv, self.W, self.V, self.mono))
+
+    def solve(self, b: np.ndarray, rows: np.ndarray, bd: np.ndarray) -> np.ndarray:
+        """Solve ``J x = b`` for the collocation rows with the two bordering ``rows`` ``x = bd``."""
+        p = self.prob
+        rows = np.ascontiguousarray(rows, float)
+        x = np.empty(p.size)
+        if self.ok and K.condensed_solve(self.lu, self.piv, self.W, self.V, np.ascontiguousarray(b, float), rows,
+                                         np.ascontiguousarray(bd, float), p.N, p.m, p.n, x):
+            return x
+        lu = spla.splu(p.matrix(self.vals, list(rows)), permc_spec="MMD_AT_PLUS_A")
+        return lu.solve(np.concatenate([b, bd]))
+
+    @property
+    def monodromy(self) -> np.ndarray | None:
+        """The discrete monodromy matrix (product of the intervals' step maps), or None."""
+        return self.mono.copy() if self.ok else None
 
 
 def correct(system: System, orbit: Orbit, *, fix_value: bool = True, tol: float = 1e-10,
