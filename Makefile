@@ -5,6 +5,7 @@ BIN    := $(VENV)/bin
 FRICOBS := $(BIN)/fricobs
 
 .PHONY: run test test-slow lint bench clean install dev chapter2 chapter3 chapter4 chapter5 chapter6 thesis report
+.PHONY: ci-sweeps
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -70,6 +71,16 @@ thesis: $(VENV)/.installed
 experiments: $(VENV)/.installed
 	@start=$$(date +%s); $(BIN)/python -m fricobs.studies.sampled --out results/experiments \
 	&& echo "make experiments: $$(( $$(date +%s) - start )) s"
+
+## ci-sweeps: the sweeps of configs/ci/ as CI gates (docs/ci.md): each checks its sweep.expect rules (exit 4 when
+## one is violated) and is compared with its committed baseline CSV (exit 4 when they differ); JUnit XML reports
+## in results/ci/
+CI_SWEEPS := thesis-conclusions
+ci-sweeps: $(VENV)/.installed
+	@for s in $(CI_SWEEPS); do \
+	  $(FRICOBS) sweep configs/ci/$$s.yaml -o results/ci/$$s.h5 --junit results/ci/$$s-expect.xml || exit $$?; \
+	  $(FRICOBS) compare results/ci/$$s.csv configs/ci/$$s-baseline.csv --junit results/ci/$$s-compare.xml || exit $$?; \
+	done
 
 clean:
 	rm -rf results build dist src/*.egg-info .pytest_cache .ruff_cache

@@ -16,7 +16,7 @@ from .._files import Interrupted, interrupt_cause
 from ..errors import RunError, UserError
 
 WORKFLOW = ("validate", "simulate", "plot", "critical-gain", "equilibrium-set", "stability", "lyapunov-regions",
-            "continue", "sweep", "reproduce", "report")
+            "continue", "sweep", "compare", "reproduce", "report")
 """The commands in the order a user meets them: check a config, run it, look at it, analyse it, run
 families of it, reproduce the thesis (``fricobs --help`` lists them so; others follow)."""
 

@@ -70,3 +70,26 @@ def expectation_cases(outcomes: list, classname: str, failed_points: list[tuple[
         finished.details = "\n".join(f"point {i}: {message}" for i, message in failed_points)
     cases.append(finished)
     return cases
+
+
+def comparison_cases(comparison, classname: str) -> list[Case]:
+    """One case for the matching (points of one sweep only) and one per compared column."""
+    from .expect import format_point
+
+    a, b = Path(comparison.a.path).name, Path(comparison.b.path).name
+    matched = Case("points in both sweeps", classname)
+    if comparison.missing and not comparison.allow_missing:
+        matched.failure = f"{len(comparison.only_a)} points only in {a}, {len(comparison.only_b)} only in {b}"
+        matched.details = "\n".join([f"only in {a}: {format_point(i, v)}" for i, v in comparison.only_a]
+                                    + [f"only in {b}: {format_point(i, v)}" for i, v in comparison.only_b])
+    cases = [matched]
+    for column in comparison.columns:
+        case = Case(column.name, classname)
+        if column.differ:
+            how = "changed class" if column.name == "classification" else \
+                f"differ beyond rtol {comparison.rtol:g} / atol {comparison.atol:g}"
+            case.failure = f"{column.differ} of {column.compared} points {how}"
+            case.details = "\n".join(f"{format_point(d.index_a, d.values)}: {a} {d.a}, {b} {d.b}"
+                                     for d in column.differences)
+        cases.append(case)
+    return cases
