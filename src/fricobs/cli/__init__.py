@@ -4,7 +4,7 @@
 below registers its commands on it.
 """
 
-from . import analysis, commands, compare, continuation, report, sweep  # noqa: F401  (register the commands)
+from . import analysis, commands, compare, continuation, identify, report, sweep  # noqa: F401  (register the commands)
 from .options import app, install_signal_handlers
 
 __all__ = ["app", "main"]

@@ -15,8 +15,8 @@ from .. import config as config_mod
 from .._files import Interrupted, interrupt_cause
 from ..errors import RunError, UserError
 
-WORKFLOW = ("validate", "simulate", "plot", "critical-gain", "equilibrium-set", "stability", "lyapunov-regions",
-            "continue", "sweep", "compare", "reproduce", "report")
+WORKFLOW = ("identify", "validate", "simulate", "plot", "critical-gain", "equilibrium-set", "stability", "design",
+            "lyapunov-regions", "continue", "sweep", "compare", "reproduce", "report")
 """The commands in the order a user meets them: check a config, run it, look at it, analyse it, run
 families of it, reproduce the thesis (``fricobs --help`` lists them so; others follow)."""
 

@@ -43,13 +43,14 @@ from ._common import (
     save,
 )
 from .branch import plot_branch, stability_runs
+from .identify import plot_design, plot_friction_fit
 from .maps import plot_gain_map, plot_lyapunov
 from .registry import Kind, check_kind, default_kind, describe, kinds_for
 from .render import Plot, default_output, figure, plot, plot_many
 from .simulation import plot_friction, plot_mode, plot_phase, plot_projection, plot_states, plot_torque
 from .sweep import CLASS_STYLE, plot_bifurcation, plot_coexistence
 
-# the imports of .branch, .maps, .simulation and .sweep above have registered their kinds
+# the imports of .branch, .identify, .maps, .simulation and .sweep above have registered their kinds
 KINDS: dict[str, tuple[str, ...]] = registry.by_file()  # figure kinds per result-file kind, default first
 ALL_KINDS: tuple[str, ...] = registry.all_kinds()
 DESCRIPTIONS: dict[str, str] = dict(registry.describe(list(ALL_KINDS)))
@@ -61,5 +62,5 @@ __all__ = [
     "check_kind", "config_name", "config_of", "default_kind", "default_output", "describe", "figure", "file_kind",
     "kinds_for", "load", "output_format", "parameter_text", "plot", "plot_many", "save", "stability_runs",
     "plot_bifurcation", "plot_branch", "plot_coexistence", "plot_friction", "plot_gain_map", "plot_lyapunov",
-    "plot_mode", "plot_phase", "plot_projection", "plot_states", "plot_torque",
+    "plot_mode", "plot_phase", "plot_projection", "plot_states", "plot_torque", "plot_design", "plot_friction_fit",
 ]

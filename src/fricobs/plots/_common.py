@@ -22,7 +22,7 @@ from .._files import atomic_path
 from ..errors import UserError
 
 # result-file kinds (root attribute ``kind``) that have figures, in listing order
-FILES = ("simulation", "gain_map", "lyapunov_regions", "sweep", "branch")
+FILES = ("simulation", "gain_map", "lyapunov_regions", "sweep", "branch", "identification", "design")
 FORMATS = ("png", "pdf", "svg")
 DPI = 150
 
