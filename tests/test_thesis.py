@@ -89,7 +89,8 @@ def test_reduced_chapter_report_has_every_row(reduced, number):
 
 def test_chapter_2_agrees_except_nothing_unexplained(reduced):
     _, results, _, _ = reduced
-    assert results[2]["counts"]["agree"] == 10 and results[2]["counts"]["disagree"] == 0
+    # 11 rows: with "Table 2.1 recovered from virtual experiments" (issue 20)
+    assert results[2]["counts"]["agree"] == 11 and results[2]["counts"]["disagree"] == 0
     assert results[2]["counts"]["unexplained"] == results[2]["counts"]["error"] == 0
 
 

@@ -135,7 +135,7 @@ def _start(v, y, beta_fixed):
     Fc0 = max(Fc0, 1e-6)
     lo, hi = max(v.min(), 1e-6), max(v.max(), 2e-6)
     starts = []
-    for vs0 in np.geomspace(lo, hi, 5):
+    for vs0 in np.geomspace(lo, hi, 3):
         for beta0 in ([beta_fixed] if beta_fixed is not None else [1.0, 2.0]):
             excess = max(float(np.max(y - Fc0 - b0 * v)), 1e-3 * Fc0)
             dF0 = excess * min(math.exp((v.min() / vs0) ** beta0), 10.0)  # the dip seen at the slowest point
@@ -224,6 +224,9 @@ def fit_side(v, y, side: str, *, Fs: float | None = None, Fs_error: float | None
         intervals["beta"][0] = 1.0  # the bound: beta >= 1
         warnings.append("beta is at its bound 1 (beta < 1 is outside the model, section 2.1): its interval is "
                         "one-sided, [1, ...]")
+    if beta is None and values["beta"] >= BETA_MAX * (1 - 1e-9):
+        warnings.append(f"beta ran to the fit's upper bound {BETA_MAX:g}: the shape of the Stribeck dip is not "
+                        "identifiable from these data (measure below vs, or fix it with --beta)")
     fitted = ["Fc", "vs", "b"] + ([] if fs_fixed else ["Fs"]) + ([] if beta is not None else ["beta"])
     vmin, vmax = float(v.min()), float(v.max())
     if vmin > values["vs"]:

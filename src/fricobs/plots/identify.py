@@ -66,12 +66,19 @@ def plot_design(data: dict) -> Figure:
     else:
         filled = ax.pcolormesh(L, r, z, cmap="viridis", shading="nearest")
     fig.colorbar(filled, ax=ax, label=r"worst-case $\max|x_1^*|$ [rad]")
-    for mask, colour, hatch in ((cyc, "red", "//"), (uns, "orange", "\\\\")):
-        if mask.any() and min(mask.shape) > 1:
-            ax.contourf(L, r, mask.T.astype(float), levels=[0.5, 1.5], colors="none", hatches=[hatch])
-            ax.contour(L, r, mask.T.astype(float), levels=[0.5], colors=colour, linewidths=1.5)
+    # the excluded regions are half-planes (r > r_safe; L <= worst-case L_c): drawn at their exact edges,
+    # not where a contour of the gridded masks would interpolate them
+    r_safe, L_c = float(a.get("r_safe", np.nan)), float(a.get("L_c_worst", np.nan))
+    if cyc.any() and np.isfinite(r_safe):
+        ax.axhspan(r_safe, r.max(), fc="none", ec="red", hatch="//", lw=0)
+        ax.axhline(r_safe, color="red", lw=1.5)
+    if uns.any() and np.isfinite(L_c):
+        ax.axvspan(L.min(), min(L_c, L.max()), fc="none", ec="orange", hatch="\\\\", lw=0)
+        ax.axvline(L_c, color="orange", lw=1.5)
     handles = [Patch(fc="none", ec="red", hatch="//", label="limit cycle possible (over-compensation)"),
                Patch(fc="none", ec="orange", hatch="\\\\", label=r"unstable observer error possible ($L \leq L_c$)")]
+    ax.set_xlim(L.min(), L.max())
+    ax.set_ylim(r.min(), r.max())
     if rec:
         ax.plot([rec["L"]], [rec["r"]], "w*", ms=16, mec="k", label="recommended")
         handles.append(ax.lines[-1])

@@ -7,6 +7,11 @@ import numpy as np
 from ..analysis.critical_gain import critical_gain_side
 from .checks import Chapter, Check, Run, Value
 
+# the virtual identification experiments (section 2.4 protocol, fricobs identify --virtual) on Table 2.1's model
+# with the setup's encoder (3.835e-5 rad per count, section 6), 1 kHz and a little measurement noise
+VIRTUAL_SETS = ("sampling.rate=1000", "sampling.quantization=3.835e-5", "sampling.noise=1e-5")
+TABLE_2_1 = {"positive": (0.5735, 0.3990, 0.0688, 0.0828, 1.0), "negative": (0.5123, 0.3887, 0.0817, 0.0790, 1.0)}
+
 SMOOTH_LINEAR = ("friction.model=smooth", "friction.treatment=null", "friction.eta=null", "friction.eps=1e-12")
 
 RUNS = (
@@ -37,6 +42,44 @@ def _poles(o):
     return got, expected
 
 
+def virtual_identification(folder, quick: bool = False) -> dict:
+    """Run the virtual experiments on configs/thesis/table2.1.yaml, write their CSV files into ``folder``
+    and identify them (beta fitted): :meth:`fricobs.identify.Identification.as_dict` (``--quick``: 6
+    velocities per side and 4 ramp positions instead of 16 and 16)."""
+    from pathlib import Path
+
+    from .. import config
+    from ..identify import data, fit, virtual
+
+    folder = Path(folder)
+    cfg = config.load(config.project_configs("thesis") / "table2.1.yaml", list(VIRTUAL_SETS))
+    ex = virtual.run(cfg, refs=virtual.velocities(6) if quick else None, positions=4 if quick else virtual.POSITIONS)
+    steady = data.write_csv(folder / "virtual-steady.csv", ("velocity", "torque", "samples"),
+                            [ex.velocity, ex.torque, ex.samples], "virtual experiments on table2.1.yaml")
+    ramps = data.write_csv(folder / "virtual-breakaway.csv", ("direction", "torque", "resolution"),
+                           [ex.direction, ex.breakaway, ex.resolution], "virtual break-away ramps on table2.1.yaml")
+    return fit.identify(data.read_steady(steady), data.read_breakaway(ramps)).as_dict()
+
+
+_VIRTUAL: dict = {}
+
+
+def _recovered(o) -> Value:
+    """The largest difference between the recovered and the printed Table 2.1, in units of the printed digit's
+    half unit (5e-5 for Fs, Fc, vs, b; 0.5 for beta, printed as 1)."""
+    key = (str(o.folder), o.quick)
+    if key not in _VIRTUAL:
+        _VIRTUAL[key] = virtual_identification(o.folder, o.quick)
+    got = _VIRTUAL[key]
+    half = {"Fs": 5e-5, "Fc": 5e-5, "vs": 5e-5, "b": 5e-5, "beta": 0.5}
+    worst, parts = 0.0, []
+    for side, printed in TABLE_2_1.items():
+        for k, p in zip(("Fs", "Fc", "vs", "b", "beta"), printed, strict=True):
+            worst = max(worst, abs(got[side][k] - p) / half[k])
+        parts.append(f"{side}: " + ", ".join(f"{k} {got[side][k]:.5f}" for k in ("beta", "Fs", "Fc", "vs", "b")))
+    return Value(worst, detail="; ".join(parts) + f"; rms residual {got['rms_residual']:.2g} Nm")
+
+
 AVG = "the average column, printed to 4 decimals: +-5e-5"
 CHECKS = (
     *(Check("Table 2.1", f"average {key} = mean of the positive and negative columns", printed,
@@ -64,6 +107,14 @@ CHECKS = (
           lambda o: Value(bool(np.max(np.abs(_poles(o)[0] - _poles(o)[1])) < 1e-6),
                           detail=f"largest difference {np.max(np.abs(_poles(o)[0] - _poles(o)[1])):.2g} 1/s"),
           expect=True, basis="eigenvalues of the Jacobian with f' -> 0 against (2.16) within 1e-6 1/s"),
+)
+
+CHECKS = CHECKS + (
+    Check("Table 2.1", "Table 2.1 recovered from virtual experiments (section 2.4 protocol on the table's model, "
+          "encoder 3.835e-5 rad, 1 kHz; beta fitted with beta >= 1): largest difference from the printed positive "
+          "and negative columns, in half units of the last printed digit", "the positive and negative columns",
+          _recovered, expect=0.0, tol=1.0,
+          basis="printed to 4 decimals (beta as 1): within half a unit of the last digit, i.e. <= 1 here"),
 )
 
 CHAPTER = Chapter(2, "Modelling and identification", RUNS, CHECKS,
