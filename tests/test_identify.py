@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from conftest import NEGATIVE, POSITIVE
 import fricobs
+from conftest import NEGATIVE, POSITIVE
 from fricobs import config
 from fricobs.cli import app
 from fricobs.errors import UserError
