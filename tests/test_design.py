@@ -1,0 +1,208 @@
+"""fricobs design: worst cases over the friction-drift box, the recommendation and its verification sweep.
+
+Oracles: brute force over random points of the box (the closed-form worst cases of analysis/design.py:
+over-compensation exactly when r > 1 - D, L_c at the corner Fs (1 + D), Fc (1 - D), the equilibrium-set
+bound at Fs (1 + D)); a second method for the bound (a dense scan of (5.10) in numpy, and
+equilibria.equilibrium_set with its brentq roots on the equivalent config); the recommendation against a
+search of the grid's arrays; the verification sweep, which must also catch an over-compensating point.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from fricobs import config
+from fricobs.analysis import critical_gain as cg
+from fricobs.analysis import design as dz
+from fricobs.cli import app
+from fricobs.model.friction import stribeck_curve
+from fricobs.sweep import runner as sweep_runner
+from fricobs.sweep import spec as spec_mod
+
+cli = CliRunner()
+D = 0.1
+
+
+def invoke(*args):
+    result = cli.invoke(app, [str(a) for a in args])
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        raise result.exception
+    return result
+
+
+@pytest.fixture(scope="module")
+def default():
+    return config.load(None)
+
+
+@pytest.fixture(scope="module")
+def asym():
+    return config.load(config.project_configs("thesis") / "table2.1.yaml")
+
+
+def box(rng, n):
+    """``n`` random drift factors (Fs+, Fc+, Fs-, Fc-)."""
+    return rng.uniform(1 - D, 1 + D, size=(n, 4))
+
+
+def test_over_compensation_possible_exactly_above_one_minus_drift(asym):
+    """min over the box and all v of g_actual(v) / g_model(v) is 1 - D: r g_model > g_actual somewhere iff
+    r > 1 - D."""
+    rng = np.random.default_rng(1)
+    v = np.geomspace(1e-6, 10.0, 400)
+    lowest = np.inf
+    for f in box(rng, 300):
+        for side, (a_s, a_c) in zip(dz.sides_of(asym), (f[:2], f[2:]), strict=True):
+            Fs, Fc, vs, _, beta = side
+            actual = stribeck_curve(v, *dz.drifted(side, a_s, a_c)[:3], beta)
+            model = stribeck_curve(v, Fs, Fc, vs, beta)
+            lowest = min(lowest, float(np.min(actual / model)))
+    assert 1 - D <= lowest < 1 - D + 0.01  # never below; random draws come close to the corner
+    corner = dz.drifted(dz.sides_of(asym)[0], 1 - D, 1 - D)
+    side = dz.sides_of(asym)[0]
+    ratio = stribeck_curve(v, *corner[:3], 1.0) / stribeck_curve(v, *side[:3], 1.0)
+    assert np.allclose(ratio, 1 - D, rtol=1e-14)
+    res = dz.design(asym, D, [("compensation.r", [0.85, 0.9, 0.9 + 1e-9, 1.0])])
+    assert res.limit_cycle_possible[0, 0, 0, :].tolist() == [False, False, True, True]
+
+
+def test_worst_critical_gain_is_the_corner_and_bounds_the_box(asym):
+    Lc, Lcp, Lcn = dz.worst_critical_gain(asym, D)
+    J, bo = asym.plant.J, asym.observer_b()
+    rng = np.random.default_rng(2)
+    sampled = 0.0
+    for f in box(rng, 2000):
+        for side, (a_s, a_c) in zip(dz.sides_of(asym), (f[:2], f[2:]), strict=True):
+            Fs, Fc, vs, _, beta = dz.drifted(side, a_s, a_c)
+            sampled = max(sampled, cg.critical_gain_side(Fs, Fc, vs, beta, J, bo))
+    assert sampled <= Lc
+    assert sampled > Lc - 4.0  # 2000 draws come within a few 1/s of the corner (dL_c/da about 320 1/s)
+    pos = dz.sides_of(asym)[0]  # closed form (3.13), beta = 1: eta = 1
+    assert Lcp == pytest.approx(((pos[0] * 1.1 - pos[1] * 0.9) / pos[2] - bo) / J, rel=1e-14)
+    assert Lc == max(Lcp, Lcn)
+
+
+def _scan_bound(cfg, L, n1, n2, r, a_pos, a_neg):
+    """max |x1*| by a dense scan of (5.10) with the model's compensation and the actual static level."""
+    J, bo = cfg.plant.J, cfg.observer_b()
+    k = bo + L * J
+    worst = 0.0
+    for side, a in zip(dz.sides_of(cfg), (a_pos, a_neg), strict=True):
+        Fs, Fc, vs, _, beta = side
+        xh = np.linspace(0, (a * Fs - r * Fc) / k * 1.01, 400_001)[1:]
+        ok = k * xh + r * stribeck_curve(xh, Fs, Fc, vs, beta) - a * Fs <= 0
+        if ok.any():
+            worst = max(worst, xh[ok].max())
+    return worst * (bo + L * J + n2) / n1
+
+
+def test_error_bound_worst_case_by_a_second_method(asym):
+    rng = np.random.default_rng(3)
+    for L, n1, n2, r in ((95.0, 0.4, 0.02, 0.9), (130.0, 0.8, 0.01, 0.85), (60.0, 0.2, 0.04, 1.0)):
+        worst = float(dz.error_bound(asym, L, n1, n2, r, 1 + D, 1 + D))
+        scan = _scan_bound(asym, L, n1, n2, r, 1 + D, 1 + D)
+        assert worst == pytest.approx(scan, rel=2e-5)  # the scan's step is 1/400000 of the range
+        for f in box(rng, 30):  # the actual Fc does not enter; Fs below its top gives a smaller set
+            assert float(dz.error_bound(asym, L, n1, n2, r, f[0], f[2])) <= worst * (1 + 1e-12)
+
+
+def test_diagonal_bound_equals_the_equilibrium_set_of_the_simulated_config(default):
+    """At a = 1 + D the verification's config (friction a x model, r / a) has the worst-case set: the exact
+    equilibria (brentq) and the design's bound (bisection on the equivalent side) agree."""
+    rec = {"L": 148.0, "n1": 0.8, "n2": 0.01, "r": 0.9}
+    bound = float(dz.error_bound(default, 148.0, 0.8, 0.01, 0.9, 1 + D, 1 + D))
+    assert dz.level_bound(default, rec, 1 + D) == pytest.approx(bound, rel=1e-9)
+    assert dz.level_bound(default, rec, 1.0) < bound
+
+
+def test_recommendation_is_the_best_feasible_point(default):
+    res = dz.design(default, D, [("observer.L", np.linspace(40, 150, 6)), ("controller.n1", [0.2, 0.5, 0.8]),
+                                 ("controller.n2", [0.01, 0.02, 0.04])])
+    feasible = ~res.limit_cycle_possible & ~res.observer_unstable_possible
+    assert feasible.any()
+    rec = res.recommended
+    assert rec["error_bound"] == pytest.approx(float(res.error[feasible].min()), rel=0, abs=0)
+    L, n1, n2, r = (np.asarray(v) for _, v in res.axes)
+    i = rec["index"]
+    assert (L[i[0]], n1[i[1]], n2[i[2]], r[i[3]]) == (rec["L"], rec["n1"], rec["n2"], rec["r"])
+    assert rec["L"] > res.L_c and rec["r"] <= res.r_safe
+    assert rec["L_margin"] == pytest.approx(rec["L"] - res.L_c) and rec["r_margin"] >= 0
+    # the thesis's trends (section 5.2): the bound falls with L and n1 and rises with n2
+    err = res.error_nominal
+    assert np.all(np.diff(err, axis=0) <= 1e-12) and np.all(np.diff(err, axis=1) <= 1e-12)
+    assert np.all(np.diff(err, axis=2) >= -1e-12)
+
+
+def _verification(cfg, rec, levels, ics):
+    base = dz.verification_config(cfg, rec)
+    axes, factors = dz.verify_points(cfg, rec, levels)
+    spec = spec_mod.Spec([spec_mod.Axis(k, v, k) for k, v in axes], zip=True, initial_conditions=ics)
+    return factors, base, spec
+
+
+def test_verification_catches_over_compensation(default, tmp_path):
+    """A point with r = 1 under a 10 % drift: at a = 0.9 the plant is over-compensated (r / a = 1.11) and the
+    loop limit-cycles; the check must say so. At r = 0.9 the same levels all come to rest within the bound."""
+    base_rec = {"L": 148.0, "n1": 0.8, "n2": 0.01}
+    levels = np.array([1 + D, 1 - D])
+    ics = [[0.2, 0.0, 0.0]]
+    verdicts = {}
+    for r in (0.9, 1.0):
+        rec = {**base_rec, "r": r, "error_bound": float(dz.error_bound(default, 148.0, 0.8, 0.01, r, 1 + D, 1 + D))}
+        factors, base, spec = _verification(default, rec, levels, ics)
+        out = sweep_runner.run(base, spec, tmp_path / f"v{r}.h5", workers=1)
+        verdicts[r] = dz.check_table(default, rec, factors, out.table)
+    assert verdicts[0.9].ok and verdicts[0.9].points == 2
+    bad = verdicts[1.0]
+    assert not bad.ok
+    assert [o["drift_factor"] for o in bad.offenders] == [1 - D]
+    assert bad.oscillating + bad.unresolved == 1
+
+
+def test_cli_design_json_chart_hdf5_and_verify(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = invoke("design", "--drift", D, "--axis", "observer.L=100,125,150", "--axis", "controller.n1=0.4,0.8",
+                 "--axis", "controller.n2=0.01,0.02", "--verify", 3, "-j", 1, "-o", "d.h5", "--json")
+    assert res.exit_code == 0, res.output
+    payload = json.loads(res.stdout)
+    rec = payload["recommended"]
+    assert set(rec) >= {"L", "n1", "n2", "r", "error_bound", "L_margin", "r_margin"}
+    assert (rec["L"], rec["n1"], rec["n2"], rec["r"]) == (150.0, 0.8, 0.01, pytest.approx(0.9))
+    ver = payload["verification"]
+    assert ver["ok"] and ver["points"] == 3 * 4 and ver["oscillating"] == 0 and ver["above_bound"] == 0
+    assert ver["max_error"] <= rec["error_bound"]
+    from fricobs import results
+
+    data = results.read("d.h5")
+    assert data["attrs"]["kind"] == "design"
+    assert data["groups"]["grid"]["data"]["error"].shape == (3, 2, 2, len(payload["axes"]["compensation.r"]))
+    assert (tmp_path / "d.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("args,piece", [
+    (("--drift", "1.5"), "--drift 1.5"),
+    (("--drift", "-0.1"), "--drift -0.1"),
+    (("--axis", "plant.J=1,2"), "--axis plant.J"),
+    (("--axis", "observer.L=a,b"), "--axis observer.L"),
+    (("--axis", "observer.L=-5,10"), "expected values > 0"),
+    (("--verify", "-2"), "--verify -2"),
+    (("-o", "d.txt"), "-o d.txt"),
+    (("--set", "friction.model=smooth", "--set", "friction.eps=1000", "--set", "friction.treatment=null",
+      "--set", "friction.eta=null"), "expected model: nonsmooth"),
+])
+def test_bad_options_exit_2_with_one_message(tmp_path, monkeypatch, args, piece):
+    monkeypatch.chdir(tmp_path)
+    res = invoke("design", *args)
+    assert res.exit_code == 2, res.output
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: ") and piece in lines[0], res.stderr
+
+
+def test_no_feasible_point_exits_1(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = invoke("design", "--axis", "compensation.r=0.95,1.0")
+    assert res.exit_code == 1 and "no grid point" in res.stderr
