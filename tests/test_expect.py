@@ -272,3 +272,18 @@ def test_failed_points_take_exit_3_and_fail_their_junit_case(tmp_path):
     assert res.exit_code == 3, res.output
     suite = ET.parse(tmp_path / "f.xml").getroot().find("testsuite")
     assert suite.get("failures") == "2"  # the rule (class failed) and the finished-points case
+
+
+def test_junit_holds_any_message_as_valid_xml(tmp_path):
+    """A solver message with control characters (an ANSI colour, a NUL) must not make the report unreadable."""
+    from fricobs.sweep import junit
+
+    path = junit.write(tmp_path / "r.xml", "suite <&>", [
+        junit.Case("ok", "fricobs.sweep.x"),
+        junit.Case("bad\x00case", "fricobs.sweep.x", "2 points failed", "point 1: \x1b[31mstep budget\x07 & <more>")])
+    root = ET.parse(path).getroot()
+    suite = root.find("testsuite")
+    assert (root.tag, suite.get("name"), suite.get("tests"), suite.get("failures")) == \
+        ("testsuites", "suite <&>", "2", "1")
+    failure = suite.findall("testcase")[1].find("failure")
+    assert failure.get("message") == "2 points failed" and "step budget" in failure.text and "& <more>" in failure.text

@@ -9,6 +9,7 @@ The file is the common subset that GitHub Actions (test-reporter actions), GitLa
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,18 +28,28 @@ class Case:
     time: float = 0.0
 
 
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
+
+
+def _xml_text(text: str) -> str:
+    """``text`` without the characters XML 1.0 cannot hold (ElementTree would write them as they are)."""
+    return _NOT_XML.sub("?", str(text))
+
+
 def document(suite: str, cases: list[Case], time: float = 0.0) -> ET.ElementTree:
     failures = sum(1 for c in cases if c.failure is not None)
     counts = {"tests": str(len(cases)), "failures": str(failures), "errors": "0", "skipped": "0",
               "time": f"{time:.3f}"}
+    suite = _xml_text(suite)
     root = ET.Element("testsuites", {"name": suite, **counts})
     node = ET.SubElement(root, "testsuite", {"name": suite, **counts})
     for case in cases:
-        element = ET.SubElement(node, "testcase", {"name": case.name, "classname": case.classname,
+        element = ET.SubElement(node, "testcase", {"name": _xml_text(case.name), "classname": case.classname,
                                                    "time": f"{case.time:.3f}"})
         if case.failure is not None:
-            failure = ET.SubElement(element, "failure", {"message": case.failure, "type": "AssertionError"})
-            failure.text = case.details or case.failure
+            failure = ET.SubElement(element, "failure", {"message": _xml_text(case.failure),
+                                                         "type": "AssertionError"})
+            failure.text = _xml_text(case.details or case.failure)
     ET.indent(root)
     return ET.ElementTree(root)
 
