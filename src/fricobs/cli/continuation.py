@@ -75,7 +75,8 @@ def continue_(
         with report.continuation_progress_bar(40, param, enabled=not json_out) as progress:
             res = nonsmooth.run(conf, r_start=r0, progress=progress)
     else:
-        settings = B.Settings(max_points=max_points, bounds=_parse_range(range_), intervals=intervals)
+        settings = driver.default_stop(param, start, B.Settings(max_points=max_points, bounds=_parse_range(range_),
+                                                                intervals=intervals))
         with report.continuation_progress_bar(max_points, param, enabled=not json_out) as progress:
             res = driver.run(conf, param, start, settings, confirm=shooting, progress=progress)
     groups, attrs = res.tables(stride)

@@ -49,12 +49,12 @@ class Settings:
     parameter_scale: float = 0.01  # parameter unit of the metric, relative to its value
     tol: float = 1e-10  # relative Newton tolerance
     max_angle: float = 0.35  # rad between successive tangents (in the metric)
-    fast_newton: int = 4  # the step grows after at most this many Newton iterations, shrinks after 3 more
+    fast_newton: int = 5  # the step grows after at most this many Newton iterations, shrinks after 3 more
     substeps: int = 2  # Radau IIA sub-steps per mesh interval for the multipliers (monodromy = "radau")
     monodromy: str = "condensed"  # multipliers from the condensed collocation Jacobian, or "radau": by
     #                               integrating the variational equation along the orbit
-    mesh_target: float = 1e-5  # refine the mesh when the trivial multiplier is farther from 1
-    max_intervals: int = 512
+    mesh_target: float = 1e-6  # refine the mesh when the trivial multiplier is farther from 1
+    max_intervals: int = 1024
     remesh_ratio: float = 2.0  # re-distribute the mesh when an interval's error share exceeds this times the mean
     hopf_end_ratio: float = 1e-7  # orbit size, relative to the largest seen, that ends at a Hopf point
     stop_after_folds: int | None = None  # stop this many points after the k-th fold
@@ -137,8 +137,29 @@ def monodromy(prob: Problem, orbit: Orbit, settings: Settings, lin: col.Linearis
     return prob.monodromy(orbit, settings.substeps)
 
 
+def refined_intervals(N: int, error: float, settings: Settings) -> int:
+    """Mesh intervals for a trivial multiplier error ``error`` at ``N`` to meet ``settings.mesh_target``.
+
+    The error of the equidistributed Gauss collocation falls like ``N^-4`` here (the
+    layer is resolved, not in the asymptotic ``N^-2m`` regime), so ``N`` grows by
+    ``(error / (target / 2))^(1/4)``: adapted to the miss, not doubled; at least
+    by an eighth, a multiple of 8, at most ``max_intervals``.
+    """
+    grow = (error / (0.5 * settings.mesh_target)) ** 0.25
+    new = max(int(math.ceil(N * grow / 8.0)) * 8, N + max(8, N // 8))
+    return min(new, settings.max_intervals)
+
+
+def _flush(x: np.ndarray) -> np.ndarray:
+    """``x`` with entries below 1e-200 of its largest set to zero: subnormal numbers (tangent components of
+    a state that does not move, times the metric) make every dot product with them some 100 times slower."""
+    big = float(np.max(np.abs(x))) if x.size else 0.0
+    return np.where(np.abs(x) < 1e-200 * big, 0.0, x)
+
+
 def _normalise(t: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    return t / math.sqrt(float(t @ (theta * t)))
+    t = _flush(t)
+    return t / math.sqrt(col.dot(t, theta * t))
 
 
 def _interpolate(U: np.ndarray, prob: Problem, new: Problem) -> np.ndarray:
@@ -188,10 +209,11 @@ class Continuation:
         the Jacobian at the new point (for its multipliers)."""
         ref = prob.orbit(U0)
         phase = prob.phase_row(ref)
-        arc = theta * t0
-        U, it, _ = prob.solve(U0 + ds * t0, [(phase, 0.0), (arc, float(arc @ U0) + ds)], tol=self.s.tol)
+        arc = _flush(theta * t0)
+        U, it, lin = prob.solve(U0 + ds * t0, [(phase, 0.0), (arc, col.dot(arc, U0) + ds)], tol=self.s.tol)
         orbit = prob.orbit(U)
-        lin = prob.linearise(U)
+        # the last Newton iteration's Jacobian (at an iterate within tol of U) serves the tangent and the
+        # multipliers; folds are refined with Jacobians at their own solutions (refine_fold)
         t = prob.tangent(U, prob.phase_row(orbit), arc, lin)
         return U, t, it, lin
 
@@ -227,7 +249,7 @@ class Continuation:
                     U1, t1, it, lin = self.step(new, Us, ts_, theta, ds)
                     theta1 = metric(new, new.orbit(U1), s)
                     t1 = _normalise(t1, theta1)
-                    cos = float(ts_ @ (theta1 * t1)) / math.sqrt(float(ts_ @ (theta1 * ts_)))
+                    cos = col.dot(ts_, theta1 * t1) / math.sqrt(col.dot(ts_, theta1 * ts_))
                     if cos < math.cos(s.max_angle) and ds > 4 * s.ds_min:
                         raise NewtonFailure(f"tangent turned by {math.degrees(math.acos(min(cos, 1.0))):.0f} deg")
                 except NewtonFailure as exc:
@@ -243,7 +265,7 @@ class Continuation:
                         target_orbit = point.orbit
                         continue
                     if N < s.max_intervals:
-                        N = min(2 * N, s.max_intervals)
+                        N = refined_intervals(N, point.multipliers.trivial_error, s)
                         target_orbit = point.orbit
                         self.log.append(f"point {len(self.points)}: {N} mesh intervals "
                                         f"(trivial multiplier off by {point.multipliers.trivial_error:.1e})")
@@ -316,14 +338,14 @@ class Continuation:
         prob, U0, t0, theta = self._states[i]
         ref = prob.orbit(U0)
         phase = prob.phase_row(ref)
-        arc = theta * t0
+        arc = _flush(theta * t0)
         cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         history: list[float] = []
 
         def solve(s):
             if s in cache:
                 return cache[s]
-            U, _, _ = prob.solve(U0 + s * t0, [(phase, 0.0), (arc, float(arc @ U0) + s)], tol=1e-12)
+            U, _, _ = prob.solve(U0 + s * t0, [(phase, 0.0), (arc, col.dot(arc, U0) + s)], tol=1e-12)
             lin = prob.linearise(U)
             t = prob.tangent(U, prob.phase_row(prob.orbit(U)), arc, lin)
             cache[s] = (U, t, lin)

@@ -34,6 +34,12 @@ class NewtonFailure(RuntimeError):
     """The corrector did not converge."""
 
 
+def dot(a: np.ndarray, b: np.ndarray) -> float:
+    """``a . b`` without BLAS: a threaded BLAS dot product of these vector lengths was measured at 0.1-3 ms
+    (its threads waiting for cores other processes hold) against 10 us here."""
+    return float(np.einsum("i,i->", a, b))
+
+
 # ----------------------------------------------------------------- basis
 
 
@@ -174,7 +180,7 @@ class Orbit:
 
     def norm(self) -> float:
         """L2 norm ``sqrt(int |y|^2 dtau)`` of the orbit: its size (zero at the Hopf point)."""
-        return float(np.sqrt(self.weights() @ np.sum(self.Y**2, axis=1)))
+        return math.sqrt(dot(self.weights(), np.sum(self.Y**2, axis=1)))
 
     def extremes(self, c: int) -> tuple[float, float]:
         """Exact ``(min, max)`` of component ``c``: roots of the derivative of each interval's polynomial."""
@@ -386,9 +392,10 @@ class Problem:
         U = U0.copy()
         rows = np.array([c for c, _ in conditions])
         nY = self.P * self.n
+        history: list[float] = []
         for it in range(1, max_iter + 1):
             lin = self.linearise(U)
-            g = np.concatenate([lin.res, [c @ U - b for c, b in conditions]])
+            g = np.concatenate([lin.res, [dot(c, U) - b for c, b in conditions]])
             if not np.all(np.isfinite(g)):
                 raise NewtonFailure("non-finite residual")
             dU = lin.solve(-g[:nY], rows, -g[nY:])
@@ -405,6 +412,11 @@ class Problem:
                 return U, it, lin
             if it >= 3 and dy > 1e3:
                 break
+            # stalled: the update no longer shrinks (halved at least every two iterations when converging);
+            # the caller retries with a shorter step rather than spending the remaining iterations
+            if it >= 4 and dy > 0.5 * history[-2]:
+                break
+            history.append(dy)
         raise NewtonFailure(f"no convergence in {max_iter} iterations (last relative update {dy:.2e})")
 
     def tangent(self, U: np.ndarray, phase: np.ndarray, direction: np.ndarray,

@@ -19,6 +19,26 @@ from .system import PARAMETERS, System, loop_system
 
 STARTS = ("hopf", "simulation")
 
+STABLE_SIDE_R = 1.01
+"""Where a default branch in ``r`` from the Hopf point ends: past its fold, at the stable cycles of figure 5.4
+(r = 1.01; thesis section 5.1)."""
+
+
+def default_stop(param: str, start: str, settings: B.Settings) -> B.Settings:
+    """The stop rule a run without ``--range`` gets: in ``compensation.r`` from the Hopf point, through the fold
+    until the branch passes :data:`STABLE_SIDE_R` on the stable side (where the fold lies below it), then stop;
+    otherwise (and as the outer bound) +/- 20 % around the start. ``max_points`` stays a cap.
+
+    Settings that already carry bounds or a fold rule are returned unchanged.
+    """
+    if settings.bounds is not None or settings.stop_after_folds is not None:
+        return settings
+    if param == "compensation.r" and start == "hopf":
+        settings.stop_after_folds = 1
+        settings.points_after_fold = 1
+        settings.until_after_fold = STABLE_SIDE_R
+    return settings
+
 
 @dataclass
 class Result:

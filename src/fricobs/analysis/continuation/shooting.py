@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ...integrate import common as C
 from ...integrate import radau5
@@ -41,6 +40,7 @@ class Shot:
     multipliers: floquet.Multipliers
     iterations: int
     steps: int  # integrator steps of the last flow evaluation
+    slope: float = math.nan  # with a fixed amplitude: d value / d amplitude along the branch (0 at a fold)
 
     @property
     def x1_max(self) -> float:
@@ -130,7 +130,23 @@ def shoot(system: System, y0, T: float, value: float, *, amplitude: float | None
         if np.max(np.abs(d[:n])) < tol * size and abs(d[n]) < tol * T and \
                 (not free_value or abs(d[n + 1]) < tol * max(abs(value), 1.0)):
             y1, M, f1, dphi, steps = _derivatives(system, y, T, value, scale, rtol, atol)
-            return Shot(y, float(T), float(value), floquet.multipliers(M), it, steps)
+            slope = math.nan
+            if free_value:
+                # the tangent of the branch in the amplitude: the same bordered Jacobian at the solution,
+                # right-hand side d(conditions)/d(amplitude)
+                Jm[:n, :n] = M - np.eye(n)
+                Jm[:n, n] = f1
+                Jm[:n, n + 1] = dphi
+                A0 = system.jacobian(y, value)
+                Jm[n, :n] = A0[0]
+                Jm[n, n + 1] = (system.field(y, value + 1e-6) - system.field(y, value - 1e-6))[0] / 2e-6
+                rhs = np.zeros(k)
+                rhs[n + 1] = 1.0
+                try:
+                    slope = float(np.linalg.solve(Jm, rhs)[n + 1])
+                except np.linalg.LinAlgError:
+                    pass
+            return Shot(y, float(T), float(value), floquet.multipliers(M), it, steps, slope)
     raise ShootingFailure(f"no convergence in {max_iter} iterations")
 
 
@@ -148,34 +164,44 @@ class ShootingFold:
     value: float
     x1_max: float
     period: float
-    converged: float  # spread of the parameter over the last evaluations of the minimisation
+    converged: float  # change of the parameter between the last two shots
     evaluations: int
 
 
-def fold(system: System, y0, T: float, value: float, *, width: float = 0.03, kind: str | None = None,
-         rtol: float = 1e-12) -> ShootingFold:
-    """Fold of cycles by shooting: the extremum of the parameter over ``y0[0]`` (``max x1``) near ``y0[0]``.
+def fold(system: System, y0, T: float, value: float, *, width: float = 0.03, rtol: float = 1e-12,
+         xtol: float = 1e-7, max_evaluations: int = 12) -> ShootingFold:
+    """Fold of cycles by shooting: where the parameter is extremal over ``y0[0]`` (``max x1``), near ``y0[0]``.
 
-    ``kind`` is ``"min"`` or ``"max"`` (default: decided from three evaluations).
-    Brent's method in ``y0[0]`` over ``[1 - width, 1 + width]`` times the guess.
+    Every shot at a fixed amplitude ``a = y0[0]`` also gives the slope ``d value /
+    d a`` of the branch (the bordered shooting Jacobian's tangent); the fold is its
+    zero, found by the secant method from ``a0`` and ``a0 (1 + 1e-3)``, kept
+    within ``[1 - width, 1 + width]`` times ``a0``. The parameter is extremal
+    there, so its error is quadratic in that of ``a``: ``xtol`` (relative, in ``a``)
+    of 1e-7 leaves about 1e-16 in the parameter on the loop's folds, and is above
+    the noise of the slope (finite-difference monodromy, about 1e-10).
     """
     a0 = float(y0[0])
     state = {"y": np.asarray(y0, float).copy(), "T": T, "v": value}
     history = []
 
-    def v_of(a):
+    def shot_at(a):
         shot = shoot(system, state["y"] * (a / state["y"][0]), state["T"], state["v"], amplitude=a, rtol=rtol)
+        if not math.isfinite(shot.slope):
+            raise ShootingFailure("singular shooting Jacobian at the fold")
         state.update(y=shot.y0, T=shot.period, v=shot.value)
         history.append((a, shot.value, shot.period))
-        return shot.value
+        return shot.slope
 
-    vals = [v_of(a0 * (1 - width)), v_of(a0), v_of(a0 * (1 + width))]
-    sign = 1.0
-    if kind == "max" or (kind is None and vals[1] > max(vals[0], vals[2])):
-        sign = -1.0
-    res = minimize_scalar(lambda a: sign * v_of(a), bounds=(a0 * (1 - width), a0 * (1 + width)),
-                          method="bounded", options={"xatol": 1e-6 * a0})
-    a_star = float(res.x)
-    v_star = v_of(a_star)
-    last = [h[1] for h in history[-4:]]
-    return ShootingFold(v_star, a_star, state["T"], float(np.ptp(last)), len(history))
+    lo, hi = a0 * (1 - width), a0 * (1 + width)
+    a_prev, g_prev = a0, shot_at(a0)
+    a, g = a0 * (1 + 1e-3), shot_at(a0 * (1 + 1e-3))
+    while abs(a - a_prev) > xtol * a0:
+        if len(history) >= max_evaluations:
+            raise ShootingFailure(f"fold not located in {max_evaluations} shots (last amplitude step "
+                                  f"{abs(a - a_prev):.1e})")
+        if g == g_prev:
+            raise ShootingFailure("the slope of the branch does not change near the fold")
+        a_next = min(max(a - g * (a - a_prev) / (g - g_prev), lo), hi)
+        a_prev, g_prev = a, g
+        a, g = a_next, shot_at(a_next)
+    return ShootingFold(state["v"], a, state["T"], abs(history[-1][1] - history[-2][1]), len(history))
