@@ -140,6 +140,6 @@ def write_csv(path: str | Path, header: tuple[str, ...], columns: list[np.ndarra
             w = csv.writer(f, lineterminator="\n")
             w.writerow(header)
             for row in zip(*columns, strict=True):
-                w.writerow([f"{int(x):+d}" if h == "direction" else repr(float(x))
+                w.writerow([f"{int(x):+d}" if h == "direction" else str(int(x)) if h == "samples" else repr(float(x))
                         for h, x in zip(header, row, strict=True)])
     return path
