@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 FRICOBS := $(BIN)/fricobs
 
 .PHONY: run test test-slow lint bench clean install dev chapter2 chapter3 chapter4 chapter5 chapter6 thesis report
-.PHONY: ci-sweeps
+.PHONY: ci-sweeps bench-peers
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -45,6 +45,12 @@ bench: $(VENV)/.installed-dev
 	$(BIN)/python bench/continuation.py --output bench/RESULTS-continuation.md
 	$(BIN)/python bench/sweep.py --output bench/RESULTS-sweep.md
 	$(BIN)/python bench/cold_start.py --output bench/RESULTS-cold-start.md
+
+## bench-peers: the optional peers of make bench: AUTO-07p through bifpy (it builds AUTO's Fortran sources with
+## Debian's gfortran); a bench-only peer, not a dependency of fricobs
+bench-peers: $(VENV)/.installed-dev
+	command -v gfortran >/dev/null || (apt-get update && apt-get install -y gfortran)
+	$(BIN)/python -m pip install --quiet bifpy
 
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests

@@ -63,6 +63,7 @@ class Result:
             "output": output, "points": self.points, "hopf": self.hopf, "folds": self.folds,
             "parameter": self.parameter, "start": self.start, "stop": br.stop, "other_special_points": others,
             "value_range": [float(min(p.value for p in br.points)), float(max(p.value for p in br.points))],
+            "last_value": float(br.points[-1].value),
             "stable_points": int(sum(p.stable for p in br.points)),
             "max_trivial_multiplier_error": float(max(p.multipliers.trivial_error for p in br.points)),
             "poor_points": poor, "wall_s": br.wall_s, "messages": self.messages + br.log,
