@@ -50,6 +50,15 @@ def write_steady(path, pos, neg, v, noise=0.0, seed=0):
     return path
 
 
+def test_default_config_is_table_2_1_average():
+    """The packaged default's friction is the average column of Table 2.1 (the design examples start there)."""
+    from conftest import AVERAGE
+
+    pos, neg = config.load(None).friction.sides()
+    assert pos.as_tuple() == neg.as_tuple() == AVERAGE
+    assert all(abs(0.5 * (p + n) - a) <= 5.01e-5 for p, n, a in zip(POSITIVE, NEGATIVE, AVERAGE, strict=True))
+
+
 @pytest.mark.parametrize("beta", [1.0, 1.6])
 def test_noise_free_data_are_recovered_exactly(beta):
     true = {**POS, "beta": beta}

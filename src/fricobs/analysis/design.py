@@ -137,7 +137,7 @@ def default_axes(cfg, D: float) -> list[tuple[str, np.ndarray]]:
     (with r_safe = 1 - D on the grid)."""
     L, n1, n2 = cfg.observer.L, cfg.controller.n1, cfg.controller.n2
     lo, hi = max(0.0, 1.0 - max(2 * D, 0.1)), 1.0 + max(D, 0.05)
-    r = np.unique(np.r_[np.linspace(lo, hi, 13), 1.0 - D])
+    r = np.unique(np.round(np.r_[np.linspace(lo, hi, 13), 1.0 - D], 12))  # no near-duplicates of r_safe
     return [("observer.L", np.linspace(0.5 * L, 2.0 * L, 13)), ("controller.n1", np.linspace(0.5 * n1, 2.0 * n1, 7)),
             ("controller.n2", np.linspace(0.5 * n2, 2.0 * n2, 7)), ("compensation.r", r)]
 
@@ -226,7 +226,9 @@ def verify_points(cfg, rec: dict, levels: np.ndarray) -> tuple[list, list]:
     pos, neg = sides_of(cfg)
     axes = [(f"friction.{name}.{key}", [side[i] * a for a in levels])
             for name, side in (("positive", pos), ("negative", neg)) for i, key in ((0, "Fs"), (1, "Fc"))]
-    axes.append(("compensation.r", [rec["r"] / a for a in levels]))
+    # r <= r_safe <= a: the plant is never over-compensated, r / a <= 1 (min() removes a rounding of r / a above 1)
+    safe = rec["r"] <= 1.0 - max(abs(a - 1.0) for a in levels) + 1e-12
+    axes.append(("compensation.r", [min(rec["r"] / a, 1.0) if safe else rec["r"] / a for a in levels]))
     return axes, [float(a) for a in levels]
 
 
