@@ -294,8 +294,8 @@ def identify(steady: Steady, breakaway: Breakaway | None = None, *, beta: float 
                             f"fitted (give experiments at {side} velocities, or --side {other})")
         if n <= p:
             raise UserError(f"{steady.path}: column 'velocity': {n} point{'s' if n > 1 else ''} at {side} velocity, "
-                            f"fewer than the {p + 1} needed to fit the {p} parameters of that side with an error "
-                            f"estimate (at least {p + 1})")
+                            f"fewer than the {p + 1} that fitting that side's {p} parameters with an error estimate "
+                            "needs")
         y = sign * steady.torque[sel]
         if np.any(y <= 0):
             line = int(steady.lines[sel][np.argmax(y <= 0)])

@@ -5,7 +5,9 @@ The plant is the link alone, ``x1' = x2``, ``J x2' = u - f(x2)`` with the config
 level in the direction of ``u``), integrated between samples with the torque held (fixed substeps,
 semi-implicit Euler, a zero crossing of ``x2`` ends in ``x2 = 0`` and the stick test). The controller is
 digital: it runs at ``sampling.rate`` (default 1 kHz) on the encoder reading ``q rint(x1/q) + noise``
-with the config's ``sampling.quantization`` and ``sampling.noise`` (seeded by ``sampling.seed``).
+with the config's ``sampling.quantization`` and ``sampling.noise`` (seeded by ``sampling.seed``); the
+section's ``observer``, ``delay`` and ``u_max`` belong to the thesis's position loop and do not apply to
+this velocity loop.
 
 * Constant-velocity experiments: a PID position loop follows ``q_ref = v_ref t`` (gains placing a triple
   pole at ``-omega``: ``Kd = 3 J omega``, ``Kp = 3 J omega^2``, ``Ki = J omega^3``; velocity from the
