@@ -206,3 +206,18 @@ def test_no_feasible_point_exits_1(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     res = invoke("design", "--axis", "compensation.r=0.95,1.0")
     assert res.exit_code == 1 and "no grid point" in res.stderr
+
+
+@pytest.mark.slow
+def test_issue_20_done_when(tmp_path, monkeypatch):
+    """`fricobs design configs/default.yaml --drift 0.1 --verify 200`: a recommendation whose verification sweep
+    (200 levels x 4 initial states) finds no oscillation and no error above the bound."""
+    monkeypatch.chdir(tmp_path)
+    res = invoke("design", config.project_configs("") / "default.yaml", "--drift", D, "--verify", 200, "-j", 1,
+                 "--json")
+    assert res.exit_code == 0, res.output
+    payload = json.loads(res.stdout)
+    ver = payload["verification"]
+    assert ver["ok"] and ver["points"] == 800
+    assert ver["oscillating"] == ver["unresolved"] == ver["failed"] == ver["above_bound"] == 0
+    assert payload["recommended"]["r"] == pytest.approx(1 - D) and payload["recommended"]["L_margin"] > 0
