@@ -112,6 +112,8 @@ def test_breakaway_gives_fs_and_beta_can_be_fixed(tmp_path):
     assert ident.positive.values["Fs"] == pytest.approx(pos.mean(), abs=1e-15)
     assert ident.positive.errors["Fs"] == pytest.approx(pos.std(ddof=1) / math.sqrt(3), rel=1e-12)
     assert ident.negative.values["Fs"] == pytest.approx(0.512333333333, abs=1e-9)
+    assert ident.positive.breakaway["ramps"] == 3
+    assert ident.positive.breakaway["std"] == pytest.approx(pos.std(ddof=1), rel=1e-12)  # Table 2.1's sigma
     assert ident.positive.values["beta"] == 1.0 and ident.positive.errors["beta"] is None
     assert "Fs" not in ident.positive.fitted and "beta" not in ident.positive.fitted
     avg = ident.average()

@@ -49,6 +49,7 @@ class SideFit:
     velocity_range: list  # [min |v|, max |v|], rad/s
     warnings: list = field(default_factory=list)
     correlation: list | None = None  # of the fitted parameters, in the order of ``fitted``
+    breakaway: dict | None = None  # Fs from ramps: their number, standard deviation (Table 2.1's sigma), relative
     data_velocity: np.ndarray | None = field(default=None, repr=False)  # |v| of the side's points, rad/s
     data_torque: np.ndarray | None = field(default=None, repr=False)  # sgn(v) torque, Nm
 
@@ -307,6 +308,9 @@ def identify(steady: Steady, breakaway: Breakaway | None = None, *, beta: float 
                 raise UserError(f"{breakaway.path}: column 'torque': break-away level {Fs} is not positive")
             fits[side] = fit_side(steady.velocity[sel], y, side, Fs=Fs, Fs_error=Fs_err, Fs_interval=Fs_int,
                                   beta=beta)
+            tq = np.abs(breakaway.torque[breakaway.direction == sign])
+            sd = float(tq.std(ddof=1)) if tq.size > 1 else float("nan")
+            fits[side].breakaway = {"ramps": int(tq.size), "std": sd, "relative_std": sd / Fs}
             if fits[side].values["Fc"] >= Fs * (1 - 1e-9):
                 fits[side].warnings.append(f"Fc reached the break-away level Fs = {Fs:.4g} Nm: no Stribeck effect is "
                                            "seen in these data")
