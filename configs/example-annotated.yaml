@@ -155,3 +155,31 @@ simulation:
 # actuator:
 #   tau: 0.005            # torque time constant, s; > 0
 # <<<
+
+# >>> further-research blocks (thesis section 6.2, DESIGN.md section 8); they combine freely, and the
+# initial state lists the states of the blocks chosen, in the order [x1, x2, z, xh1, xh, q] (omitted:
+# all 0). Commands that need the thesis's loop (critical-gain's bound (3.13), equilibrium-set,
+# lyapunov-regions) say so; simulate, sweep, plot and stability run every loop.
+#
+# LuGre friction (dynamic; the Stribeck curve above is its steady state), adding the bristle state z:
+#   z' = x2 - sigma0 |x2| z / g(x2),   f = sigma0 z + sigma1 z' + b x2
+# friction:
+#   model: lugre
+#   sigma0: 1.0e4         # bristle stiffness, Nm/rad; > 0
+#   sigma1: 0.0           # bristle damping, Nms/rad; >= 0 (default 0)
+#   Fs: 0.5429            # ... and Fc, vs, b, beta (or positive:/negative:) as above; no eps, treatment, eta
+# compensation:
+#   law: nonsmooth        # the static compensation of a LuGre plant: nonsmooth (4.2, default) | smooth (3.1)
+#   eps: 1.0e4            # atan steepness of law: smooth (required there, not allowed otherwise)
+#
+# Full-order (Luenberger) observer instead of the reduced one, adding the position estimate xh1:
+#   xh1' = xh + l1 (x1 - xh1),   xh' = (uc - b xh) / J + l2 (x1 - xh1)
+# observer:
+#   kind: full            # reduced (default, gain L) | full (gains l1, l2; no L)
+#   l1: 150.0             # 1/s; > 0
+#   l2: 5625.0            # 1/s^2; > 0
+#
+# Integral action, adding q (q' = x1, uc = -n1 x1 - n2 xh - ni q); giving ni (also 0) adds q:
+# controller:
+#   ni: 0.5               # integral gain, Nm/(rad s); >= 0
+# <<<

@@ -113,7 +113,7 @@ def test_combinations_the_engine_cannot_run_are_refused(extra, message):
 
 def test_analyses_of_the_thesis_loop_say_so():
     out = fricobs("critical-gain", "--set", "actuator.tau=0.01", "--set", "simulation.x0=[1, 0, 0, 0]", check=False)
-    assert out.returncode == 2 and "covers the thesis's loop" in out.stderr and "actuator.lag" in out.stderr
+    assert out.returncode == 2 and "the plant feels ua" in out.stderr and "simulate or sweep" in out.stderr
 
 
 def test_the_actuator_runs_through_simulate_sweep_and_plot(tmp_path):

@@ -311,7 +311,7 @@ RANGE_CASES = [
     ("coordinates unknown", "  atol: 1.0e-12", "  atol: 1.0e-12\n  coordinates: polar", "  coordinates:",
      "simulation.coordinates", "'error' or 'estimate'"),
     ("model unknown", "  model: nonsmooth", "  model: coulomb", "  model:", "friction.model",
-     "'smooth' or 'nonsmooth'"),
+     "'smooth', 'nonsmooth' or 'lugre'"),
     ("max_steps zero", "  atol: 1.0e-12", "  atol: 1.0e-12\n  max_steps: 0", "  max_steps:", "simulation.max_steps",
      "greater than 0"),
     ("max_steps boolean", "  atol: 1.0e-12", "  atol: 1.0e-12\n  max_steps: true", "  max_steps:",
@@ -551,6 +551,7 @@ NULL_EXPECTED = {
     "friction.Fc": ("friction", "missing friction parameter(s) Fc"),
     "friction.vs": ("friction", "missing friction parameter(s) vs"),
     "friction.b": ("friction", "missing friction parameter(s) b"),
+    "observer.L": ("observer.L", "the reduced observer needs L"),
 }
 
 
@@ -723,7 +724,7 @@ def test_set_switches_friction_model():
         ("friction.positive.Fs=1", "friction", "not both"),
         ("friction.eps=1000", "friction", "eps applies only to model: smooth"),
         ("friction.Fs=0.1", "friction.Fc", "expected Fs >= Fc > 0"),
-        ("observer.L=", "observer.L", "required key is missing"),
+        ("observer.L=", "observer.L", "the reduced observer needs L"),
         ("plant=3", "plant", "valid dictionary"),
     ],
 )
@@ -938,7 +939,8 @@ def test_misspelt_key_is_named_with_a_suggestion_beside_the_missing_one():
 def test_unknown_key_without_a_close_name_lists_the_known_ones():
     with pytest.raises(UserError) as info:
         config.loads(FIG413_YAML.replace("n2: 0.02", "n2: 0.02, zz: 1"), "cfg.yaml")
-    assert info.value.lines == ["cfg.yaml:4: controller.zz: unknown key (check the spelling); known keys here: n1, n2"]
+    assert info.value.lines == ["cfg.yaml:4: controller.zz: unknown key (check the spelling); known keys here: "
+                                "n1, n2, ni"]
 
 
 def test_override_matches_set_and_validates():

@@ -178,9 +178,10 @@ class FrictionSide(_Section):
 
 
 class Friction(_Section):
-    """Friction model: ``smooth`` (3.1) or ``nonsmooth`` (4.1) with a treatment."""
+    """Friction model: ``smooth`` (3.1), ``nonsmooth`` (4.1) with a treatment, or ``lugre`` (dynamic, DESIGN.md
+    section 8: the bristle state ``z`` with the Stribeck curve (2.2) as its steady state)."""
 
-    model: Literal["smooth", "nonsmooth"]
+    model: Literal["smooth", "nonsmooth", "lugre"]
     eps: PosFloat | None = Field(None, description="atan steepness of (3.1), s/rad")
     treatment: Literal["switch", "event"] | None = None
     eta: PosFloat | None = Field(None, description="switch-band half width of (4.50), rad/s")
@@ -191,11 +192,13 @@ class Friction(_Section):
     beta: float | None = Field(None, ge=1)
     positive: FrictionSide | None = None
     negative: FrictionSide | None = None
+    sigma0: PosFloat | None = Field(None, description="LuGre bristle stiffness, Nm/rad (model: lugre)")
+    sigma1: NonNegFloat | None = Field(None, description="LuGre bristle damping, Nms/rad (model: lugre; default 0)")
 
     @property
     def law(self) -> str:
-        """The friction law the engine runs: ``smooth``, ``switch`` or ``event``."""
-        return "smooth" if self.model == "smooth" else self.treatment
+        """The friction law the engine runs: ``smooth``, ``switch``, ``event`` or ``lugre``."""
+        return self.model if self.model in ("smooth", "lugre") else self.treatment
 
     @model_validator(mode="before")
     @classmethod
@@ -219,7 +222,18 @@ class Friction(_Section):
                     "beta) for symmetric friction, or positive: and negative: sets"
                 )
         model = data.get("model")
-        if model == "smooth":
+        lugre_keys = [k for k in ("sigma0", "sigma1") if data.get(k) is not None]
+        if lugre_keys and model != "lugre":
+            raise ValueError(f"{', '.join(lugre_keys)} apply only to model: lugre; remove them for model: {model}")
+        if model == "lugre":
+            extra = [k for k in ("eps", "treatment", "eta") if data.get(k) is not None]
+            if extra:
+                raise ValueError(f"{', '.join(extra)} do not apply to model: lugre (the LuGre plant is smooth; the "
+                                 "compensation's law is compensation.law, with compensation.eps for law: smooth)")
+            if data.get("sigma0") is None:
+                raise ValueError("@sigma0: model: lugre needs sigma0 (bristle stiffness, Nm/rad; sigma1, the "
+                                 "bristle damping, defaults to 0)")
+        elif model == "smooth":
             if data.get("eps") is None:
                 raise ValueError("@eps: model: smooth needs eps (atan steepness, s/rad)")
             extra = [k for k in ("treatment", "eta") if data.get(k) is not None]
@@ -260,6 +274,8 @@ class Friction(_Section):
     def label(self) -> str:
         if self.model == "smooth":
             return f"smooth, eps={self.eps:g}"
+        if self.model == "lugre":
+            return f"LuGre, sigma0={self.sigma0:g}, sigma1={self.sigma1 or 0.0:g}"
         return f"nonsmooth/{self.treatment}" + (f", eta={self.eta:g}" if self.treatment == "switch" else "")
 
 
@@ -268,19 +284,58 @@ class Controller(_Section):
 
     n1: PosFloat = Field(description="proportional gain, Nm/rad")
     n2: PosFloat = Field(description="derivative gain, Nms/rad")
+    ni: NonNegFloat | None = Field(None, description="integral gain, Nm/(rad s): adds the state q (q' = x1, "
+                                   "uc = -n1 x1 - n2 xh - ni q); not given: PD control, no q")
+
+    @property
+    def integral(self) -> bool:
+        """Whether the controller has integral action (the state ``q``): ``ni`` is given, also as 0."""
+        return self.ni is not None
 
 
 class Observer(_Section):
-    """Reduced-order observer (2.8)."""
+    """Reduced-order observer (2.8), or with ``kind: full`` a full-order (Luenberger) observer (DESIGN.md
+    section 8)."""
 
-    L: PosFloat = Field(description="observer gain, 1/s")
+    kind: Literal["reduced", "full"] | None = Field(None, description="reduced (default, gain L) or full "
+                                                    "(gains l1, l2; adds the state xh1)")
+    L: PosFloat | None = Field(None, description="observer gain of the reduced observer, 1/s")
+    l1: PosFloat | None = Field(None, description="full-order observer's position gain, 1/s")
+    l2: PosFloat | None = Field(None, description="full-order observer's velocity gain, 1/s^2")
     b: NonNegFloat | None = Field(None, description="observer's viscous coefficient, Nms/rad")
+
+    @model_validator(mode="after")
+    def _gains(self):
+        if self.kind == "full":
+            missing = [k for k in ("l1", "l2") if getattr(self, k) is None]
+            if missing:
+                raise ValueError(f"@{missing[0]}: kind: full needs l1 (1/s) and l2 (1/s^2), both > 0")
+            if self.L is not None:
+                raise ValueError("@L: L is the reduced observer's gain; kind: full uses l1 and l2")
+        else:
+            if self.L is None:
+                raise ValueError("@L: the reduced observer needs L (observer gain, 1/s)")
+            extra = [k for k in ("l1", "l2") if getattr(self, k) is not None]
+            if extra:
+                raise ValueError(f"@{extra[0]}: {', '.join(extra)} belong to kind: full (the full-order observer); "
+                                 "the reduced observer has the one gain L")
+        return self
+
+    @property
+    def full(self) -> bool:
+        return self.kind == "full"
 
 
 class Compensation(_Section):
-    """Model-based friction compensation scaled by ``r`` (5.1)/(5.7)."""
+    """Model-based friction compensation scaled by ``r`` (5.1)/(5.7). The thesis's loop compensates with
+    its own friction model; with a LuGre plant the compensation is the static rule ``law``."""
 
     r: NonNegFloat = Field(1.0, description="compensation scale, -")
+    law: Literal["nonsmooth", "smooth"] | None = Field(
+        None, description="with friction.model: lugre only: nonsmooth (default; rule (4.2)) or smooth ((3.1), "
+        "with eps)")
+    eps: PosFloat | None = Field(None, description="atan steepness of the smooth compensation (3.1), s/rad "
+                                 "(with law: smooth)")
 
 
 DEFAULT_MIN_STEPS = 5_000_000
@@ -377,6 +432,16 @@ class Config(_Section):
                 names = ", ".join(layout.names)
                 raise ValueError(f"@simulation.x0: expected {numbers(len(layout))} [{names}], got {len(x0)} "
                                  "(one per state of the loop)")
+        comp = self.compensation
+        if self.friction.model != "lugre":
+            given = [k for k in ("law", "eps") if getattr(comp, k) is not None]
+            if given:
+                raise ValueError(f"@compensation.{given[0]}: compensation.{' and '.join(given)} apply with "
+                                 "friction.model: lugre only (a static friction model is compensated with itself)")
+        elif comp.law == "smooth" and comp.eps is None:
+            raise ValueError("@compensation.eps: compensation law: smooth needs eps (atan steepness of (3.1), s/rad)")
+        elif comp.law != "smooth" and comp.eps is not None:
+            raise ValueError("@compensation.eps: eps applies to compensation law: smooth only")
         extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
         if extra and self.sampling is not None:
             raise ValueError(f"@sampling: the sampled-data loop drives the thesis's blocks; it does not compose "

@@ -147,6 +147,8 @@ def choose_method(cfg) -> str:
     explicit = "dop853" if cfg.simulation.rtol <= TIGHT_RTOL else "dopri5"
     if cfg.sampling is not None:
         return "dopri5"
+    if cfg.friction.model == "lugre":
+        return "radau5"  # the bristle state relaxes at sigma0 |x2| / g, up to 1e6 and more times faster than the link
     if cfg.friction.model != "smooth":
         return explicit if cfg.friction.treatment == "switch" else "dopri5"
     return explicit if assemble.coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"

@@ -36,13 +36,21 @@ MODEL = 18  # one of the model codes below
 ESIGN = 19  # sign of e in log-error coordinates (set by the engine)
 E_ABSOLUTE = 20  # 1.0: tolerances on the physical e in log-error coordinates (simulation.error_accuracy)
 TAU_ACT = 21  # actuator lag time constant, s (actuator.tau; 0: no actuator block)
-NPAR = 22
+SIGMA0 = 22  # LuGre bristle stiffness, Nm/rad (friction.sigma0; 0: static friction)
+SIGMA1 = 23  # LuGre bristle damping, Nms/rad (friction.sigma1)
+L1 = 24  # full-order observer's position gain, 1/s (observer.l1; 0: reduced observer)
+L2 = 25  # full-order observer's velocity gain, 1/s^2 (observer.l2)
+NI = 26  # integral gain, Nm/(rad s) (controller.ni)
+NPAR = 27
 
 SMOOTH = 0
 SWITCH = 1
 EVENT = 2
+LUGRE = 3  # the plant's dynamic friction (composed loops only; p[MODEL] then holds the compensation's law)
 
 MODEL_CODES = {"smooth": SMOOTH, "switch": SWITCH, "event": EVENT}
+"""Codes of ``p[MODEL]``: the friction law of the thesis's loop, which is also its compensation's law
+(with a LuGre plant the compensation's: ``smooth`` (3.1) or ``event``, the exact rule (4.2))."""
 
 # aliases so that keyword names in make() do not shadow the index constants
 J_ = J
@@ -63,6 +71,11 @@ def make(
     eta: float = 0.0,
     model: str = "smooth",
     tau_act: float = 0.0,
+    sigma0: float = 0.0,
+    sigma1: float = 0.0,
+    l1: float = 0.0,
+    l2: float = 0.0,
+    ni: float = 0.0,
 ) -> np.ndarray:
     """Build a parameter record from plain numbers.
 
@@ -80,6 +93,9 @@ def make(
     p[EPS], p[ETA] = eps, eta
     p[MODEL] = MODEL_CODES[model]
     p[TAU_ACT] = tau_act
+    p[SIGMA0], p[SIGMA1] = sigma0, sigma1
+    p[L1], p[L2] = l1, l2
+    p[NI] = ni
     return p
 
 
@@ -95,17 +111,27 @@ def from_config(cfg) -> np.ndarray:
     fr = cfg.friction
     pos, neg = fr.sides()
     model = fr.law
+    eps = fr.eps or 0.0
+    if model == "lugre":  # the record's law is the compensation's (the plant's is the kernel model's)
+        model = "smooth" if cfg.compensation.law == "smooth" else "event"
+        eps = cfg.compensation.eps or 0.0
+    obs, ctl = cfg.observer, cfg.controller
     return make(
         J=cfg.plant.J,
         n1=cfg.controller.n1,
         n2=cfg.controller.n2,
-        L=cfg.observer.L,
+        L=obs.L or 0.0,
         r=cfg.compensation.r,
         positive=pos.as_tuple(),
         negative=neg.as_tuple(),
         b_obs=cfg.observer_b(),
-        eps=fr.eps or 0.0,
+        eps=eps,
         eta=fr.eta or 0.0,
         model=model,
         tau_act=cfg.actuator.tau if cfg.actuator is not None else 0.0,
+        sigma0=fr.sigma0 or 0.0,
+        sigma1=fr.sigma1 or 0.0,
+        l1=obs.l1 or 0.0,
+        l2=obs.l2 or 0.0,
+        ni=ctl.ni or 0.0,
     )

@@ -94,6 +94,9 @@ def critical_gain_table(res, cfg) -> None:
         table.add_row(*cells)
     out.print(table)
     out.print(f"observer b = {fmt(res.b_obs)} Nms/rad;  L_c = max(L_c+, L_c-) = {res.L_c:.4f} 1/s")
+    if res.observer == "full":
+        out.print(f"full-order observer: l1 = {fmt(res.l1)} 1/s, l2 = {fmt(res.l2)} 1/s^2; effective gain "
+                  f"min(l1, l2/l1) (frozen-slope bound, necessary):")
     out.print(f"L = {fmt(res.L)} 1/s,  margin L - L_c = {res.margin:+.4f} 1/s"
               + (f",  L - L_c_exact = {res.exact_margin:+.4f} 1/s" if exact else ""))
     colour = "green" if res.observer_error_stable else "yellow"
@@ -246,6 +249,25 @@ def stability_table(res, cfg) -> None:
     verdict = "locally asymptotically stable" if res.stable else "unstable"
     out.print(f"[{'green' if res.stable else 'red'}]origin {verdict} at r = {fmt(res.r)}; Hopf bifurcation at "
               f"r_b = {res.r_hopf:.6f}[/]")
+
+
+def loop_stability_table(res, cfg) -> None:
+    """The origin of a composed smooth loop (:func:`fricobs.analysis.stability.loop_stability`)."""
+    table = Table(title=escape(f"Local stability of the origin: {cfg.name} ({cfg.friction.label}; states "
+                               f"[{', '.join(res.states)}], r={fmt(res.r)})"))
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    for i, (re, im) in enumerate(res.eigenvalues, 1):
+        table.add_row(f"lambda_{i}", f"{re:.6g} {im:+.6g}i")
+    table.add_row("r_b (root of max Re lambda)", "none in [0, 5]" if res.r_hopf is None else f"{res.r_hopf:.7f}")
+    if res.r_hopf is not None:
+        table.add_row("r_b (Routh-Hurwitz, bisected)", fmt(res.r_hopf_numeric))
+        table.add_row("critical pair at r_b", f"0 +/- {res.omega_hopf:.6g}i")
+        table.add_row("largest other Re lambda at r_b", fmt(res.lambda3_hopf))
+    out.print(table)
+    verdict = "locally asymptotically stable" if res.stable else "unstable"
+    hopf = "no Hopf value in [0, 5]" if res.r_hopf is None else f"Hopf bifurcation at r_b = {res.r_hopf:.6f}"
+    out.print(f"[{'green' if res.stable else 'red'}]origin {verdict} at r = {fmt(res.r)}; {hopf}[/]")
 
 
 def gain_map_summary(payload: dict) -> None:

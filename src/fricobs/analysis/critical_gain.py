@@ -28,7 +28,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .. import params as P
-from ..model.layout import thesis_loop_only
 
 # scipy.optimize and the compiled friction model are imported where the smooth model's exact bound
 # needs them: the non-smooth bound is closed-form, and a warm `fricobs critical-gain` then starts
@@ -110,18 +109,50 @@ class CriticalGain:
     L_c_exact_positive: float | None = None
     L_c_exact_negative: float | None = None
     exact_margin: float | None = None
+    observer: str = "reduced"  # full: L is the full-order observer's effective gain min(l1, l2/l1)
+    l1: float | None = None
+    l2: float | None = None
+    bound: str = "sufficient"  # full-order observer: "necessary" (the frozen-slope bound, docs/further.md)
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
+def covered(cfg) -> None:
+    """Refuse, with the reason, a loop the bound does not cover. The observer error's dynamics (3.6)
+    do not involve the controller (the observer is fed the torque the controller computes), so integral
+    action keeps the bound; a LuGre plant (its friction has a state of its own, not a function of x2) or
+    an actuator lag (the plant feels ua, not the torque the observer is fed) changes them."""
+    from ..errors import UserError
+    from ..model.layout import blocks_of
+
+    blocks = blocks_of(cfg)
+    why = {"friction.lugre": "a LuGre plant's friction has its own state z (the bound assumes a static law f(x2))",
+           "actuator.lag": "with an actuator lag the plant feels ua, not the torque the observer is fed"}
+    reasons = [why[b] for b in blocks if b in why]
+    if reasons:
+        raise UserError(f"{cfg.source}: the critical gain (3.13) covers static friction with the reduced or the "
+                        f"full-order observer (and PD or PID control); {'; '.join(reasons)}: simulate or sweep "
+                        "this loop instead")
+
+
+def full_order_gain(l1: float, l2: float) -> float:
+    """The full-order observer's effective gain ``min(l1, l2 / l1)``, 1/s: with the friction's slope frozen
+    at its steepest, ``c = (b_obs + g'(v) sgn(v)) / J >= -L_c``, the error ``[x1 - xh1, x2 - xh]`` has the
+    characteristic polynomial ``lambda^2 + (l1 + c) lambda + l2 + l1 c``, Hurwitz for every such ``c`` exactly
+    when ``l1 > L_c`` and ``l2 > l1 L_c``: when the effective gain exceeds the reduced observer's ``L_c``."""
+    return min(l1, l2 / l1)
+
+
 def critical_gain(cfg) -> CriticalGain:
-    """Critical observer gain of a config, per side and overall, with the verdict."""
-    thesis_loop_only(cfg, "the critical gain (3.13)")
+    """Critical observer gain of a config, per side and overall, with the verdict (the full-order observer:
+    the frozen-slope bound on its effective gain :func:`full_order_gain`)."""
+    covered(cfg)
     pos, neg = cfg.friction.sides()
     J = cfg.plant.J
     b_obs = cfg.observer_b()
-    L = cfg.observer.L
+    full = cfg.observer.full
+    L = full_order_gain(cfg.observer.l1, cfg.observer.l2) if full else cfg.observer.L
     Lp = critical_gain_side(pos.Fs, pos.Fc, pos.vs, pos.beta, J, b_obs)
     Ln = critical_gain_side(neg.Fs, neg.Fc, neg.vs, neg.beta, J, b_obs)
     Lc = max(Lp, Ln)
@@ -142,6 +173,8 @@ def critical_gain(cfg) -> CriticalGain:
         observer_error_stable=stable,
         verdict="",
     )
+    if full:
+        result.observer, result.l1, result.l2, result.bound = "full", cfg.observer.l1, cfg.observer.l2, "necessary"
     if smooth:
         p = P.from_config(cfg)
         ep = (-smooth_slope_infimum(p, True)[0] - b_obs) / J
@@ -167,5 +200,14 @@ def critical_gain(cfg) -> CriticalGain:
         result.verdict = (
             "L <= L_c: e = 0 is not globally asymptotically stable; an equilibrium set around the "
             "origin may exist (sections 4.3-4.4)"
+        )
+    if full:
+        result.verdict = (
+            f"full-order observer, effective gain min(l1, l2/l1) = {L:.6g} 1/s "
+            + ("above" if stable else "not above") + " L_c: "
+            + ("the error decays at every frozen friction slope (the necessary frozen-slope bound; "
+               "sufficiency is tested by simulation, docs/further.md)" if stable else
+               "the error linearised at the steepest Stribeck slope grows, so e = 0 is not globally "
+               "asymptotically stable")
         )
     return result

@@ -90,7 +90,21 @@ def _figure(path, kind):
 def stability(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
     """Smooth model: Jacobian at the origin (5.2), eigenvalues, Routh test (5.3)-(5.5), Hopf value r_b (5.6)."""
     conf = load_config(cfg, set_)
-    if conf.friction.model != "smooth":
+    from ..analysis.stability import smooth_loop
+    from ..model.assemble import is_thesis_loop
+
+    if not is_thesis_loop(conf) and not smooth_loop(conf):
+        payload = {"linearizable": False, "message": "the loop's friction or compensation is discontinuous at zero "
+                   "velocity (only a smooth loop is linearised: friction.model: smooth, or lugre with "
+                   "compensation.law: smooth); simulate or sweep it instead",
+                   "eigenvalues": [], "stable": None, "routh": None, "r_hopf": None, "omega_hopf": None,
+                   "lambda3_hopf": None}
+        if json_out:
+            report.print_json(payload)
+        else:
+            report.err.print(payload["message"])
+        return
+    if conf.friction.model != "smooth" and is_thesis_loop(conf):
         from ..analysis import equilibria
 
         res = equilibria.equilibrium_set(conf)
@@ -115,6 +129,8 @@ def stability(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = Fa
         raise UserError(f"{conf.source}: friction: {exc}") from None
     if json_out:
         report.print_json({"linearizable": True, **res.as_dict()})
+    elif res.routh is None:
+        report.loop_stability_table(res, conf)
     else:
         report.stability_table(res, conf)
 

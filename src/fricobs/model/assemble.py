@@ -50,7 +50,7 @@ def kernel_model(cfg, coords: int, p, mode: int = 0) -> tuple:
         return kernels.loop_model(coords, p[P.MODEL], mode)
     from . import composed
 
-    return composed.model(cfg, for_config(cfg), p[P.MODEL])
+    return composed.of_config(cfg, for_config(cfg), p[P.MODEL])
 
 
 def prepare_record(cfg, coords: int, p: np.ndarray) -> None:

@@ -2,17 +2,18 @@
 ``interconnect`` is the picture): any combination of blocks other than the thesis's own loop, whose
 fused kernels (:mod:`.loop`) keep their error coordinates and hot paths.
 
-The loop, in the layout's own coordinates (:func:`fricobs.model.layout.for_config`)::
+The loop, in the layout's own coordinates (:func:`fricobs.model.layout.for_config`, DESIGN.md section 8)::
 
-    uc, fc, u = controller.torque(x1, xh)        PD on the measured position and the estimate, plus r fc
+    uc = -n1 x1 - n2 xh [- ni q]                 PD (with integral action: the state q, q' = x1)
+    fc = compensation(uc, xh),  u = uc + r fc    the static compensation rule of the loop's law
     ua' = actuator.rate(ua, u)                   (with an actuator block; the plant then feels ua)
-    [x1, x2]' = plant.field([x1, x2], u_plant)   the link with its friction under the torque it feels
-    xh' = observer.rate(x1, x2, xh)              the reduced observer, fed uc
+    [x1, x2]' = plant under the torque it feels  static friction (smooth or switch), or LuGre with z
+    xh' (reduced) or [xh1, xh]' (full-order)     the observer, fed uc
 
 A composed model (:func:`model`) is a tuple of the family :data:`fricobs.model.kernels.LOOP_COMPOSED`
-(its length) whose entries are the friction law and the columns of the blocks' states, so one compiled
-kernel serves every composition; the Jacobian is a central difference of :func:`field` (the analytic
-one belongs to the fused thesis loop).
+(its length) whose entries are the plant's and the compensation's friction laws and the columns of the
+blocks' states (-1: the block is absent), so one compiled kernel serves every composition; the Jacobian
+is a central difference of :func:`field` (the analytic one belongs to the fused thesis loop).
 """
 
 from __future__ import annotations
@@ -20,36 +21,65 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
+from ..params import LUGRE, J, R
 from . import actuator, controller, observer, plant
+from . import friction as fr
 from .layout import Layout
 
-FAMILY = 10  # = kernels.LOOP_COMPOSED: the length of a composed model tuple
+FAMILY = 12  # = kernels.LOOP_COMPOSED: the length of a composed model tuple
 NONE = -1  # column of a block that is absent
 # entries of the model tuple
-LAW, X1, X2, XH, UA, N = 2, 3, 4, 5, 6, 7
+LAW, COMP, X1, X2, Z, XH1, XH, Q, UA, N = 2, 3, 4, 5, 6, 7, 8, 9, 10, 11
 
 
-def model(cfg, layout: Layout, law) -> tuple:
-    """The composed kernel model of a layout: ``(FAMILY, coords, law, i_x1, i_x2, i_xh, i_ua, n, 0, 0)``
-    (``i_ua = -1`` without an actuator); ``law``: the record's ``p[MODEL]`` (smooth or switch)."""
+def model(cfg, layout: Layout, law, comp=None) -> tuple:
+    """The composed kernel model of a layout: ``(FAMILY, coords, law, comp, i_x1, i_x2, i_z, i_xh1, i_xh,
+    i_q, i_ua, n)``; ``law``: the plant's friction law (the record's ``p[MODEL]`` code, or
+    :data:`fricobs.params.LUGRE`), ``comp``: the compensation's (default: ``law``, the thesis's rule that
+    the loop compensates with its own model)."""
     from .loop import ESTIMATE
 
-    ia = layout.index("ua") if "ua" in layout else NONE
     if layout.index("x2") != layout.index("x1") + 1:
         raise ValueError("the plant's states [x1, x2] must be adjacent in a layout")
-    entries = (FAMILY, ESTIMATE, int(law), layout.index("x1"), layout.index("x2"), layout.index("xh"), ia,
-               len(layout))
-    return entries + (0,) * (FAMILY - len(entries))
+    if int(law) == LUGRE and "z" not in layout:
+        raise ValueError("a LuGre plant needs its bristle state z in the layout")
+
+    def col(name):
+        return layout.index(name) if name in layout else NONE
+
+    comp = law if comp is None else comp
+    return (FAMILY, ESTIMATE, int(law), int(comp), col("x1"), col("x2"), col("z"), col("xh1"), col("xh"),
+            col("q"), col("ua"), len(layout))
+
+
+def of_config(cfg, layout: Layout, record_law) -> tuple:
+    """:func:`model` of a config: the plant's law is LuGre with ``friction.model: lugre`` (the record's law,
+    ``record_law``, is then the compensation's), else the record's law for both."""
+    if cfg is not None and cfg.friction.model == "lugre":
+        return model(cfg, layout, LUGRE, record_law)
+    return model(cfg, layout, record_law)
+
+
+@kernel
+def _controller(y, p, m):
+    """``(uc, fc, u)`` of the loop at ``y``: the PD (or PID) torque, the compensation and ``uc + r fc``."""
+    x1, xh = y[m[X1]], y[m[XH]]
+    uc = controller.pd(x1, xh, p) if m[Q] == NONE else controller.pid(x1, xh, y[m[Q]], p)
+    fc = controller.compensation_law(uc, xh, p, m[COMP])
+    return uc, fc, uc + p[R] * fc
 
 
 @kernel
 def torques(y, p, m):
-    """``(uc, u_plant, f, fc, u)``: PD torque, the torque the plant feels, its friction, the compensation
-    and the controller's total torque ``uc + r fc``, Nm."""
-    x1, x2, xh = y[m[X1]], y[m[X2]], y[m[XH]]
-    uc, fc, u = controller.torque(x1, xh, p)
+    """``(uc, u_plant, f, fc, u)``: PD torque, the torque the plant feels, its friction (LuGre: ``sigma0 z +
+    sigma1 z'``), the compensation and the controller's total torque ``uc + r fc``, Nm."""
+    uc, fc, u = _controller(y, p, m)
     u_plant = y[m[UA]] if m[UA] != NONE else u
-    f = plant.friction(x2, u_plant, p, m[LAW])
+    x2 = y[m[X2]]
+    if m[LAW] == LUGRE:
+        f = fr.lugre(x2, y[m[Z]], p)[1]
+    else:
+        f = plant.friction(x2, u_plant, p, m[LAW])
     return uc, u_plant, f, fc, u
 
 
@@ -57,15 +87,28 @@ def torques(y, p, m):
 def field(t, y, p, m, out):
     """Write the composed loop's field at ``y`` into ``out``: each block's own rows."""
     x1, x2, xh = y[m[X1]], y[m[X2]], y[m[XH]]
-    uc, fc, u = controller.torque(x1, xh, p)
+    uc, fc, u = _controller(y, p, m)
     u_plant = u
     if m[UA] != NONE:
         ua = y[m[UA]]
         out[m[UA]] = actuator.rate(ua, u, p)
         u_plant = ua
     i = m[X1]
-    plant.field(t, y[i:i + 2], p, u_plant, m[LAW], out[i:i + 2])
-    out[m[XH]] = observer.rate(x1, x2, xh, p)
+    if m[LAW] == LUGRE:
+        dz, f = fr.lugre(x2, y[m[Z]], p)
+        out[m[Z]] = dz
+        out[i] = x2
+        out[i + 1] = (u_plant - plant.viscous(x2, p) * x2 - f) / p[J]
+    else:
+        plant.field(t, y[i:i + 2], p, u_plant, m[LAW], out[i:i + 2])
+    if m[XH1] != NONE:
+        out[m[XH1]], out[m[XH]] = observer.full_rates(x1, uc, y[m[XH1]], xh, p)
+    elif m[Q] == NONE:
+        out[m[XH]] = observer.rate(x1, x2, xh, p)
+    else:
+        out[m[XH]] = observer.fed_rate(uc, x2, xh, p)
+    if m[Q] != NONE:
+        out[m[Q]] = x1
 
 
 @jit

@@ -9,11 +9,11 @@ outputs ``uc`` (the PD torque, fed to the observer) and ``u = uc + r fc``
 from __future__ import annotations
 
 from .._jit import kernel
-from ..params import MODEL, N1, N2, SMOOTH, SWITCH, R
+from ..params import MODEL, N1, N2, NI, SMOOTH, SWITCH, R
 from . import friction as fr
 
 STATES = ()  # = layout.BLOCK_STATES["controller.pd"]
-"""PD control with compensation has no state (integral action will add ``q``)."""
+"""PD control with compensation has no state (integral action, ``controller.pid``, adds ``q``)."""
 
 
 @kernel
@@ -23,18 +23,31 @@ def pd(y, xh, p):
 
 
 @kernel
-def compensation(uc, xh, p):
-    """Model-based compensation ``fc`` at the estimate ``xh``, Nm.
+def compensation_law(uc, xh, p, law):
+    """Model-based compensation ``fc`` at the estimate ``xh`` by the law ``law`` (a
+    :data:`fricobs.params.MODEL_CODES` code), Nm.
 
-    Smooth model: ``f(xh)`` (3.1). Non-smooth model: rule (4.2), ``g(xh) sgn(xh)``
-    for ``xh != 0`` and ``Fs sgn(uc)`` at ``xh = 0`` (the switch treatment
-    applies it on the band ``|xh| <= eta``, (4.52)).
+    Smooth: ``f(xh)`` (3.1). Non-smooth: rule (4.2), ``g(xh) sgn(xh)`` for ``xh != 0`` and
+    ``Fs sgn(uc)`` at ``xh = 0`` (the switch treatment applies it on the band ``|xh| <= eta``, (4.52)).
     """
-    if p[MODEL] == SMOOTH:
+    if law == SMOOTH:
         return fr.smooth(xh, p)
-    if p[MODEL] == SWITCH:
+    if law == SWITCH:
         return fr.switch_compensation(uc, xh, p)
     return fr.compensation(uc, xh, p)
+
+
+@kernel
+def compensation(uc, xh, p):
+    """:func:`compensation_law` by the record's law ``p[MODEL]`` (the thesis's loop compensates with its own
+    friction model), Nm."""
+    return compensation_law(uc, xh, p, p[MODEL])
+
+
+@kernel
+def pid(y, xh, q, p):
+    """``uc = -n1 y - n2 xh - ni q``: PD (2.12) with integral action on ``q`` (``q' = y``), Nm."""
+    return pd(y, xh, p) - p[NI] * q
 
 
 @kernel

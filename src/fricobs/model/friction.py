@@ -17,10 +17,10 @@ import math
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import BETA, EPS, ETA, FC, FS, NEG, POS, VS
+from ..params import BETA, EPS, ETA, FC, FS, NEG, POS, SIGMA0, SIGMA1, VS
 
 STATES = ()  # = layout.BLOCK_STATES["friction.static"]
-"""Static friction laws have no state (a dynamic law, LuGre, will add its bristle state ``z``)."""
+"""Static friction laws have no state (the dynamic law, LuGre, adds its bristle state ``z``)."""
 
 TWO_OVER_PI = 2.0 / math.pi
 
@@ -263,3 +263,17 @@ def switch_compensation(uc, v, p):
     if abs(v) > p[ETA]:
         return slip(v, p)
     return static_level(uc, p) * sgn(uc)
+
+
+# ------------------------------------------------------------ LuGre (DESIGN.md section 8)
+
+
+@kernel
+def lugre(x2, z, p):
+    """``(z', f)`` of the LuGre model (Canudas de Wit et al., IEEE TAC 1995) with the Stribeck curve (2.2)
+    of the side ``x2`` is on: ``z' = x2 - sigma0 |x2| z / g(x2)``, ``f = sigma0 z + sigma1 z'`` (rad/s, Nm;
+    the viscous part ``b x2`` is the plant's, as for the static laws). At constant velocity ``z`` settles
+    at ``g(v) sgn(v) / sigma0`` and ``f`` at the static law ``g(v) sgn(v)``."""
+    g = stribeck(x2, p, side(x2))
+    dz = x2 - p[SIGMA0] * abs(x2) * z / g
+    return dz, p[SIGMA0] * z + p[SIGMA1] * dz

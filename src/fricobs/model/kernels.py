@@ -46,7 +46,7 @@ PLANT_SMOOTH = 6
 PLANT_SWITCH = 7
 PLANT_SLIP = 8
 VAN_DER_POL_FAMILY = 9
-LOOP_COMPOSED = composed.FAMILY  # 10
+LOOP_COMPOSED = composed.FAMILY  # 12
 FAMILY_NAMES = {LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
                 PLANT_SMOOTH: "plant (smooth)", PLANT_SWITCH: "plant (switch)", PLANT_SLIP: "plant (slip phase)",
                 VAN_DER_POL_FAMILY: "van der Pol", LOOP_COMPOSED: "loop (composed blocks)"}

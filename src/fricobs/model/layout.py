@@ -170,12 +170,18 @@ X1 = State("x1", "rad", POSITION, "$x_1$", "link position")
 X2 = State("x2", "rad/s", VELOCITY, "$x_2$", "link velocity")
 XH = State("xh", "rad/s", ESTIMATE, r"$\hat{x}_2$", "estimated velocity")
 UA = State("ua", "Nm", INTERNAL, "$u_a$", "torque the actuator applies (first-order lag of u)")
+Z = State("z", "rad", INTERNAL, "$z$", "LuGre bristle deflection")
+XH1 = State("xh1", "rad", INTERNAL, r"$\hat{x}_1$", "estimated position (full-order observer)")
+Q = State("q", "rad s", INTERNAL, "$q$", "integral of the position error (integral action)")
 
 BLOCK_STATES: dict[str, tuple[State, ...]] = {
     "plant": (X1, X2),
     "friction.static": (),
+    "friction.lugre": (Z,),
     "observer.reduced": (XH,),
+    "observer.full": (XH1, XH),
     "controller.pd": (),
+    "controller.pid": (Q,),
     "actuator.lag": (UA,),
 }
 """Each block family's states, declared once (the block modules read theirs from here, and so does
@@ -190,8 +196,16 @@ THESIS_BLOCKS = ("plant", "friction.static", "observer.reduced", "controller.pd"
 
 def blocks_of(cfg) -> tuple[str, ...]:
     """The block families a config chooses, in layout order (DESIGN.md section 8: plant, friction,
-    observer, controller, then further blocks: ``actuator.lag`` with an ``actuator:`` section)."""
-    return THESIS_BLOCKS + (("actuator.lag",) if getattr(cfg, "actuator", None) is not None else ())
+    observer, controller, then further blocks): ``friction.lugre`` with ``friction.model: lugre``,
+    ``observer.full`` with ``observer.kind: full``, ``controller.pid`` where ``controller.ni`` is given
+    (also ``ni: 0``, so a sweep over ``ni`` keeps one layout), ``actuator.lag`` with an ``actuator:``
+    section."""
+    fr, obs, ctl = getattr(cfg, "friction", None), getattr(cfg, "observer", None), getattr(cfg, "controller", None)
+    return ("plant",
+            "friction.lugre" if getattr(fr, "model", None) == "lugre" else "friction.static",
+            "observer.full" if getattr(obs, "kind", "reduced") == "full" else "observer.reduced",
+            "controller.pid" if getattr(ctl, "integral", False) else "controller.pd") \
+        + (("actuator.lag",) if getattr(cfg, "actuator", None) is not None else ())
 
 
 def thesis_loop_only(cfg, what: str) -> None:

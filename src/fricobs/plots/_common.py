@@ -22,7 +22,8 @@ from .._files import atomic_path
 from ..errors import UserError
 
 # result-file kinds (root attribute ``kind``) that have figures, in listing order
-FILES = ("simulation", "gain_map", "lyapunov_regions", "sweep", "branch", "identification", "design")
+FILES = ("simulation", "gain_map", "lyapunov_regions", "sweep", "branch", "fold_curve", "identification",
+         "design")
 FORMATS = ("png", "pdf", "svg")
 DPI = 150
 
@@ -189,14 +190,25 @@ def parameter_text(cfg: dict, skip: tuple[str, ...] = ()) -> str:
         parts.append(f"non-smooth friction ({fr.get('treatment', '?')})")
         if fr.get("treatment") == "switch" and "friction.eta" not in skip and "eta" in fr:
             parts.append(rf"$\eta$ = {_num(fr['eta'])}")
+    elif model == "lugre":
+        parts.append("LuGre friction")
+        for name, key in ((r"$\sigma_0$", "sigma0"), (r"$\sigma_1$", "sigma1")):
+            if f"friction.{key}" not in skip and key in fr:
+                parts.append(f"{name} = {_num(fr[key])}")
+        law = (cfg.get("compensation") or {}).get("law", "nonsmooth")
+        parts.append(f"{law} compensation")
     if "positive" in fr:
         parts.append("asymmetric")
-    values = [("$n_1$", "controller.n1", cfg.get("controller", {}).get("n1")),
-              ("$n_2$", "controller.n2", cfg.get("controller", {}).get("n2")),
-              ("$L$", "observer.L", cfg.get("observer", {}).get("L")),
+    ctl, obs = cfg.get("controller", {}) or {}, cfg.get("observer", {}) or {}
+    values = [("$n_1$", "controller.n1", ctl.get("n1")),
+              ("$n_2$", "controller.n2", ctl.get("n2")),
+              ("$n_i$", "controller.ni", ctl.get("ni")),
+              ("$L$", "observer.L", obs.get("L")),
+              ("$l_1$", "observer.l1", obs.get("l1")),
+              ("$l_2$", "observer.l2", obs.get("l2")),
               ("$r$", "compensation.r", cfg.get("compensation", {}).get("r"))]
     gains = [f"{name} = {_num(v)}" for name, key, v in values if v is not None and key not in skip]
-    return ", ".join(parts) + ("; " + ", ".join(gains) if gains else "")
+    return "; ".join(p for p in (", ".join(parts), ", ".join(gains)) if p)
 
 
 def _title(fig: Figure, data: dict, what: str, skip: tuple[str, ...] = (), extra: str = "") -> None:

@@ -251,3 +251,36 @@ def _flat(cfg: dict) -> dict:
 def _projection(data: dict) -> Figure:
     """The projection of one run: :func:`plot_projection` of ``[data]``."""
     return plot_projection([data])
+
+
+BLOCK_STATES = ("z", "xh1", "q", "ua")
+"""States of the blocks beyond the thesis (LuGre, full-order observer, integral action, actuator)."""
+
+
+@kind("blocks", "the further blocks' states against t: LuGre bristle z, full-order observer's x̂1 (with x1), "
+      "integral state q, actuator torque ua", files=("simulation",))
+def plot_blocks(data: dict) -> Figure:
+    """One panel per state of a block beyond the thesis's loop (refused for a run of the thesis's loop)."""
+    from ..errors import UserError
+
+    tr = _trajectory(data, "x")
+    layout = results.layout_of(_group(data, "trajectory", ("x",)))
+    names = [n for n in BLOCK_STATES if n in layout]
+    if not names:
+        raise UserError(f"{data.get('path', 'result')}: the run has the thesis's states "
+                        f"[{', '.join(layout.names)}] only; the blocks figure shows z, xh1, q or ua")
+    t = tr["t"]
+    fig = _new_figure(8.5, 2.4 * len(names) + 1.2)
+    axes = np.atleast_1d(fig.subplots(len(names), 1, sharex=True))
+    for ax, name in zip(axes, names, strict=True):
+        st = layout.state(name)
+        if name == "xh1":
+            ax.plot(t, _state(data, "x1"), color="C0", label="$x_1$")
+        ax.plot(t, _state(data, name), color="C1" if name == "xh1" else "C0", ls="--" if name == "xh1" else "-",
+                label=st.label)
+        ax.set_ylabel(f"{st.label} [{st.unit}]")
+        ax.legend(loc="upper right")
+    axes[-1].set_xlabel(T)
+    axes[0].set_title("states of the further blocks against time")
+    _title(fig, data, "numerical solution")
+    return fig

@@ -5,7 +5,8 @@ state's number), ``x0_1``, ``x0_2``, ``x0_3``, ``status`` (``done`` |
 ``failed``), ``classification`` (``rest_origin`` | ``rest_set`` | ``periodic``
 | ``unresolved`` | ``failed``), ``x1_final``, ``xh_final``, ``e_final``,
 ``x1_max_abs`` (over the tail), ``steady_state_error``, ``period`` (empty unless
-periodic), ``steps``, ``rhs_evals`` (-1 for a failed point) and ``message`` (the
+periodic), ``<name>_final`` of every other state (``x2_final``; ``z_final``, ``xh1_final``,
+``q_final``, ``ua_final`` with further blocks), ``steps``, ``rhs_evals`` (-1 for a failed point) and ``message`` (the
 solver's, for a failed point). Everything in the table is a function of the
 points' configs alone, so it is identical for any executor, worker count,
 order of completion or interruption; the per-point wall time, which is not,
@@ -26,7 +27,7 @@ import numpy as np
 from .._files import atomic_path
 from ..model import loop
 from .spec import Spec
-from .worker import COUNTERS, METRICS
+from .worker import COUNTERS, METRICS, state_columns
 
 CLASSES = ("rest_origin", "rest_set", "periodic", "unresolved", "failed")
 
@@ -105,7 +106,9 @@ def build(spec: Spec, base, rows: dict[int, dict]) -> Table:
     """The table of every point of ``spec`` from the journal's ``rows`` (by index); all must be there."""
     axes = spec.keys
     layout = loop.layout(base)
-    columns = ["index", *axes, *ic_columns(len(layout)), *RESULT_COLUMNS]
+    finals = state_columns(layout)
+    results_ = (*RESULT_COLUMNS[:2 + len(METRICS)], *finals, *RESULT_COLUMNS[2 + len(METRICS):])
+    columns = ["index", *axes, *ic_columns(len(layout)), *results_]
     data = {c: [] for c in columns}
     wall = []
     ics = spec.ics(base)
@@ -119,8 +122,8 @@ def build(spec: Spec, base, rows: dict[int, dict]) -> Table:
             data["ic"].append(ic)
             for k, value in enumerate(x0):
                 data[f"x0_{k + 1}"].append(float(value))
-            for c in RESULT_COLUMNS:
-                data[c].append(row[c])
+            for c in results_:
+                data[c].append(row.get(c, math.nan) if c in finals else row[c])
             wall.append(float(row.get("wall_s", math.nan)))
             index += 1
     return Table(columns, data, list(axes), wall, layout.names)

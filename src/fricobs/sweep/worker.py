@@ -19,6 +19,12 @@ from .. import config, experiment
 from ..errors import RunError, UserError
 
 METRICS = ("x1_final", "xh_final", "e_final", "x1_max_abs", "steady_state_error", "period")
+
+
+def state_columns(layout) -> tuple[str, ...]:
+    """``<name>_final`` of every state the metrics do not already give (x2, and z, xh1, q, ua of further
+    blocks): the final state by name (DESIGN.md section 8)."""
+    return tuple(f"{n}_final" for n in layout.names if f"{n}_final" not in METRICS)
 COUNTERS = ("steps", "rhs_evals")
 
 _BASES: dict[str, config.Config] = {}
@@ -47,6 +53,9 @@ def run_point(base, index: int, overrides: dict, tail: float | None) -> dict:
     for k in METRICS:
         value = getattr(st, k)
         row[k] = math.nan if value is None else float(value)
+    for name in traj.layout.names:
+        if f"{name}_final" not in METRICS:
+            row[f"{name}_final"] = traj.layout.final(traj.x, name)
     row.update(steps=int(traj.stats["steps"]), rhs_evals=int(traj.stats["rhs_evals"]), message="",
                wall_s=float(traj.wall_s))
     return row

@@ -1,0 +1,298 @@
+"""The thesis's further research (section 6.2) as blocks (issue 19): LuGre friction, a full-order observer
+and integral action, each checked against a closed form, a second method or an invariant, and the
+combined loop through every command.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+
+from fricobs import config, engine
+from fricobs import params as P
+from fricobs.analysis import stability as S
+from fricobs.model import composed, kernels, loop
+from fricobs.model import friction as fr
+from fricobs.model.layout import BLOCK_STATES, compose
+
+ASYM = {"positive": (0.5735, 0.3990, 0.0688, 0.0828, 1.0), "negative": (0.5123, 0.3887, 0.0817, 0.0790, 1.7)}
+LUGRE = {"friction.model": "lugre", "friction.treatment": None, "friction.eta": None}
+
+
+def fricobs(*args, check=False):
+    return subprocess.run([sys.executable, "-m", "fricobs", *args], capture_output=True, text=True, check=check)
+
+
+def default(overrides: dict):
+    return config.override(config.load(None, []), overrides)
+
+
+# ---------------------------------------------------------------- LuGre
+
+
+@pytest.mark.parametrize("v", [-2.0, -0.3, -0.05, -1e-3, 1e-3, 0.02, 0.0688, 0.4, 3.0])
+def test_lugre_at_constant_velocity_is_the_static_curve(v):
+    """At constant velocity the bristle state settles at z = g(v) sgn(v) / sigma0, where z' = 0 and the
+    friction is the static law g(v) sgn(v) (asymmetric friction: each side its own curve, beta = 1.7 on
+    the negative side)."""
+    rec = P.make(J=0.026, n1=0.4, n2=0.02, L=74.0, r=1.0, sigma0=3e4, sigma1=0.7, **ASYM)
+    p = P.frozen(rec)
+    g = fr.stribeck_curve(v, *(ASYM["positive"] if v > 0 else ASYM["negative"])[:3],
+                          (ASYM["positive"] if v > 0 else ASYM["negative"])[4])
+    z_ss = g * math.copysign(1.0, v) / 3e4
+    dz, f = fr.lugre(v, z_ss, p)
+    assert abs(dz) <= 1e-15 * abs(v)
+    assert f == pytest.approx(g * math.copysign(1.0, v), rel=1e-13)
+
+
+def test_lugre_bristle_relaxes_with_its_closed_form():
+    """At constant v the bristle equation is linear in z: z(t) = z_ss + (z0 - z_ss) exp(-sigma0 |v| t / g(v));
+    the compiled kernel, integrated by scipy's Radau, follows it."""
+    sigma0, v, z0 = 2e3, -0.05, 1e-4
+    p = P.frozen(P.make(J=0.026, n1=0.4, n2=0.02, L=74.0, r=1.0, sigma0=sigma0, **ASYM))
+    neg = ASYM["negative"]
+    g = fr.stribeck_curve(v, neg[0], neg[1], neg[2], neg[4])
+    z_ss = -g / sigma0
+    ts = np.linspace(0.0, 0.01, 11)
+    sol = solve_ivp(lambda t, z: [fr.lugre(v, z[0], p)[0]], (0.0, 0.01), [z0], method="Radau", t_eval=ts,
+                    rtol=1e-11, atol=1e-16)
+    exact = z_ss + (z0 - z_ss) * np.exp(-sigma0 * abs(v) * ts / g)
+    np.testing.assert_allclose(sol.y[0], exact, rtol=1e-8, atol=1e-14)
+
+
+def test_lugre_approaches_the_exact_stick_slip_loop():
+    """Under-compensated (r = 0.5) from x1 = 1 the exact event-driven loop sticks at x1*; the LuGre loop with
+    the same curve and the rule (4.2) as compensation sticks ever closer to it as sigma0 grows (its
+    pre-sliding displacement, about u / sigma0, vanishes). Measured: |x1 - x1*| = 2.6e-3, 5.0e-4, 7.2e-5,
+    1.1e-5 for sigma0 = 1e3 ... 1e6, a rate of about sigma0^-0.83 over the last two decades."""
+    base = {"simulation.t_end": 20.0, "compensation.r": 0.5}
+    exact = engine.simulate(default({**base, "friction.treatment": "event", "friction.eta": None}), detail=False)
+    x1_exact = exact.final_state[0] if hasattr(exact, "final_state") else exact.x[-1][0]
+    errors = []
+    sigmas = [1e3, 1e4, 1e5, 1e6]
+    for s0 in sigmas:
+        cfg = default({**base, **LUGRE, "friction.sigma0": s0, "simulation.x0": [1.0, 0.0, 0.0, 0.0]})
+        tr = engine.simulate(cfg, detail=False)
+        assert tr.layout.names == ("x1", "x2", "z", "xh")
+        errors.append(abs(tr.layout.final(tr.x, "x1") - x1_exact))
+    assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), errors
+    assert errors[-1] < 2e-5
+    rate = np.polyfit(np.log10(sigmas[1:]), np.log10(errors[1:]), 1)[0]
+    assert -1.2 < rate < -0.6, rate
+
+
+# ---------------------------------------------------------------- full-order observer
+
+
+FULL = {"observer.kind": "full", "observer.L": None, "observer.l1": 150.0, "observer.l2": 5625.0}
+NO_FRICTION = {"friction.treatment": None, "friction.eta": None, "friction.model": "smooth", "friction.eps": 1e4,
+               "friction.Fs": 1e-300, "friction.Fc": 1e-300}
+
+
+@pytest.mark.parametrize("ni", [None, 0.8])
+def test_full_observer_error_without_friction_is_its_linear_closed_form(ni):
+    """With the friction levels at zero (1e-300 Nm) and the observer's b equal to the plant's, the
+    estimation error [x1 - xh1, x2 - xh] obeys e' = [[-l1, 1], [-l2, -b/J]] e whatever the controller does
+    (integral action included): the run follows expm(A t) e(0)."""
+    over = {**NO_FRICTION, **FULL, "simulation.t_end": 0.2, "simulation.output_dt": 0.01,
+            "simulation.x0": [0.3, -0.2, 0.0, 0.1] + ([0.0] if ni is not None else [])}
+    if ni is not None:
+        over["controller.ni"] = ni
+    cfg = default(over)
+    tr = engine.simulate(cfg, detail=False)
+    lay = tr.layout
+    assert lay.names[:4] == ("x1", "x2", "xh1", "xh")
+    e = np.column_stack([lay.column(tr.x, "x1") - lay.column(tr.x, "xh1"),
+                         lay.column(tr.x, "x2") - lay.column(tr.x, "xh")])
+    J, b = cfg.plant.J, cfg.friction.b
+    A = np.array([[-150.0, 1.0], [-5625.0, -b / J]])
+    exact = np.array([expm(A * t) @ e[0] for t in tr.t])
+    np.testing.assert_allclose(e, exact, rtol=0, atol=1e-8 * np.abs(e[0]).max())
+    assert np.abs(e[-1]).max() < 1e-3 * np.abs(e[0]).max()  # it decays (l1, l2 > 0)
+
+
+def test_full_observer_linearisation_is_the_hand_derived_matrix():
+    """At the origin of the smooth loop the composed Jacobian with the full-order observer is the linear
+    system derived by hand (f'(0) = (2/pi) eps Fs); the numerical Hopf value makes that matrix critical."""
+    cfg = default({"friction.treatment": None, "friction.eta": None, "friction.model": "smooth",
+                   "friction.eps": 1e3, **FULL, "compensation.r": 0.9, "simulation.x0": [0.0] * 4})
+    J, n1, n2, b, Fs = cfg.plant.J, cfg.controller.n1, cfg.controller.n2, cfg.friction.b, cfg.friction.Fs
+    l1, l2, bo = 150.0, 5625.0, cfg.observer_b()
+
+    def hand(r):
+        df = 2 / np.pi * 1e3 * Fs
+        return np.array([[0, 1, 0, 0],
+                         [-n1 / J, -(b + df) / J, 0, (-n2 + r * df) / J],
+                         [l1, 0, -l1, 1],
+                         [-n1 / J + l2, 0, -l2, (-n2 - bo) / J]])
+
+    np.testing.assert_allclose(S.loop_jacobian(cfg, 0.9), hand(0.9), rtol=1e-6, atol=1e-6)
+    res = S.loop_stability(cfg)
+    assert res.stable and res.r_hopf is not None
+    crit = np.linalg.eigvals(hand(res.r_hopf))
+    assert abs(np.max(crit.real)) < 1e-6 * np.max(np.abs(crit))
+    assert res.r_hopf_numeric == pytest.approx(res.r_hopf, rel=1e-9)
+
+
+def test_numeric_hopf_value_of_the_thesis_loop_is_5_6():
+    """The generic numerical procedure (scan of the largest real part, Brent; Routh-Hurwitz bisected) on the
+    thesis's loop gives the closed form (5.6)."""
+    cfg = config.load("configs/table-5.2.yaml", [])
+    res = S.loop_stability(cfg)
+    assert res.r_hopf == pytest.approx(S.hopf_value(cfg), rel=1e-10)
+    assert res.r_hopf_numeric == pytest.approx(S.hopf_value(cfg), rel=1e-9)
+
+
+@pytest.mark.parametrize(("factor", "grows"), [(0.97, True), (1.03, False)])
+def test_full_order_frozen_slope_bound_separates_growth_from_decay(factor, grows):
+    """The full-order bound (critical-gain: l1 > L_c and l2 > l1 L_c, on the smooth model's exact L_c from
+    inf f'): the nonlinear error equations, driven at the velocity v* of the steepest friction slope
+    (x2 = v* held), decay just above the bound and grow just below it."""
+    from fricobs.analysis import critical_gain as cg
+
+    cfg = default({"friction.treatment": None, "friction.eta": None, "friction.model": "smooth",
+                   "friction.eps": 1e4, "observer.kind": "full", "observer.L": None, "observer.l1": 200.0,
+                   "observer.l2": 200.0 * 60.0, "simulation.x0": [0.0] * 4})
+    rec = P.from_config(cfg)
+    p = P.frozen(rec)
+    slope, v_star = cg.smooth_slope_infimum(rec, True)
+    J, b = cfg.plant.J, cfg.observer_b()
+    lc = (-slope - b) / J
+    assert cg.critical_gain(cfg).L_c_exact == pytest.approx(lc, rel=1e-12)
+    l1, l2 = 2.0 * lc, 2.0 * lc * lc * factor
+
+    def rhs(t, e):
+        e1, e2 = e
+        return [e2 - l1 * e1, -l2 * e1 - (b * e2 + fr.smooth(v_star, p) - fr.smooth(v_star - e2, p)) / J]
+
+    e0 = [0.0, 1e-7]  # small: the slope stays frozen at v*
+    sol = solve_ivp(rhs, (0.0, 400.0 / lc), e0, method="LSODA", rtol=1e-10, atol=1e-20)
+    ratio = np.abs(sol.y[:, -1]).max() / 1e-7
+    assert (ratio > 1.0) if grows else (ratio < 1.0), ratio
+    res = cg.critical_gain(config.override(cfg, {"observer.l1": l1, "observer.l2": l2}))
+    assert res.observer == "full" and res.L == pytest.approx(min(l1, l2 / l1))
+    assert (res.L > res.L_c_exact) is (not grows)
+
+
+# ---------------------------------------------------------------- integral action
+
+
+def test_integral_action_leaves_no_rest_off_the_origin():
+    """Under-compensated (r = 0.5, switch model) the PD loop rests on its equilibrium set at x1* = 0.419 rad;
+    with integral action it cannot rest off the origin (at rest q' = x1 != 0 winds the torque up until the
+    link breaks away): it hunts around 0, and since q is bounded along the cycle, the mean position over the
+    tail is near 0 (measured: -0.0015 rad against 0.419)."""
+    base = {"simulation.t_end": 300.0, "compensation.r": 0.5, "simulation.output_dt": 0.005}
+    pd = engine.simulate(default(base), detail=False)
+    x1_rest = pd.layout.final(pd.x, "x1")
+    assert x1_rest == pytest.approx(0.41896, abs=1e-4)
+    tr = engine.simulate(default({**base, "controller.ni": 0.1, "simulation.x0": [1.0, 0.0, 0.0, 0.0]}), detail=False)
+    x1, q = tr.layout.column(tr.x, "x1"), tr.layout.column(tr.x, "q")
+    tail = tr.t > 150.0
+    crossings = np.count_nonzero(np.diff(np.sign(x1[tail])) != 0)
+    assert crossings >= 2
+    assert abs(x1[tail].mean()) < 0.01 * x1_rest
+    span = tr.t[tail][-1] - tr.t[tail][0]
+    assert abs(x1[tail].mean()) <= (q[tail].max() - q[tail].min()) / span * 1.01
+
+
+def test_integral_state_is_the_integral_of_x1():
+    """q' = x1: q(t) equals the trapezoidal integral of the dense x1 to the integration accuracy."""
+    cfg = default({"friction.treatment": None, "friction.eta": None, "friction.model": "smooth",
+                   "friction.eps": 1e3, "controller.ni": 0.3, "simulation.t_end": 5.0,
+                   "simulation.output_dt": 1e-4, "simulation.x0": [1.0, 0.0, 0.0, 0.0]})
+    tr = engine.simulate(cfg, detail=False)
+    x1, q = tr.layout.column(tr.x, "x1"), tr.layout.column(tr.x, "q")
+    trap = np.concatenate([[0.0], np.cumsum(0.5 * (x1[1:] + x1[:-1]) * np.diff(tr.t))])
+    np.testing.assert_allclose(q, trap, atol=1e-6)
+
+
+# ---------------------------------------------------------------- the composition
+
+
+def test_combined_layout_is_the_contract_order():
+    cfg = default({**LUGRE, "friction.sigma0": 1e4, **FULL, "controller.ni": 0.2, "actuator.tau": 0.004,
+                   "simulation.x0": [0.0] * 7})
+    from fricobs.model.layout import for_config
+
+    assert for_config(cfg).names == ("x1", "x2", "z", "xh1", "xh", "q", "ua")
+
+
+def test_thesis_blocks_through_the_generalised_composition_equal_the_fused_loop(rng):
+    """The composed kernel with the thesis's blocks only (no z, xh1, q) is still the fused loop's field."""
+    p = P.frozen(P.make(J=0.026, n1=0.4, n2=0.02, L=74.0, r=0.9, positive=ASYM["positive"],
+                        negative=ASYM["negative"], eps=1e4, model="smooth"))
+    fused = kernels.loop_model(loop.ESTIMATE, p[P.MODEL])
+    comp = composed.model(None, compose(*(BLOCK_STATES[b] for b in ("plant", "friction.static", "observer.reduced",
+                                                                     "controller.pd"))), p[P.MODEL])
+    a, b = np.empty(3), np.empty(3)
+    for _ in range(100):
+        y = rng.normal(scale=[0.5, 0.3, 0.3])
+        kernels.rhs(0.0, y, p, fused, 0.0, a)
+        kernels.rhs(0.0, y, p, comp, 0.0, b)
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * np.max(np.abs(a)))
+
+
+COMBINED = """\
+plant: {J: 0.026}
+friction: {model: lugre, sigma0: 1.0e4, sigma1: 0.0, Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809}
+controller: {n1: 0.4, n2: 0.02, ni: 0.1}
+observer: {kind: full, l1: 150, l2: 5625}
+compensation: {r: 0.9}
+simulation: {t_end: 5, x0: [1.0, 0, 0, 0, 0, 0]}
+"""
+
+
+@pytest.fixture(scope="module")
+def combined(tmp_path_factory):
+    d = tmp_path_factory.mktemp("combined")
+    (d / "combined.yaml").write_text(COMBINED)
+    return d
+
+
+def test_combined_loop_through_the_commands(combined):
+    cfg = combined / "combined.yaml"
+    v = fricobs("validate", str(cfg), "--json")
+    assert v.returncode == 0, v.stderr
+    s = fricobs("simulate", str(cfg), "-o", str(combined / "run.h5"), "--json")
+    assert s.returncode == 0, s.stderr
+    out = json.loads(s.stdout)
+    assert out["states"] == ["x1", "x2", "z", "xh1", "xh", "q"] and len(out["final_state"]) == 6
+    for kind in ("states", "blocks", "phase", "friction"):
+        pl = fricobs("plot", str(combined / "run.h5"), "--kind", kind, "-o", str(combined / f"{kind}.png"))
+        assert pl.returncode == 0, (kind, pl.stderr)
+    sw = fricobs("sweep", str(cfg), "--axis", "controller.ni=0,0.2", "--axis", "friction.sigma0=1e3,1e4",
+                 "--set", "simulation.t_end=1", "-o", str(combined / "sw.h5"), "--workers", "1", "--json")
+    assert sw.returncode == 0, sw.stderr
+    assert json.loads(sw.stdout)["points"] == 4
+    header = (combined / "sw.csv").read_text().splitlines()[0].split(",")
+    assert {"x0_6", "q_final", "z_final", "xh1_final"} <= set(header)
+    st = fricobs("stability", str(cfg), "--json")  # non-smooth compensation: not linearisable, said so
+    assert st.returncode == 0 and json.loads(st.stdout)["linearizable"] is False
+    st = fricobs("stability", str(cfg), "--set", "compensation.law=smooth", "--set", "compensation.eps=1e4", "--json")
+    assert st.returncode == 0, st.stderr
+    assert json.loads(st.stdout)["linearizable"] is True and len(json.loads(st.stdout)["eigenvalues"]) == 6
+    cg = fricobs("critical-gain", str(cfg), "--json")
+    assert cg.returncode == 2 and "LuGre plant" in cg.stderr
+
+
+@pytest.mark.parametrize(("sets", "needle"), [
+    (["friction.treatment=event"], "do not apply to model: lugre"),
+    (["compensation.law=smooth"], "needs eps"),
+    (["observer.L=74"], "kind: full uses l1 and l2"),
+    (["observer.kind=reduced"], "needs L"),
+    (["friction.sigma0=0"], "greater than 0"),
+    (["simulation.x0=[1,0,0]"], "expected six numbers [x1, x2, z, xh1, xh, q]"),
+])
+def test_nonsense_combinations_are_refused_with_the_reason(combined, sets, needle):
+    args = [a for s in sets for a in ("--set", s)]
+    res = fricobs("validate", str(combined / "combined.yaml"), *args)
+    assert res.returncode == 2
+    assert needle in res.stderr and "Traceback" not in res.stderr
