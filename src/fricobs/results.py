@@ -400,3 +400,25 @@ def write_groups(path, cfg, kind: str, groups: dict[str, dict[str, np.ndarray]],
             _set_attrs(g, attrs.get(name, {}))
 
     return atomic_write(path, fill, _nbytes(*(v for g in groups.values() for v in g.values())))
+
+
+def write_fold_curve(path, cfg, groups: dict[str, dict[str, np.ndarray]], attrs: dict[str, dict],
+                     command: str) -> Path:
+    """Two-parameter curves of ``fricobs continue --fold-curve KEY`` (root attribute ``kind`` = ``fold_curve``).
+
+    Groups: ``fold`` (one row per value of the second parameter: ``second`` (its values), ``r`` (r_Fold),
+    ``x1_max``, ``period``, ``x`` (the fold's orbit sampled at ``tau``), ``tau``) and ``hopf`` (``second``,
+    ``r`` (r_b, (5.6)), ``period``); attributes name the second parameter (``second``, its dotted key) and the
+    config's value of it (``start``).
+    """
+
+    def fill(f):
+        _root_attrs(f, cfg, command, "fold_curve")
+        for name, datasets in groups.items():
+            g = f.create_group(name)
+            for key, data in datasets.items():
+                data = np.asarray(data)
+                g.create_dataset(key, data=data, compression="gzip" if data.size > 1000 else None)
+            _set_attrs(g, attrs.get(name, {}))
+
+    return atomic_write(path, fill, _nbytes(*(v for g in groups.values() for v in g.values())))

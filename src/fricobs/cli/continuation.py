@@ -10,7 +10,8 @@ import typer
 
 from .. import report
 from .._files import check_output
-from ..errors import UserError
+from .._format import fmt
+from ..errors import RunError, UserError
 from .options import ConfigArg, JsonOpt, OutOpt, SetOpt, app, command, load_config
 
 ParamOpt = Annotated[str, typer.Option("--param", help="Continuation parameter: compensation.r, observer.L, "
@@ -18,8 +19,14 @@ ParamOpt = Annotated[str, typer.Option("--param", help="Continuation parameter: 
 FromOpt = Annotated[str, typer.Option("--from", help="Start: hopf (the Hopf point of the origin, (5.6)) or "
                                                       "simulation (the cycle the config's simulation ends on).")]
 RangeOpt = Annotated[Optional[str], typer.Option("--range", help="Stop when the parameter leaves LO:HI "
-                                                                  "(default: +/- 20 % around the start).",
+                                                                  "(default: in r from the Hopf point, past the "
+                                                                  "fold until r = 1.01; else +/- 20 % around the "
+                                                                  "start). With --fold-curve: the second "
+                                                                  "parameter's range.",
                                                  show_default=False)]
+FoldCurveOpt = Annotated[Optional[str], typer.Option(
+    "--fold-curve", help="Follow the fold r_Fold (and the Hopf value r_b) as this second parameter varies: "
+                         "observer.L, controller.n2 or friction.eps.", show_default=False)]
 
 
 def _parse_range(text: str | None):
@@ -49,6 +56,9 @@ def continue_(
     stride: Annotated[int, typer.Option("--orbit-stride", help="Store every k-th orbit in the HDF5 file.")] = 5,
     shooting: Annotated[bool, typer.Option("--shooting/--no-shooting",
                                            help="Confirm every fold by shooting.")] = True,
+    fold_curve: FoldCurveOpt = None,
+    fold_steps: Annotated[int, typer.Option("--fold-steps", help="With --fold-curve: steps on each side of the "
+                                                                 "config's value.")] = 8,
     output: OutOpt = None,
     json_out: JsonOpt = False,
 ):
@@ -59,6 +69,9 @@ def continue_(
     from ..analysis.continuation import driver
 
     driver.check_parameter(param)
+    if fold_curve is not None:
+        _fold_curve(cfg, set_, fold_curve, param, start, range_, fold_steps, output, json_out)
+        return
     if start not in driver.STARTS:
         raise UserError(f"--from {start!r}: expected one of {', '.join(driver.STARTS)}")
     if max_points < 3 or intervals < 8 or stride < 1:
@@ -89,3 +102,52 @@ def continue_(
         report.print_json(payload)
     else:
         report.continuation_table(payload, conf)
+
+
+def _fold_curve(cfg, set_, second, param, start, range_, steps, output, json_out) -> None:
+    """``fricobs continue --fold-curve KEY``: r_Fold and r_b against a second parameter."""
+    from .. import plots, results
+    from ..analysis.continuation import fold_curve as FC
+    from ..model.layout import thesis_loop_only
+
+    if second not in FC.SECOND:
+        raise UserError(f"--fold-curve {second!r}: expected one of {', '.join(FC.SECOND)}")
+    if param != "compensation.r" or start != "hopf":
+        raise UserError("--fold-curve follows the fold in compensation.r from the Hopf point: leave out --param "
+                        "and --from")
+    if steps < 1:
+        raise UserError("--fold-steps must be at least 1")
+    conf = load_config(cfg, set_)
+    thesis_loop_only(conf, "continuation")
+    if conf.friction.model != "smooth":
+        raise UserError(f"{conf.source}: friction.model: the fold curve needs the smooth friction model (3.1): "
+                        "set friction.model: smooth and eps")
+    bounds = _parse_range(range_)
+    out_path = check_output(output or Path("results") / f"{conf.name}-fold-curve.h5", (".h5", ".hdf5"),
+                            inputs=(cfg,))
+    try:
+        curve = FC.follow(conf, second, bounds, steps)
+    except ValueError as exc:
+        raise UserError(f"--range {range_}: {exc}") from None
+    except FC.FoldNotFound as exc:
+        raise RunError(str(exc)) from None
+    groups, attrs = curve.tables()
+    path = results.write_fold_curve(out_path, conf, groups, attrs, "fricobs " + " ".join(sys.argv[1:]))
+    figure = str(plots.plot(path, kind="fold_curve").output)
+    payload = {**curve.summary(str(path)), "figure": figure}
+    if json_out:
+        report.print_json(payload)
+        return
+    table = report.Table(title=f"fricobs continue --fold-curve {second}: {conf.name}")
+    table.add_column(second, justify="right")
+    table.add_column("r_Fold", justify="right")
+    table.add_column("max x1 at the fold [rad]", justify="right")
+    table.add_column("period [s]", justify="right")
+    table.add_column("r_b (5.6)", justify="right")
+    for f, h in zip(payload["fold_curve"], payload["hopf_curve"], strict=True):
+        table.add_row(fmt(f[second], 8), f"{f['r']:.10f}", fmt(f["x1_max"], 6), fmt(f["period"], 8),
+                      f"{h['r']:.8f}")
+    report.out.print(table)
+    for m in payload["messages"]:
+        report.out.print(m)
+    report.out.print(f"{path} ({payload['points']} folds, {payload['wall_s']:.3g} s); figure {figure}")

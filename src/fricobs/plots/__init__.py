@@ -13,6 +13,7 @@ lists them with their descriptions; the first of each is its default):
 * ``gain_map`` and ``lyapunov_regions`` (:mod:`.maps`): ``gain_map``, ``lyapunov``.
 * ``sweep`` (:mod:`.sweep`): ``bifurcation``, ``coexistence``.
 * ``branch`` (:mod:`.branch`): ``branch``.
+* ``fold_curve`` (:mod:`.fold_curve`): ``fold_curve``.
 
 Each kind is registered once, beside its builder, in :mod:`.registry`; :mod:`._common`
 holds the style, labels, reading and reproducible saving; :mod:`.render` draws and writes
@@ -43,6 +44,7 @@ from ._common import (
     save,
 )
 from .branch import plot_branch, stability_runs
+from .fold_curve import plot_fold_curve
 from .identify import plot_design, plot_friction_fit
 from .maps import plot_gain_map, plot_lyapunov
 from .registry import Kind, check_kind, default_kind, describe, kinds_for
@@ -61,6 +63,7 @@ __all__ = [
     "Kind", "Plot",
     "check_kind", "config_name", "config_of", "default_kind", "default_output", "describe", "figure", "file_kind",
     "kinds_for", "load", "output_format", "parameter_text", "plot", "plot_many", "save", "stability_runs",
-    "plot_bifurcation", "plot_branch", "plot_coexistence", "plot_friction", "plot_gain_map", "plot_lyapunov",
+    "plot_bifurcation", "plot_branch", "plot_coexistence", "plot_fold_curve", "plot_friction", "plot_gain_map",
+    "plot_lyapunov",
     "plot_mode", "plot_phase", "plot_projection", "plot_states", "plot_torque", "plot_design", "plot_friction_fit",
 ]

@@ -1,0 +1,105 @@
+"""Two-parameter fold curves (issue 22): r_Fold and r_b against a gain, checked against one-parameter branches."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from fricobs import config, results
+from fricobs.analysis.continuation import branch as B
+from fricobs.analysis.continuation import driver
+from fricobs.analysis.continuation import fold_curve as FC
+from fricobs.analysis.continuation.system import loop_system
+from fricobs.cli import app
+
+CONFIG = "configs/table-5.2.yaml"
+
+
+@pytest.fixture(scope="module")
+def curve_L():
+    cfg = config.load(CONFIG, [])
+    return cfg, FC.follow(cfg, "observer.L", (63.5, 83.5), steps=2)
+
+
+def one_parameter_fold(cfg) -> float:
+    """r_Fold of the one-parameter branch from the Hopf point (the continuation of fricobs continue)."""
+    res = driver.run(cfg, settings=B.Settings(stop_after_folds=1, points_after_fold=1), confirm=False)
+    (fold,) = res.folds
+    return fold["r"]
+
+
+def test_the_fold_curve_over_L_passes_through_the_one_parameter_folds(curve_L):
+    """At three values of L (both ends and the config's 73.5) a full continuation from that L's own Hopf point
+    finds the curve's fold: the two share only the model; the branch, its meshes and the fold refinement (Brent
+    on the tangent along the arclength, against the secant on dr/da at fixed size) are separate. 1e-9 is the
+    issue's tolerance; both are converged to about 1e-13 (shooting agrees with collocation that closely)."""
+    cfg, curve = curve_L
+    values = [f.second for f in curve.folds]
+    assert values == sorted(values) and values[0] == 63.5 and values[-1] == 83.5 and 73.5 in values
+    for f in (curve.folds[0], curve.folds[len(curve.folds) // 2], curve.folds[-1]):
+        r1 = one_parameter_fold(config.override(cfg, {"observer.L": f.second}))
+        assert abs(r1 - f.r) < 1e-9, (f.second, r1, f.r)
+
+
+def test_the_fold_curve_starts_at_the_table_5_2_fold_and_is_monotone_in_L(curve_L):
+    cfg, curve = curve_L
+    start = next(f for f in curve.folds if f.second == 73.5)
+    assert curve.start == 73.5
+    assert abs(start.r - 1.000612) < 1e-5  # Table 5.2, first row
+    r = np.array([f.r for f in curve.folds])
+    # a larger observer gain moves the fold up (more over-compensation without a cycle) and shrinks its cycle
+    assert np.all(np.diff(r) > 0)
+    assert np.all(np.diff([f.x1_max for f in curve.folds]) < 0)
+    assert not curve.messages
+
+
+def test_the_hopf_curve_is_where_the_origins_eigenvalues_cross_the_axis(curve_L):
+    """r_b by the closed form (5.6) against a root search on the largest real part of the Jacobian's eigenvalues
+    (a second method), and the fold always below the Hopf value (the cycles of section 5.1 exist between)."""
+    cfg, curve = curve_L
+    for f, h in zip(curve.folds, curve.hopf, strict=True):
+        assert h["second"] == f.second
+        c = config.override(cfg, {"observer.L": f.second})
+        r_eig = B.hopf_value(loop_system(c), h["r"] * 1.001)
+        assert abs(r_eig - h["r"]) < 1e-10
+        assert 1.0 < f.r < h["r"]
+
+
+def test_locate_finds_the_fold_of_a_branch_from_an_orbit_beside_it():
+    """From a point of the branch a few steps before the fold (not the fold's own orbit), the secant on dr/da
+    lands on the branch's fold."""
+    cfg = config.load(CONFIG, [])
+    res = driver.run(cfg, settings=B.Settings(stop_after_folds=1, points_after_fold=1), confirm=False)
+    i = res.branch.of_kind("fold")[0].index
+    near = res.branch.points[i - 1].orbit
+    f = FC.locate(res.branch.system, near)
+    assert abs(f.r - res.folds[0]["r"]) < 1e-11
+
+
+def test_cli_fold_curve_json_hdf5_and_figure(tmp_path):
+    out = tmp_path / "fc.h5"
+    result = CliRunner().invoke(app, ["continue", CONFIG, "--fold-curve", "controller.n2", "--range", "0.018:0.022",
+                                      "--fold-steps", "1", "-o", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    payload = json.loads(result.stdout)
+    rows = payload["fold_curve"]
+    assert [row["controller.n2"] for row in rows] == pytest.approx([0.018, 0.02, 0.022])
+    assert set(rows[0]) == {"controller.n2", "r", "x1_max", "period"}
+    assert set(payload["hopf_curve"][0]) == {"controller.n2", "r", "x1_max", "period"}
+    assert abs(rows[1]["r"] - 1.000612) < 1e-5
+    assert payload["hopf_curve"][1]["r"] == pytest.approx(1.05283, abs=1e-5)
+    data = results.read(out)
+    assert data["attrs"]["kind"] == "fold_curve"
+    assert data["groups"]["fold"]["data"]["r"] == pytest.approx([row["r"] for row in rows], abs=0)
+    assert (tmp_path / "fc.png").exists()
+
+
+@pytest.mark.parametrize("args", [["--fold-curve", "plant.J"], ["--fold-curve", "observer.L", "--range", "80:90"],
+                                  ["--fold-curve", "observer.L", "--param", "observer.L"],
+                                  ["--fold-curve", "observer.L", "--set", "friction.model=nonsmooth"]])
+def test_cli_fold_curve_bad_usage_exits_2(args, tmp_path):
+    result = CliRunner().invoke(app, ["continue", CONFIG, *args, "-o", str(tmp_path / "x.h5")])
+    assert result.exit_code == 2, result.output
