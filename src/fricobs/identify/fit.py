@@ -257,7 +257,7 @@ def fit_side(v, y, side: str, *, Fs: float | None = None, Fs_error: float | None
                     warnings.append(f"{names[i]} and {names[j]} are correlated {c[i, j]:+.4f} in the fit: the data "
                                     "do not tell them apart")
     return SideFit(side, values, errors, intervals, fitted, n, float(math.sqrt(ssr / n)), [vmin, vmax],
-                   warnings, corr, v, y)
+                   warnings, corr, data_velocity=v, data_torque=y)
 
 
 def breakaway_level(ramps: Breakaway, direction: int) -> tuple[float, float, list] | None:
