@@ -273,9 +273,19 @@ def _verify(conf, res, n: int, seed: int, workers, out_path: Path, json_out: boo
                             table.file_attrs(spec, base), command_line)
         table.write_csv(sweep_path.with_suffix(".csv"))
 
-    with report.sweep_progress_bar(enabled=not json_out) as progress:
-        outcome = runner.run(base, spec, sweep_path, workers=workers, fresh=True, progress=progress,
-                             consolidate=consolidate)
+    from .options import ignore_further_signals
+    from .sweep import _sigterm_as_interrupt
+
+    try:
+        with _sigterm_as_interrupt(), report.sweep_progress_bar(enabled=not json_out) as progress:
+            outcome = runner.run(base, spec, sweep_path, workers=workers, fresh=True, progress=progress,
+                                 consolidate=consolidate)
+    except runner.Interrupted as exc:  # the design file is written; the verification is not
+        ignore_further_signals()
+        o = exc.outcome
+        report.print_errors([f"verification interrupted after {o.done} of {o.points} runs; the design ({out_path}) is "
+                             "written, the verification is not: run the command again to verify (it starts over)"])
+        raise typer.Exit(exc.exit_code) from None
     ver = dz.check_table(conf, rec, factors, outcome.table)
     return {"output": str(sweep_path), "csv": str(sweep_path.with_suffix(".csv")), **ver.as_dict(),
             "levels": len(factors), "initial_states": len(spec.ics(base)), "wall_s": outcome.wall_s}
