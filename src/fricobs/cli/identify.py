@@ -41,12 +41,12 @@ def _curve_groups(ident) -> tuple[dict, dict]:
     return groups, attrs
 
 
-def _write_config(path: Path, base, ident) -> Path:
-    """The base config with the fitted friction sets (validated before it is written, atomically)."""
+def _fitted(base, ident, source: str):
+    """``(config, YAML text)``: the base config with the fitted friction sets, validated (exit 2 rather than a
+    config that simulate would refuse)."""
     import yaml
 
     from .. import config as config_mod
-    from .._files import atomic_path
 
     data = base.resolved()
     fr = {k: v for k, v in data["friction"].items() if k not in ("Fs", "Fc", "vs", "b", "beta", "positive",
@@ -58,14 +58,20 @@ def _write_config(path: Path, base, ident) -> Path:
     text = (f"# written by {_command_line()}\n# friction fitted from {ident.source['steady']}"
             + (f" and {ident.source['breakaway']}" if ident.source["breakaway"] else "") + "\n"
             + yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
-    config_mod.loads(text, str(path))  # refuses (exit 2) rather than writing a config simulate would refuse
+    return config_mod.loads(text, source), text
+
+
+def _write_text(path: Path, text: str) -> Path:
+    from .._files import atomic_path
+
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path
 
 
 def _identify_table(ident) -> None:
-    table = report.Table(title="friction identification (Stribeck curve (2.2) + viscous, per side; 95 % intervals)")
+    table = report.Table(title="friction identification: Stribeck curve (2.2) + viscous per side, value ± standard "
+                               "error (--json: 95 % intervals)")
     table.add_column("parameter")
     for s in ident.sides:
         table.add_column(f"{s.side} velocity", justify="right")
@@ -121,23 +127,26 @@ def identify(
         check_output(output, (".yaml", ".yml"), inputs=(cfg, steady, breakaway))
     from ..identify import data, fit
 
+    h5 = None
+    if plot:
+        h5 = output.with_suffix(".h5") if output is not None else Path("results") / f"{steady.stem}-identify.h5"
+        check_output(h5, (".h5",), inputs=(steady, breakaway), what="--plot")
     base = load_config(cfg, set_) if output is not None or cfg is not None else None
     st = data.read_steady(steady)
     ba = data.read_breakaway(breakaway) if breakaway is not None else None
     sides = fit.SIDES if side == "both" else (side,)
     ident = fit.identify(st, ba, beta=beta, sides=sides)
     payload = ident.as_dict()
+    fitted, text = _fitted(base or load_config(None, None), ident, str(output or "<fitted>"))
     if output is not None:
-        payload["output"] = str(_write_config(output, base, ident))
+        payload["output"] = str(_write_text(output, text))
     if plot:
         from .. import plots, results
 
-        h5 = (output.with_suffix(".h5") if output is not None else Path("results") / f"{steady.stem}-identify.h5")
-        check_output(h5, (".h5",), inputs=(steady, breakaway))
         groups, attrs = _curve_groups(ident)
         attrs["fit"] = {"rms_residual": ident.rms_residual, "average": ident.average(), **ident.source}
         groups["fit"] = {}
-        results.write_groups(h5, base or load_config(None, None), "identification", groups, attrs, _command_line())
+        results.write_groups(h5, fitted, "identification", groups, attrs, _command_line())
         payload["result"] = str(h5)
         payload["figure"] = str(plots.plot(h5, kind="friction_fit").output)
     if json_out:
