@@ -272,7 +272,10 @@ def breakaway_level(ramps: Breakaway, direction: int) -> tuple[float, float, lis
     res = float(ramps.resolution[sel].max())
     tq95 = float(student_t.ppf(0.5 + CONFIDENCE / 2, m - 1)) if m > 1 else float("inf")
     half = tq95 * sem if m > 1 else float("inf")
-    half = max(half, res) if math.isfinite(half) else (res if m == 1 and res > 0 else half)
+    # the level lies within one ramp step below each break-away torque: the interval is at least that step
+    # (rounded outwards by 1e-9 of it, so that a level exactly one step below is not lost to rounding)
+    res_out = res * (1.0 + 1e-9)
+    half = max(half, res_out) if math.isfinite(half) else (res_out if m == 1 and res > 0 else half)
     err = math.sqrt(sem**2 + res**2 / 3.0) if m > 1 else (res / math.sqrt(3.0) if res > 0 else float("nan"))
     return mean, err, [mean - half, mean + half]
 
