@@ -111,6 +111,11 @@ class Basis:
         return self.gauss[1] @ self.Lz
 
     @cached_property
+    def monomial(self) -> np.ndarray:
+        """``C`` with ``coef = C @ values``: monomial coefficients (lowest first) of the interval polynomial."""
+        return np.linalg.inv(np.vander(self.nodes, increasing=True))
+
+    @cached_property
     def top(self) -> np.ndarray:
         """``d^m l_i / ds^m`` (constants): the m-th derivative of the interval polynomial."""
         out = np.empty(self.m + 1)
@@ -183,22 +188,39 @@ class Orbit:
         return math.sqrt(dot(self.weights(), np.sum(self.Y**2, axis=1)))
 
     def extremes(self, c: int) -> tuple[float, float]:
-        """Exact ``(min, max)`` of component ``c``: roots of the derivative of each interval's polynomial."""
+        """Exact ``(min, max)`` of component ``c``: roots of the derivative of each interval's polynomial.
+
+        Only the intervals holding the largest and smallest point values and their
+        neighbours can hold the extremes; their derivative polynomials' roots are the
+        eigenvalues of their companion matrices, computed in one batched call.
+        """
         b = self.basis
         P = self.Y.shape[0]
-        idx = (np.arange(self.N)[:, None] * self.m + np.arange(self.m + 1)[None, :]) % P
+        N, m = self.N, self.m
+        idx = (np.arange(N)[:, None] * m + np.arange(m + 1)[None, :]) % P
         vals = self.Y[idx, c]  # N x (m + 1)
-        coef = vals @ np.linalg.inv(np.vander(b.nodes, increasing=True)).T  # monomial coefficients per interval
         lo, hi = float(vals.min()), float(vals.max())
         cand = {int(np.argmax(vals.max(axis=1))), int(np.argmin(vals.min(axis=1)))}
         for j in list(cand):
-            cand.update({(j - 1) % self.N, (j + 1) % self.N})
-        for j in cand:
-            der = np.polynomial.polynomial.polyder(coef[j])
-            for s in np.polynomial.polynomial.polyroots(der):
-                if abs(s.imag) < 1e-12 and 0.0 <= s.real <= 1.0:
-                    v = float(np.polynomial.polynomial.polyval(s.real, coef[j]))
-                    lo, hi = min(lo, v), max(hi, v)
+            cand.update({(j - 1) % N, (j + 1) % N})
+        rows = np.array(sorted(cand))
+        coef = vals[rows] @ b.monomial.T  # monomial coefficients, lowest first
+        der = coef[:, 1:] * np.arange(1, m + 1)[None, :]  # derivative, degree m - 1
+        lead = der[:, -1]
+        ok = np.abs(lead) > 1e-300 * np.max(np.abs(der), axis=1)
+        if m >= 2 and np.any(ok):
+            d = der[ok] / lead[ok, None]
+            k = m - 1
+            comp = np.zeros((d.shape[0], k, k))
+            comp[:, 0, :] = -d[:, -2::-1]
+            if k > 1:
+                comp[:, np.arange(1, k), np.arange(k - 1)] = 1.0
+            roots = np.linalg.eigvals(comp)
+            real = (np.abs(roots.imag) < 1e-12) & (roots.real >= 0.0) & (roots.real <= 1.0)
+            for i, j in zip(*np.nonzero(real), strict=True):
+                x = roots[i, j].real
+                v = float(np.polynomial.polynomial.polyval(x, coef[np.nonzero(ok)[0][i]]))
+                lo, hi = min(lo, v), max(hi, v)
         return lo, hi
 
     def shifted(self, tau0: float) -> Orbit:
