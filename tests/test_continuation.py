@@ -207,3 +207,85 @@ def test_the_kind_of_a_stability_change_is_read_from_the_escaping_multiplier(esc
     assert before.unstable == 0 and after.unstable >= 1
     assert floquet.crossing(before, after) == kind
     assert floquet.crossing(after, before) == kind  # re-entering the circle: the same kind of point
+
+
+# ---------------------------------------------------------------- issue 22: condensation, stop rule, accuracy
+
+
+@pytest.fixture(scope="module")
+def default_branch():
+    """The branch of `fricobs continue configs/table-5.2.yaml` (the default stop rule)."""
+    cfg = config.load("configs/table-5.2.yaml", [])
+    settings = driver.default_stop("compensation.r", "hopf", B.Settings(max_points=150, intervals=64))
+    return cfg, driver.run(cfg, settings=settings)
+
+
+def test_condensed_solve_matches_the_sparse_lu_of_the_same_matrix(row1):
+    """The interval-by-interval condensation against SuperLU on the assembled sparse matrix (a second method),
+    at a tiny cycle near the Hopf point, an unstable one, and a stable one past the fold."""
+    cfg, res = row1
+    rng = np.random.default_rng(22)
+    import scipy.sparse.linalg as spla
+
+    for i in (3, 20, len(res.branch.points) - 1):
+        o = res.branch.points[i].orbit
+        prob = col.Problem(res.branch.system, o.tau, o.m)
+        lin = prob.linearise(prob.unknowns(o))
+        assert lin.ok
+        rows = np.array([prob.phase_row(o), rng.standard_normal(prob.size)])
+        b, bd = rng.standard_normal(prob.P * prob.n), rng.standard_normal(2)
+        x = lin.solve(b, rows, bd)
+        ref = spla.splu(prob.matrix(lin.vals, list(rows))).solve(np.concatenate([b, bd]))
+        # near the Hopf point the bordered matrix is ill-conditioned (a multiplier at 1 + 3e-4): 1e-6 there
+        assert np.max(np.abs(x - ref)) < 1e-6 * np.max(np.abs(ref)), i
+
+
+def test_condensed_multipliers_agree_with_the_variational_integration(row1):
+    """Floquet multipliers from the condensed Jacobian (the product of the intervals' step maps) against Radau IIA
+    integration of the variational equation along the same orbit: the trivial and the slow multiplier agree.
+    (The fast mode, lambda_3 ~ -1e5, is damped by Gauss collocation's stability function only to 0.3-0.5 on
+    coarse intervals, where L-stable Radau gives ~0; both are inside the unit circle.)"""
+    cfg, res = row1
+    for i in (5, 20, 36, len(res.branch.points) - 1):
+        p = res.branch.points[i]
+        prob = col.Problem(res.branch.system, p.orbit.tau, p.orbit.m)
+        cond = floquet.multipliers(prob.linearise(prob.unknowns(p.orbit)).monodromy)
+        radau = floquet.multipliers(prob.monodromy(p.orbit, 4))
+        assert cond.trivial_error < 1e-6 and radau.trivial_error < 1e-5
+        assert abs(cond.values[1] - radau.values[1]) < 1e-5 * abs(radau.values[1]), i
+        assert cond.stable == radau.stable
+
+
+def test_default_run_stops_just_past_r_1_01_on_the_stable_side(default_branch):
+    """Figure 5.4's stable cycles (r = 1.01): the default range ends at the first point past 1.01 after the fold,
+    not at --max-points; every point's trivial multiplier within 1e-6 of 1 (the mesh is refined until it is)."""
+    cfg, res = default_branch
+    br = res.branch
+    (fold,) = br.of_kind("fold")
+    after = br.points[fold.index + 1:]
+    assert br.stop == "passed 1.01 after fold 1"
+    assert after[-1].value >= 1.01 > after[-2].value
+    assert len(br.points) < 150
+    assert all(p.stable for p in after)
+    assert max(p.multipliers.trivial_error for p in br.points) < 1e-6
+    assert res.folds[0]["methods_differ"] < 1e-10  # shooting (secant on d r / d amplitude) against collocation
+
+
+def test_default_stop_leaves_explicit_ranges_and_fold_rules_alone():
+    s = driver.default_stop("compensation.r", "hopf", B.Settings(bounds=(0.99, 1.06)))
+    assert s.stop_after_folds is None and s.until_after_fold is None
+    s = driver.default_stop("compensation.r", "hopf", B.Settings(stop_after_folds=1, points_after_fold=5))
+    assert s.until_after_fold is None and s.points_after_fold == 5
+    s = driver.default_stop("observer.L", "hopf", B.Settings())
+    assert s.stop_after_folds is None
+    s = driver.default_stop("compensation.r", "hopf", B.Settings())
+    assert (s.stop_after_folds, s.until_after_fold) == (1, driver.STABLE_SIDE_R)
+
+
+def test_mesh_growth_is_sized_by_the_miss_not_doubled():
+    s = B.Settings(mesh_target=1e-6, max_intervals=1024)
+    assert B.refined_intervals(64, 1.2e-6, s) == 80  # barely missed: (1.2e-6 / 5e-7)^(1/4) = 1.24 times, not 2
+    assert B.refined_intervals(512, 5.1e-7, s) == 576  # at least an eighth more
+    assert B.refined_intervals(128, 1.6e-4, s) == 544  # (1.6e-4 / 5e-7)^(1/4) = 4.2 times
+    assert B.refined_intervals(800, 1e-2, s) == 1024
+    assert all(B.refined_intervals(n, e, s) % 8 == 0 for n in (64, 176, 520) for e in (2e-6, 3e-5))
