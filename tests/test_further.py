@@ -296,3 +296,80 @@ def test_nonsense_combinations_are_refused_with_the_reason(combined, sets, needl
     res = fricobs("validate", str(combined / "combined.yaml"), *args)
     assert res.returncode == 2
     assert needle in res.stderr and "Traceback" not in res.stderr
+
+
+# ---------------------------------------------------------------- with the sampling: section
+
+
+def test_sampled_observer_matrices_are_the_exact_discretization():
+    """zoh: [Ad, Bd] of the observer with uc substituted carries w over one interval exactly as the continuous
+    linear system with y and q held (scipy's Radau at 1e-12); the reduced observer without integral action
+    is the thesis's closed form (observer_update); euler is one explicit step."""
+    from fricobs.integrate import sampled
+
+    rec = P.make(J=0.026, n1=0.4, n2=0.02, L=74.0, r=1.0, positive=ASYM["positive"], l1=200.0, l2=2e4, ni=0.3)
+    h, y, q = 1e-3, 0.02, -0.4
+    for full, w0 in ((True, np.array([0.01, -0.2])), (False, np.array([0.05]))):
+        disc = sampled.observer_matrices(rec, h, full, True)
+        n = len(w0)
+        Ad, Bd = disc[:n * n].reshape(n, n), disc[n * n:].reshape(n, 2)
+        euler = sampled.observer_matrices(rec, 1.0, full, False)  # [I + A, B] for an interval of 1 s
+        A, B = euler[:n * n].reshape(n, n) - np.eye(n), euler[n * n:].reshape(n, 2)
+
+        def rhs(t, w, A=A, B=B):
+            return A @ w + B @ [y, q]
+
+        sol = solve_ivp(rhs, (0, h), w0, method="Radau", rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(Ad @ w0 + Bd @ [y, q], sol.y[:, -1], rtol=1e-9, atol=1e-14)
+        w = w0.copy()
+        sampled.observer_update_blocks(w, y, q, disc)
+        np.testing.assert_allclose(w, Ad @ w0 + Bd @ [y, q], rtol=1e-14, atol=1e-17)
+    rec[P.NI] = 0.0
+    disc = sampled.observer_matrices(rec, h, False, True)
+    z = 0.05
+    thesis = sampled.observer_update(z, y, z + 74.0 * y, h, True, P.frozen(rec))
+    assert disc[0] * z + disc[1] * y == pytest.approx(thesis, rel=1e-13)
+
+
+def test_sampled_blocks_converge_to_the_continuous_loop():
+    """The sampled loop with the full-order observer and integral action (smooth friction, eps = 300) tends
+    to the continuous composed loop as the rate grows, at first order (zoh observer, q by Euler): measured
+    max |x(2 s) - x_cont(2 s)| = 2.3e-4, 1.1e-4, 5.0e-5 at 4, 8, 16 kHz."""
+    ov = {"friction.treatment": None, "friction.eta": None, "friction.model": "smooth", "friction.eps": 300.0,
+          **{k: v for k, v in FULL.items() if k != "observer.l2"}, "observer.l1": 200.0, "observer.l2": 2e4,
+          "controller.ni": 0.1, "simulation.x0": [1, 0, 0, 0, 0], "simulation.t_end": 2.0, "compensation.r": 0.9}
+    cont = engine.simulate(default(ov), detail=False).x[-1]
+    errs = []
+    for rate in (4000.0, 8000.0, 16000.0):
+        tr = engine.simulate(default({**ov, "sampling.rate": rate}), detail=False)
+        assert tr.layout.names == ("x1", "x2", "xh1", "xh", "q")
+        errs.append(np.abs(tr.x[-1] - cont).max())
+    assert errs[-1] < 1e-4
+    for a, b in zip(errs, errs[1:], strict=False):
+        assert 1.6 < a / b < 2.6, errs
+
+
+def test_sampled_integral_state_is_the_sum_of_the_measurements():
+    """q_{k+1} = q_k + h y_k (DESIGN.md section 8), with quantization and noise in y."""
+    cfg = default({"sampling.rate": 500.0, "sampling.quantization": 1e-3, "sampling.noise": 1e-4,
+                   "controller.ni": 0.2, "simulation.x0": [0.5, 0, 0, 0.1], "simulation.t_end": 2.0})
+    tr = engine.simulate(cfg)
+    q, y = tr.samples["x"][:, 3], tr.samples["y"]
+    np.testing.assert_allclose(q, 0.1 + np.concatenate([[0.0], np.cumsum(y[:-1]) / 500.0]), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("blocks", ["lugre", "all"])
+def test_sampled_lugre_runs_and_writes_every_state(blocks, tmp_path):
+    ov = {**LUGRE, "friction.sigma0": 1e4, "sampling.rate": 1000.0, "sampling.quantization": 3.835e-5,
+          "simulation.t_end": 2.0, "simulation.x0": [1, 0, 0, 0]}
+    if blocks == "all":
+        ov.update({**FULL, "controller.ni": 0.1, "simulation.x0": [1, 0, 0, 0, 0, 0]})
+    cfg = default(ov)
+    tr = engine.simulate(cfg)
+    names = ("x1", "x2", "z", "xh") if blocks == "lugre" else ("x1", "x2", "z", "xh1", "xh", "q")
+    assert tr.layout.names == names and tr.samples["x"].shape[1] == len(names)
+    # the dense friction column is LuGre's sigma0 z + sigma1 z' along the rows
+    z, x2 = tr.layout.column(tr.x, "z"), tr.layout.column(tr.x, "x2")
+    p = P.frozen(P.from_config(cfg))
+    np.testing.assert_allclose(tr.friction[::50], [fr.lugre(a, b, p)[1] for a, b in zip(x2[::50], z[::50],
+                                                                                           strict=True)])

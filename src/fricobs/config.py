@@ -443,12 +443,13 @@ class Config(_Section):
         elif comp.law != "smooth" and comp.eps is not None:
             raise ValueError("@compensation.eps: eps applies to compensation law: smooth only")
         extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
-        if extra and self.sampling is not None:
-            raise ValueError(f"@sampling: the sampled-data loop drives the thesis's blocks; it does not compose "
-                             f"{', '.join(extra)} yet")
-        if extra and self.friction.law == "event":
+        if "actuator.lag" in extra and self.sampling is not None:
+            raise ValueError("@sampling: the sampled-data loop holds the controller's torque on the plant; it does "
+                             "not compose the actuator lag (actuator.tau) yet")
+        if extra and self.friction.law == "event" and self.sampling is None:
             raise ValueError(f"@friction.treatment: the event treatment's stick/slip mode machine covers the thesis's "
-                             f"loop; with {', '.join(extra)} use treatment: switch or model: smooth")
+                             f"loop; with {', '.join(extra)} use treatment: switch or model: smooth (a sampled-data "
+                             "loop, sampling:, runs it with every block)")
         return self
 
     def observer_b(self) -> float:

@@ -145,10 +145,10 @@ def choose_method(cfg) -> str:
     if method != "auto":
         return method
     explicit = "dop853" if cfg.simulation.rtol <= TIGHT_RTOL else "dopri5"
+    if cfg.friction.model == "lugre":  # also between samples
+        return "radau5"  # the bristle state relaxes at sigma0 |x2| / g, up to 1e6 and more times faster than the link
     if cfg.sampling is not None:
         return "dopri5"
-    if cfg.friction.model == "lugre":
-        return "radau5"  # the bristle state relaxes at sigma0 |x2| / g, up to 1e6 and more times faster than the link
     if cfg.friction.model != "smooth":
         return explicit if cfg.friction.treatment == "switch" else "dopri5"
     return explicit if assemble.coordinates(cfg, P.from_config(cfg)) == system.LOGERR else "radau5"
@@ -311,11 +311,13 @@ class _Stream:
         self.last_mode = None
         self.seconds = 0.0  # spent converting and writing (not integration time)
 
-    def push(self, ts, ys) -> None:
+    def push(self, ts, ys, *more) -> None:
+        """Rows ``ts``, ``ys`` (and what else ``convert`` takes, such as the event treatment's kernel
+        modes) of the kernel's buffers, which are reused afterwards."""
         if len(ts) == 0:
             return
         t0 = time.perf_counter()
-        cols = self.convert(np.array(ts), ys)  # t copied: the kernel's buffer is reused
+        cols = self.convert(np.array(ts), ys, *more)  # t copied: the kernel's buffer is reused
         self.sink.write(cols)
         mode = cols["mode"].astype(np.int64)
         self.transitions += int(np.count_nonzero(np.diff(mode)))
@@ -358,8 +360,8 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     thread or the worker of :func:`run_timed`. Every row goes to the sink (``detail`` is
     implied); the returned Trajectory holds only the first row and the rows from ``keep_from``
     on (all without ``keep_from``), and ``extra`` has ``transitions`` (mode changes over all
-    rows) and ``rows`` (rows written). The event treatment and sampled runs are computed in
-    memory and written as one block.
+    rows) and ``rows`` (rows written). The event treatment streams its chunks likewise
+    (:data:`EVENT_CHUNK_ROWS`); sampled runs are computed in memory and written as one block.
     """
     check(cfg)
     if sink is not None:
@@ -368,7 +370,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     if cfg.sampling is not None:
         return _write_whole(_simulate_sampled(cfg, method, cfg.friction.law, progress, detail), sink)
     if cfg.friction.law == "event":
-        return _write_whole(_simulate_event(cfg, progress, detail), sink)
+        return _simulate_event(cfg, progress, detail, keep_from, sink)
     run = _prepare(cfg, method, detail)
     keep_from = None if keep_from is None or keep_from <= 0.0 else float(keep_from)
     stream = None
@@ -562,8 +564,17 @@ def _write_whole(traj: Trajectory, sink) -> Trajectory:
     return traj
 
 
-def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
-    """Event treatment: exact stick/slip, the mode machine of :mod:`fricobs.integrate.hybrid`."""
+EVENT_CHUNK_ROWS = 65536
+"""Rows per chunk of an event-treatment run (about 5 MB of columns): a chunk ends at the first phase
+boundary :data:`CHUNK_SPAN` on, or at this many rows (inside a phase too: :func:`fricobs.integrate.hybrid.run`
+stops and goes on without changing a step). With a sink, memory holds one chunk and the kept rows."""
+
+
+def _simulate_event(cfg, progress=None, detail: bool = True, keep_from: float | None = None,
+                    sink=None) -> Trajectory:
+    """Event treatment: exact stick/slip, the mode machine of :mod:`fricobs.integrate.hybrid`, in chunks
+    (:data:`EVENT_CHUNK_ROWS`); with a ``sink`` each chunk's rows are written and dropped (:class:`_Stream`,
+    ``keep_from`` as in :func:`simulate`). The chunks are the same with and without a sink."""
     from .integrate import hybrid
     sim = cfg.simulation
     p = P.frozen(P.from_config(cfg))
@@ -573,34 +584,69 @@ def _simulate_event(cfg, progress=None, detail: bool = True) -> Trajectory:
     dt_out = sim.output_dt or 0.0
     prog = np.zeros(1)
     row_limit = max_rows(cfg)
+    model = kernels.loop_model(coords, p[P.MODEL], 1)  # the torques of a row follow its own mode
 
-    def call(y_start, t_end, max_steps):
+    def columns(ts, ys, ks) -> dict[str, np.ndarray]:
+        tq = torques_along(ys, p, model, ks) if detail else no_torques(len(ts))
+        x, e, log10_e = system.to_layout(ys, coords, p)
+        return {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": modes.recorded(ks)}
+
+    stream = None
+    if sink is not None:
+        keep = None if keep_from is None or keep_from <= 0.0 else float(keep_from) - 1e-6 * sim.t_end
+        stream = _Stream(sink, keep, columns)
+
+    def call(y_start, t_end, max_steps, stream):
         ts, ys, ks = np.empty(256), np.empty((256, len(y_start))), np.empty(256, np.int64)
         x1, x2, xh, e = system.split(y_start, coords, p)
         ts[0], ys[0] = 0.0, y_start
         ks[0] = modes.KERNEL_STICK if x2 == 0.0 else system.slip_mode(1.0 if x2 > 0 else -1.0,
                                                                       1.0 if xh >= 0 else -1.0)
+        nout = 1
+        last_k = ks[0]  # the kernel mode of the last row written (a closing row repeats it)
         stats = np.zeros(C.NSTATS, np.int64)
         counts = np.zeros(hybrid.NCOUNT, np.int64)
-        out = hybrid.run(y_start, t_end, p, coords, sim.rtol, sim.atol, max_steps, dt_out, ts, ys, ks, 1, stats,
-                         counts, prog, row_limit)
-        return out, stats, counts
+        carry, icarry = np.zeros(hybrid.NF), np.zeros(hybrid.NI, np.int64)
+        ystate = np.empty((2, len(y_start)))
+        hybrid.start(y_start, coords, p, carry, icarry, ystate)
+        t_pause = CHUNK_SPAN
+        while True:
+            flushed = stream.rows if stream is not None else 0
+            status, t, y, nout, ts, ys, ks = hybrid.run(
+                t_end, p, coords, sim.rtol, sim.atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts, prog,
+                row_limit - flushed, carry, icarry, ystate, t_pause, EVENT_CHUNK_ROWS)
+            if status == hybrid.PAUSED and nout + flushed > row_limit:
+                status = C.OUTPUT_FULL  # checked per chunk: memory (or the file) stays within a chunk of the limit
+            if nout > 0:
+                last_k = ks[nout - 1]
+            if stream is not None and status in (hybrid.PAUSED, C.DONE):
+                stream.push(ts[:nout], ys[:nout], ks[:nout])  # final rows: to the sink, the buffers reused
+                nout = 0
+            if status != hybrid.PAUSED:
+                return (status, t, y, nout, ts, ys, ks, last_k), stats, counts
+            t_pause = (np.floor(t / CHUNK_SPAN) + 1.0) * CHUNK_SPAN
 
-    compile_s = _compile_time(lambda: call(np.full(len(y0), 1e-3), 1e-6, 10))
-    ((status, t, y, nout, ts, ys, ks), stats, counts), wall = run_timed(
-        lambda: call(y0, sim.t_end, sim.step_budget), prog, progress, threaded=detail)
+    compile_s = _compile_time(lambda: call(np.full(len(y0), 1e-3), 1e-6, 10, None))
+    ((status, t, y, nout, ts, ys, ks, last_k), stats, counts), wall = run_timed(
+        lambda: call(y0, sim.t_end, sim.step_budget, stream), prog, progress, threaded=detail)
     if status < 0:
         raise RunError(f"{cfg.source}: event treatment failed at t = {t:.6g} s: {C.STATUS_MESSAGES[status]}")
-    ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
-    if ts[-1] < sim.t_end:
-        ts = np.append(ts, sim.t_end)
-        ys = np.vstack([ys, y])
-        ks = np.append(ks, ks[-1])
-    tq = torques_along(ys, p, kernels.loop_model(coords, p[P.MODEL], 1), ks) if detail else no_torques(len(ts))
-    x, e, log10_e = system.to_layout(ys, coords, p)
-    cols = {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": modes.recorded(ks)}
+    streamed = {}
+    if stream is not None:
+        wall -= stream.seconds  # wall_s is the integration alone, as without a sink
+        if stream.last_t < sim.t_end:  # close with the end point
+            stream.push(np.array([sim.t_end]), np.array(y, float).reshape(1, -1), np.array([last_k]))
+        cols = stream.columns()
+        streamed = {"transitions": stream.transitions, "rows": stream.rows}
+    else:
+        ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
+        if ts[-1] < sim.t_end:
+            ts = np.append(ts, sim.t_end)
+            ys = np.vstack([ys, y])
+            ks = np.append(ks, ks[-1])
+        cols = columns(ts, ys, ks)
     return _trajectory(cfg, cols, method="dopri5+stick", treatment="event", stats=stats, wall_s=wall,
-                       compile_s=compile_s,
+                       compile_s=compile_s, extra=streamed,
                        more_stats={"stick_entries": int(counts[hybrid.N_STICK]),
                                    "reversals": int(counts[hybrid.N_REVERSAL]),
                                    "compensation_switches": int(counts[hybrid.N_COMP]),
@@ -621,9 +667,21 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     if smp.noise > 0.0:
         noise = smp.noise * np.random.default_rng(smp.seed).standard_normal(n + 1)
     kernel_method = sampled.RADAU5 if method == "radau5" else sampled.DOPRI5
-    plant = kernels.PLANT_SLIP_POS if treatment == "event" else kernels.plant_model(p[P.MODEL])
-    x0 = np.array([system.LAYOUT.column(sim.x0, name) for name in plant_block.LAYOUT.names])
-    xh0 = float(system.LAYOUT.column(sim.x0, "xh"))
+    layout = system.layout(cfg)
+    lugre = cfg.friction.model == "lugre"
+    if lugre:
+        plant, plant_layout = kernels.PLANT_LUGRE_MODEL, plant_block.LUGRE_LAYOUT
+    else:
+        plant = kernels.PLANT_SLIP_POS if treatment == "event" else kernels.plant_model(p[P.MODEL])
+        plant_layout = plant_block.LAYOUT
+    x0 = np.array([layout.column(sim.x0, name) for name in plant_layout.names])
+    xh0 = float(layout.column(sim.x0, "xh"))
+    blocks = None  # the thesis's controller; with a full-order observer or integral action:
+    if cfg.observer.full or cfg.controller.integral:
+        full = cfg.observer.full
+        w0 = np.array([layout.column(sim.x0, "xh1"), xh0]) if full else np.zeros(1)
+        q0 = float(layout.column(sim.x0, "q")) if "q" in layout else 0.0
+        blocks = (w0, q0, bool(full), sampled.observer_matrices(p, h_s, full, smp.observer == "zoh"))
     u_max = smp.u_max if smp.u_max is not None else np.inf
     zoh = smp.observer == "zoh"
     dt_out = sim.output_dt or 0.0
@@ -639,7 +697,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         out = sampled.run(x_start, xh0, n_samples, h_s, p, plant, kernel_method, sim.rtol, sim.atol,
                           max_steps,
                           dt_out, zoh, smp.quantization, noise_k, smp.delay, u_max, samples, ts, ys, ks, 1, stats,
-                          prog, row_limit)
+                          prog, row_limit, blocks)
         return out, samples, stats
 
     compile_s = _compile_time(lambda: call(np.full(len(x0), 1e-3), 2, 10, np.zeros(3)))
@@ -658,18 +716,26 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     u = u_applied[idx]
     fric = np.empty(nout)
     sampled.plant_friction(np.ascontiguousarray(ys), ks, u, p, fric)
-    x = system.with_held_estimate(ys, xh)
-    e = system.observer_error(x)
-    if treatment == "event":
-        mode = modes.recorded_sampled(ks, system.LAYOUT.column(x, "x2"))
+    held = {"xh": xh}  # the controller's states, held on each dense row
+    sample_cols = {"x1": smp_rows[:, sampled.S_X1], "x2": smp_rows[:, sampled.S_X2], "xh": smp_rows[:, sampled.S_XH],
+                   "z": smp_rows[:, sampled.S_Z], "xh1": smp_rows[:, sampled.S_XH1], "q": smp_rows[:, sampled.S_Q]}
+    for name in ("xh1", "q"):
+        if name in layout:
+            held[name] = sample_cols[name][idx]
+    if layout == system.LAYOUT:
+        x = system.with_held_estimate(ys, xh)
     else:
-        mode = _modes_continuous(x, u, p, treatment)
+        x = layout.stack(**{n: plant_layout.column(ys, n) for n in plant_layout.names}, **held)
+    e = system.observer_error(x, layout)
+    if treatment == "event":
+        mode = modes.recorded_sampled(ks, layout.column(x, "x2"))
+    else:
+        mode = _modes_continuous(x, u, p, treatment, layout)
     with np.errstate(divide="ignore"):
         log10_e = np.log10(np.abs(e))
     samples = {
         "t": t_samples,
-        "x": system.LAYOUT.stack(x1=smp_rows[:, sampled.S_X1], x2=smp_rows[:, sampled.S_X2],
-                                 xh=smp_rows[:, sampled.S_XH]),
+        "x": layout.stack(**{n: sample_cols[n] for n in layout.names}),
         "y": smp_rows[:, sampled.S_Y].copy(),
         "u": u_computed.copy(),
         "u_applied": u_applied,
@@ -681,5 +747,6 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     return _trajectory(
         cfg, cols, method=f"{method}+sampled", treatment=treatment, stats=stats, wall_s=wall, compile_s=compile_s,
         coordinates="plant", samples=samples, more_stats={"samples": n + 1},
-        extra={"internal_coordinates": "plant [x1, x2], controller at the samples", "error_accuracy": "n/a",
+        extra={"internal_coordinates": f"plant [{', '.join(plant_layout.names)}], controller at the samples",
+               "error_accuracy": "n/a",
                "sampling": smp.model_dump(mode="json")})

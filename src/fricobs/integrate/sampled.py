@@ -46,7 +46,10 @@ S_Y = 3  # measured position y_k, rad
 S_U = 4  # torque u_k computed at t_k (applied on [t_k, t_k+1), or one sample later with delay 1), Nm
 S_UC = 5  # PD torque uc_k, Nm
 S_FC = 6  # compensation fc_k, Nm
-NSAMPLE_COLS = 7
+S_Z = 7  # LuGre bristle state z(t_k) (plant [x1, x2, z]), rad
+S_XH1 = 8  # full-order observer's position estimate xh1_k, rad
+S_Q = 9  # integral state q_k, rad s
+NSAMPLE_COLS = 10
 
 DOPRI5 = 0
 RADAU5 = 1
@@ -86,6 +89,62 @@ def observer_update(z, y, xh, h, zoh, p):
 
 
 @kernel
+def control_blocks(y, w, q, p, full):
+    """Controller of a loop with further blocks at one sample: ``(xh, uc, fc, u)`` from ``y``, the
+    observer's state ``w`` (reduced: ``[z]`` with ``xh = z + L y``; full: ``[xh1, xh]``) and the integral
+    state ``q``: ``uc = -n1 y - n2 xh - ni q``, the compensation at ``xh``, ``u = uc + r fc``."""
+    xh = w[1] if full else w[0] + p[P.L] * y
+    uc, fc, u = controller.digital_compensated(controller.pid(y, xh, q, p), xh, p)
+    return xh, uc, fc, u
+
+
+@kernel
+def observer_update_blocks(w, y, q, disc):
+    """``w_{k+1} = Ad w_k + Bd [y_k, q_k]``: the observer (reduced ``[z]`` or full ``[xh1, xh]``) with ``uc``
+    substituted and ``y``, ``q`` held, discretized exactly (zoh) or by one Euler step, as the engine built
+    ``disc`` = ``[Ad (n x n), Bd (n x 2)]`` row by row (:func:`observer_matrices`)."""
+    n = w.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        acc = disc[n * n + 2 * i] * y + disc[n * n + 2 * i + 1] * q
+        for j in range(n):
+            acc += disc[n * i + j] * w[j]
+        out[i] = acc
+    for i in range(n):
+        w[i] = out[i]
+
+
+def observer_matrices(p, h: float, full: bool, zoh: bool) -> np.ndarray:
+    """``disc`` of :func:`observer_update_blocks` (DESIGN.md section 8): the observer's linear system with
+    ``uc = -n1 y - n2 xh - ni q`` substituted, inputs ``[y, q]`` held over the interval ``h``::
+
+        reduced, z = xh - L y:  z' = -b4 z - (b1 + b4 L) y - (ni/J) q
+        full:                   xh1' = -l1 xh1 + xh + l1 y
+                                xh'  = -l2 xh1 - (n2 + b_obs)/J xh + (l2 - n1/J) y - (ni/J) q
+
+    ``zoh``: ``[Ad, Bd]`` from the matrix exponential of ``[[A, B], [0, 0]] h``; else ``[I + h A, h B]``."""
+    from scipy.linalg import expm
+
+    J, n1, n2, ni, bo = p[P.J], p[P.N1], p[P.N2], p[P.NI], p[P.B_OBS]
+    if full:
+        A = np.array([[-p[P.L1], 1.0], [-p[P.L2], -(n2 + bo) / J]])
+        B = np.array([[p[P.L1], 0.0], [p[P.L2] - n1 / J, -ni / J]])
+    else:
+        b4 = (p[P.L] * J + bo + n2) / J
+        A = np.array([[-b4]])
+        B = np.array([[-(n1 / J + b4 * p[P.L]), -ni / J]])
+    n = A.shape[0]
+    if zoh:
+        M = np.zeros((n + 2, n + 2))
+        M[:n, :n], M[:n, n:] = A, B
+        E = expm(M * h)
+        Ad, Bd = E[:n, :n], E[:n, n:]
+    else:
+        Ad, Bd = np.eye(n) + h * A, h * B
+    return np.concatenate([Ad.ravel(), Bd.ravel()])
+
+
+@kernel
 def _put(ts, ys, ks, nout, t, x1, x2, kmode):
     ts = C.grow(ts, nout + 1)
     ys = C.grow(ys, nout + 1)
@@ -122,8 +181,8 @@ def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out,
         for i in range(n0, nout):
             ts[i] += t_k
             ks[i] = KERNEL_CONTINUOUS
-        x[0] = y[0]
-        x[1] = y[1]
+        for i in range(x.shape[0]):
+            x[i] = y[i]
         return status, h, nout, ts, ys, ks
     # exact stick/slip with u held
     tau = 0.0
@@ -174,7 +233,7 @@ def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out,
 
 @jit
 def run(x0, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out, zoh, q, noise, delay, u_max,
-        samples, ts, ys, ks, nout, stats, prog, max_rows):
+        samples, ts, ys, ks, nout, stats, prog, max_rows, blocks=None):
     """Run the sampled loop over ``n_samples`` intervals of length ``h_s`` (s).
 
     ``model``: the plant between samples, ``plant_model(p[MODEL])`` for the smooth and switch
@@ -191,15 +250,28 @@ def run(x0, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out
     ev_kinds = np.array([X2], dtype=np.int64)
     ev_signs = np.empty(1)
     slip = len(model) == PLANT_SLIP  # a constant: numba prunes the other path of _interval
-    work, coef, g_work = dopri5.workspace(2, 1)
+    work, coef, g_work = dopri5.workspace(x.shape[0], 1)
     y0 = measure(x[0], q, noise[0])
     z = xh0 - p[P.L] * y0
+    # further blocks (None: the thesis's controller, compiled without this code): (w0, q0, full, disc), w the
+    # observer's state ([z] or [xh1, xh]), q0 the integral state, disc its discretization
+    if blocks is not None:
+        w, qi, full, disc = blocks[0].copy(), blocks[1], blocks[2], blocks[3]
+        if not full:
+            w[0] = xh0 - p[P.L] * y0
     u_prev = 0.0
     h = 0.0
     for k in range(n_samples + 1):
         t_k = k * h_s
         y = measure(x[0], q, noise[k])
-        xh, uc, fc, u = control(y, z, p)
+        if blocks is None:
+            xh, uc, fc, u = control(y, z, p)
+        else:
+            xh, uc, fc, u = control_blocks(y, w, qi, p, full)
+            samples[k, S_XH1] = w[0] if full else 0.0
+            samples[k, S_Q] = qi
+        if x.shape[0] > 2:
+            samples[k, S_Z] = x[2]
         if u > u_max:
             u = u_max
         elif u < -u_max:
@@ -227,18 +299,25 @@ def run(x0, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out
                                                 stats, prog, ev_kinds, ev_signs, work, coef, g_work)
         if status < 0:
             return status, k, nout, ts, ys, ks
-        z = observer_update(z, y, xh, h_s, zoh, p)
+        if blocks is None:
+            z = observer_update(z, y, xh, h_s, zoh, p)
+        else:
+            observer_update_blocks(w, y, qi, disc)
+            qi = qi + h_s * y  # q_{k+1} = q_k + h y_k
     return C.DONE, n_samples, nout, ts, ys, ks
 
 
 @jit
 def plant_friction(ys, modes, us, p, out):
     """Friction along the dense plant output: balancing ``u`` in stick, the slip
-    branch in slip, else the smooth or switch law at ``(x2, u)``, Nm."""
+    branch in slip, LuGre's ``sigma0 z + sigma1 z'`` for a plant ``[x1, x2, z]``, else the smooth or
+    switch law at ``(x2, u)``, Nm."""
     for i in range(ys.shape[0]):
         x2 = ys[i, 1]
         u = us[i]
-        if modes[i] == KERNEL_STICK:
+        if ys.shape[1] == 3:
+            out[i] = fr.lugre(x2, ys[i, 2], p)[1]
+        elif modes[i] == KERNEL_STICK:
             out[i] = u
         elif modes[i] == ROW_SLIP_POS or modes[i] == ROW_SLIP_NEG:
             s = 1.0 if modes[i] == ROW_SLIP_POS else -1.0

@@ -63,6 +63,12 @@ def digital_torque(y, xh, p):
     """:func:`torque` of the digital controller (DESIGN.md section 7) at one sample: the compensation is
     ``f(xh)`` (smooth) or rule (4.2) itself, ``Fs sgn(uc)`` only at ``xh = 0``, for the switch treatment
     too (its band (4.52) belongs to the continuous loop, not to a controller that sees one sample)."""
-    uc = pd(y, xh, p)
+    return digital_compensated(pd(y, xh, p), xh, p)
+
+
+@kernel
+def digital_compensated(uc, xh, p):
+    """``(uc, fc, u)`` of the digital controller for a computed torque ``uc`` (PD or PID): the compensation
+    of :func:`digital_torque` at ``xh`` and ``u = uc + r fc``."""
     fc = fr.smooth(xh, p) if p[MODEL] == SMOOTH else fr.compensation(uc, xh, p)
     return uc, fc, uc + p[R] * fc

@@ -15,6 +15,8 @@ A model is a tuple of ints ``(family, a, b, 0, ...)`` whose *length is its famil
   ``PLANT_SMOOTH``, ``PLANT_SWITCH``, and ``PLANT_SLIP`` with ``a`` the side (+1 or -1:
   :data:`PLANT_SLIP_POS`, :data:`PLANT_SLIP_NEG`);
 * :data:`VAN_DER_POL` (:mod:`.testset`), a model from outside the thesis;
+* ``PLANT_LUGRE`` (:data:`PLANT_LUGRE_MODEL`): the plant with LuGre friction, ``[x1, x2, z]``, under a held
+  torque (the sampled-data loop with ``friction.model: lugre``);
 * ``LOOP_COMPOSED`` (:mod:`.composed`): a loop of any other blocks, each block's rows written once,
   with the friction law and the blocks' state columns as entries (:func:`fricobs.model.composed.model`).
 
@@ -47,12 +49,14 @@ PLANT_SWITCH = 7
 PLANT_SLIP = 8
 VAN_DER_POL_FAMILY = 9
 LOOP_COMPOSED = composed.FAMILY  # 12
-FAMILY_NAMES = {LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
+PLANT_LUGRE = 13
+FAMILY_NAMES = {PLANT_LUGRE: "plant (LuGre)",
+                LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
                 PLANT_SMOOTH: "plant (smooth)", PLANT_SWITCH: "plant (switch)", PLANT_SLIP: "plant (slip phase)",
                 VAN_DER_POL_FAMILY: "van der Pol", LOOP_COMPOSED: "loop (composed blocks)"}
 NSTATES = {LOOP_SMOOTH: len(loop.LAYOUT), LOOP_SWITCH: len(loop.LAYOUT), LOOP_SLIP: len(loop.LAYOUT),
            PLANT_SMOOTH: len(plant.LAYOUT), PLANT_SWITCH: len(plant.LAYOUT), PLANT_SLIP: len(plant.LAYOUT),
-           VAN_DER_POL_FAMILY: testset.VAN_DER_POL_STATES}
+           VAN_DER_POL_FAMILY: testset.VAN_DER_POL_STATES, PLANT_LUGRE: len(plant.LUGRE_LAYOUT)}
 """States of each family's kernels (the integrators' buffers are sized by it)."""
 
 
@@ -84,6 +88,8 @@ def plant_model(friction) -> tuple:
     return make_model(PLANT_SMOOTH if friction == SMOOTH else PLANT_SWITCH)
 
 
+PLANT_LUGRE_MODEL = make_model(PLANT_LUGRE)
+"""The plant with LuGre friction under a held torque (sampled-data loops): ``[x1, x2, z]``."""
 PLANT_SLIP_POS = make_model(PLANT_SLIP, 1)
 PLANT_SLIP_NEG = make_model(PLANT_SLIP, -1)
 VAN_DER_POL = make_model(VAN_DER_POL_FAMILY)
@@ -136,6 +142,8 @@ def rhs(t, y, p, model, u, out):
         plant.slip_field(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
     elif len(model) == LOOP_COMPOSED:
         composed.field(t, y, p, model, out)
+    elif len(model) == PLANT_LUGRE:
+        plant.lugre_field(t, y, p, u, out)
     else:
         testset.van_der_pol(t, y, p, out)
 
@@ -157,6 +165,8 @@ def jacobian(t, y, p, model, u, out):
         plant.slip_jacobian(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
     elif len(model) == LOOP_COMPOSED:
         composed.jacobian(t, y, p, model, out)
+    elif len(model) == PLANT_LUGRE:
+        plant.lugre_jacobian(t, y, p, u, out)
     else:
         testset.van_der_pol_jacobian(t, y, p, out)
 

@@ -18,6 +18,8 @@ between samples with ``u`` held.
 
 from __future__ import annotations
 
+import numpy as np
+
 from .._jit import kernel
 from ..params import ETA, NEG, POS, SMOOTH, VS, B, J
 from . import friction as fr
@@ -89,6 +91,38 @@ def slip_jacobian(t, x, p, u, s, out):
     out[0, 0], out[0, 1] = 0.0, 1.0
     out[1, 0] = 0.0
     out[1, 1] = -(p[off + B] + s * dg) / p[J]
+
+
+LUGRE_STATES = BLOCK_STATES["plant"] + BLOCK_STATES["friction.lugre"]
+"""The plant with LuGre friction between samples: ``[x1, x2, z]``."""
+LUGRE_LAYOUT = Layout(LUGRE_STATES)
+
+
+@kernel
+def lugre_field(t, x, p, u, out):
+    """Plant field with LuGre friction (DESIGN.md section 8) under the held torque ``u``: ``[x1, x2, z]'``."""
+    x2 = x[1]
+    dz, f = fr.lugre(x2, x[2], p)
+    out[0] = x2
+    out[1] = (u - viscous(x2, p) * x2 - f) / p[J]
+    out[2] = dz
+
+
+@kernel
+def lugre_jacobian(t, x, p, u, out):
+    """Central-difference Jacobian of :func:`lugre_field` (relative steps of 1e-7, at least 1e-12)."""
+    fp = np.empty(3)
+    fm = np.empty(3)
+    xp = x.copy()
+    for j in range(3):
+        h = 1e-7 * max(abs(x[j]), 1e-5)
+        xp[j] = x[j] + h
+        lugre_field(t, xp, p, u, fp)
+        xp[j] = x[j] - h
+        lugre_field(t, xp, p, u, fm)
+        xp[j] = x[j]
+        for i in range(3):
+            out[i, j] = (fp[i] - fm[i]) / (2.0 * h)
 
 
 def stuck(u, p) -> bool:
