@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-NTST = 128  # AUTO mesh intervals (adapted, IAD = 3); fewer lose the atan layer of eps = 1e4 past the fold
+NTST = 64  # AUTO mesh intervals (adapted, IAD = 3)
 UNTIL = 1.01
 
 
@@ -47,6 +47,8 @@ class AutoBranch:
     hopf: float
     folds: list[float]
     last_r: float
+    last_x1_max: float  # max x1 of the last cycle (the stable one at r = UNTIL)
+    last_period: float
     trivial_error: float  # largest |mu - 1| of the multiplier nearest 1 over the branch
     ntst: int
     runs: list[str] = field(default_factory=list)
@@ -79,6 +81,15 @@ def _model(system):
     return func, jac, stpnt
 
 
+def _stable(point) -> bool:
+    """Whether AUTO's point has every multiplier but the trivial one (the nearest 1) inside the unit circle."""
+    mu = np.asarray(point.floquet_multipliers or (), complex)
+    if mu.size == 0:
+        return False
+    rest = np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))
+    return bool(np.all(np.abs(rest) < 1.0))
+
+
 def run(cfg, *, ntst: int = NTST, until: float = UNTIL) -> AutoBranch:
     """The branch of ``cfg`` (the loop of configs/table-5.2.yaml) in AUTO-07p."""
     from bifpy import auto
@@ -109,12 +120,14 @@ def run(cfg, *, ntst: int = NTST, until: float = UNTIL) -> AutoBranch:
                       uzstop={1: until})
     wall = time.perf_counter() - t1
     pts_up = [p for b in up.branches for p in b.points]
-    if pts_up and pts_up[-1].parameters[0] < 1.001:  # went back down the unstable side: the other direction
+    if not _stable(pts_up[-1]):  # went back along the unstable cycles: the other direction from the fold
         t2 = time.perf_counter()
         up = auto.restart(func, dict(po, nmx=2000, ds=-1e-3), lp, icu=[1, auto.PERIOD_INDEX], isw=1, jac=jac,
                           uzstop={1: until})
         wall += time.perf_counter() - t2
         pts_up = [p for b in up.branches for p in b.points]
+        if not _stable(pts_up[-1]):
+            raise RuntimeError("AUTO did not reach the stable cycles past the fold in either direction")
     pts = pts_down + pts_up
     triv = []
     for p in pts:
@@ -124,6 +137,8 @@ def run(cfg, *, ntst: int = NTST, until: float = UNTIL) -> AutoBranch:
     folds = sorted({round(float(p.parameters[0]), 15) for p in pts if p.point_type == PointType.FOLD})
     return AutoBranch(points=len(pts), wall_s=wall, wall_equilibrium_s=wall_eq, hopf=float(hb.parameters[0]),
                       folds=folds, last_r=float(pts[-1].parameters[0]),
+                      last_x1_max=float(np.max(np.asarray(pts[-1].periodic_orbit.state)[:, 0])),
+                      last_period=float(pts[-1].periodic_orbit.period),
                       trivial_error=max(triv) if triv else math.nan, ntst=ntst,
                       runs=[f"equilibrium: {sum(len(b.points) for b in eq.branches)} points",
                             f"Hopf -> LP1: {len(pts_down)} points", f"LP1 -> r = {until:g}: {len(pts_up)} points"])

@@ -129,17 +129,12 @@ def shoot(system: System, y0, T: float, value: float, *, amplitude: float | None
             raise ShootingFailure("Newton diverged")
         if np.max(np.abs(d[:n])) < tol * size and abs(d[n]) < tol * T and \
                 (not free_value or abs(d[n + 1]) < tol * max(abs(value), 1.0)):
-            y1, M, f1, dphi, steps = _derivatives(system, y, T, value, scale, rtol, atol)
+            # the derivatives of this last iteration, at a state within tol of the solution, give the
+            # multipliers and the slope (to about tol relative): no second evaluation at the update
             slope = math.nan
             if free_value:
-                # the tangent of the branch in the amplitude: the same bordered Jacobian at the solution,
-                # right-hand side d(conditions)/d(amplitude)
-                Jm[:n, :n] = M - np.eye(n)
-                Jm[:n, n] = f1
-                Jm[:n, n + 1] = dphi
-                A0 = system.jacobian(y, value)
-                Jm[n, :n] = A0[0]
-                Jm[n, n + 1] = (system.field(y, value + 1e-6) - system.field(y, value - 1e-6))[0] / 2e-6
+                # the tangent of the branch in the amplitude: the same bordered Jacobian, right-hand side
+                # d(conditions)/d(amplitude)
                 rhs = np.zeros(k)
                 rhs[n + 1] = 1.0
                 try:
