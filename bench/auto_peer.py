@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-NTST = 64  # AUTO mesh intervals (adapted, IAD = 3)
+NTST = 128  # AUTO mesh intervals (adapted, IAD = 3): with 32 or 64 AUTO stops short of r = 1.01 past the fold
 UNTIL = 1.01
 
 

@@ -75,9 +75,7 @@ def main(argv=None):
     why = "left out (--no-auto)" if args.no_auto else auto_peer.available()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        fricobs_run(tmp)  # warm-up: numba cache load (or compilation)
-        if why is None:
-            auto_run(cfg)  # warm-up: AUTO's library and bifpy's worker
+        fricobs_run(tmp)  # warm-up: numba cache load (or compilation); AUTO's Fortran needs none
         fr, au = [], []
         for _ in range(args.repeat):  # alternating, so that the load of the shared machine hits both alike
             fr.append(fricobs_run(tmp))
@@ -91,7 +89,7 @@ def main(argv=None):
     lines = [
         f"`fricobs continue {CONFIG}` (the full command as a user runs it) against AUTO-07p on the same branch: "
         f"Hopf point -> fold -> stable cycles at r = 1.01, Floquet multipliers at every point. Medians of "
-        f"{args.repeat} alternating runs after one warm-up each.",
+        f"{args.repeat} alternating runs (fricobs after one warm-up run: its compiled-kernel cache).",
         "",
         "| quantity | fricobs | AUTO-07p |",
         "| --- | --- | --- |",
@@ -121,7 +119,7 @@ def main(argv=None):
         ]
     else:
         lines += [
-            f"| branch points | {points} | AUTO-07p not installed: {why} (make bench-peers) |",
+            f"| branch points | {points} | AUTO-07p not run: {why} (make bench-peers installs it) |",
             f"| wall per branch: full command | {cmd_wall:.2f} s | not side by side |",
             f"| wall per branch: the continuation alone (wall_s) | {branch_wall:.2f} s | |",
             f"| wall per point: continuation alone | {1e3 * branch_wall / points:.1f} ms | stored figure "
