@@ -152,9 +152,9 @@ def test_numeric_hopf_value_of_the_thesis_loop_is_5_6():
 
 @pytest.mark.parametrize(("factor", "grows"), [(0.97, True), (1.03, False)])
 def test_full_order_frozen_slope_bound_separates_growth_from_decay(factor, grows):
-    """The full-order bound (critical-gain: l1 > L_c and l2 > l1 L_c, on the smooth model's exact L_c from
-    inf f'): the nonlinear error equations, driven at the velocity v* of the steepest friction slope
-    (x2 = v* held), decay just above the bound and grow just below it."""
+    """The full-order bound (critical-gain: l2 / l1 > L_c, on the smooth model's exact L_c from inf f'): the
+    nonlinear error equations, driven at the velocity v* of the steepest friction slope (x2 = v* held),
+    decay just above the bound and grow just below it."""
     from fricobs.analysis import critical_gain as cg
 
     cfg = default({"friction.treatment": None, "friction.eta": None, "friction.model": "smooth",
@@ -177,8 +177,34 @@ def test_full_order_frozen_slope_bound_separates_growth_from_decay(factor, grows
     ratio = np.abs(sol.y[:, -1]).max() / 1e-7
     assert (ratio > 1.0) if grows else (ratio < 1.0), ratio
     res = cg.critical_gain(config.override(cfg, {"observer.l1": l1, "observer.l2": l2}))
-    assert res.observer == "full" and res.L == pytest.approx(min(l1, l2 / l1))
+    assert res.observer == "full" and res.L == pytest.approx(l2 / l1)
     assert (res.L > res.L_c_exact) is (not grows)
+
+
+@pytest.mark.parametrize(("ratio", "origin"), [(0.9, False), (1.1, True)])
+def test_full_order_bound_l2_over_l1_decides_the_rest_state(ratio, origin):
+    """The rest states of the derivation: at l2/l1 = 0.9 L_c the loop (r = 1, switch model, Table 2.1's
+    asymmetric friction, L_c+ = 94.44) stops off the origin with e != 0, at 1.1 L_c it reaches the origin
+    (l1 = 2 L_c)."""
+    lc = 94.44
+    over = {"friction.positive": {"Fs": 0.5735, "Fc": 0.3990, "vs": 0.0688, "b": 0.0828, "beta": 1},
+            "friction.negative": {"Fs": 0.5123, "Fc": 0.3887, "vs": 0.0817, "b": 0.0790, "beta": 1},
+            "friction.Fs": None, "friction.Fc": None, "friction.vs": None, "friction.b": None, "friction.beta": None,
+            "observer.kind": "full", "observer.L": None, "observer.l1": 2.0 * lc, "observer.l2": 2.0 * lc * ratio * lc,
+            "simulation.t_end": 60.0, "simulation.x0": [0.5, 0.0, 0.0, 0.0]}
+    cfg = default(over)
+    from fricobs import experiment
+    from fricobs.analysis import critical_gain as cg
+
+    res = cg.critical_gain(cfg)
+    assert res.L_c == pytest.approx(94.44, abs=0.005) and (res.L > res.L_c) is origin
+    run = experiment.run(cfg, tail=20.0, detail=False)
+    final = run.trajectory.x[-1]
+    e = abs(final[1] - final[3])
+    if origin:
+        assert run.steady.classification == "rest_origin" and e < 1e-9
+    else:
+        assert run.steady.classification != "rest_origin" and e > 1e-4
 
 
 # ---------------------------------------------------------------- integral action

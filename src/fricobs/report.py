@@ -96,7 +96,7 @@ def critical_gain_table(res, cfg) -> None:
     out.print(f"observer b = {fmt(res.b_obs)} Nms/rad;  L_c = max(L_c+, L_c-) = {res.L_c:.4f} 1/s")
     if res.observer == "full":
         out.print(f"full-order observer: l1 = {fmt(res.l1)} 1/s, l2 = {fmt(res.l2)} 1/s^2; effective gain "
-                  f"min(l1, l2/l1) (frozen-slope bound, necessary):")
+                  f"l2/l1 (a necessary bound):")
     out.print(f"L = {fmt(res.L)} 1/s,  margin L - L_c = {res.margin:+.4f} 1/s"
               + (f",  L - L_c_exact = {res.exact_margin:+.4f} 1/s" if exact else ""))
     colour = "green" if res.observer_error_stable else "yellow"

@@ -137,16 +137,23 @@ def covered(cfg) -> None:
 
 
 def full_order_gain(l1: float, l2: float) -> float:
-    """The full-order observer's effective gain ``min(l1, l2 / l1)``, 1/s: with the friction's slope frozen
-    at its steepest, ``c = (b_obs + g'(v) sgn(v)) / J >= -L_c``, the error ``[x1 - xh1, x2 - xh]`` has the
-    characteristic polynomial ``lambda^2 + (l1 + c) lambda + l2 + l1 c``, Hurwitz for every such ``c`` exactly
-    when ``l1 > L_c`` and ``l2 > l1 L_c``: when the effective gain exceeds the reduced observer's ``L_c``."""
-    return min(l1, l2 / l1)
+    """The full-order observer's effective gain ``l2 / l1``, 1/s: the analogue of ``L`` in (3.13).
+
+    Derivation (docs/further.md): at rest (``x2 = 0`` stuck, ``xh1``, ``xh`` constant) the observer gives
+    ``xh = -l1 (x1 - xh1)`` and ``uc = (b_obs + J l2 / l1) xh``; with the compensation ``g(xh) sgn(xh)``
+    (``r = 1``) the torque on the stuck link is ``u = (b_obs + J l2/l1) xh + g(xh) sgn(xh)``, below the
+    static level ``Fs`` for small ``xh != 0`` exactly when ``b_obs + J l2/l1 <= (Fs - Fc)/vs`` (``beta = 1``):
+    when ``l2 / l1 <= L_c``, rest states with ``e != 0`` exist arbitrarily close to the origin and ``e = 0``
+    is not globally asymptotically stable. With the friction slope frozen at its steepest (any ``beta``) the
+    error's characteristic polynomial ``lambda^2 + (l1 + c) lambda + l2 + l1 c`` has a root in the right
+    half-plane when ``l2 / l1 < L_c`` (its constant term turns negative). The bound is necessary; that it
+    is also sufficient (``l1`` free) is what ``make further`` tests by simulation."""
+    return l2 / l1
 
 
 def critical_gain(cfg) -> CriticalGain:
     """Critical observer gain of a config, per side and overall, with the verdict (the full-order observer:
-    the frozen-slope bound on its effective gain :func:`full_order_gain`)."""
+    the bound on its effective gain :func:`full_order_gain`)."""
     covered(cfg)
     pos, neg = cfg.friction.sides()
     J = cfg.plant.J
@@ -203,11 +210,11 @@ def critical_gain(cfg) -> CriticalGain:
         )
     if full:
         result.verdict = (
-            f"full-order observer, effective gain min(l1, l2/l1) = {L:.6g} 1/s "
+            f"full-order observer, effective gain l2/l1 = {L:.6g} 1/s "
             + ("above" if stable else "not above") + " L_c: "
-            + ("the error decays at every frozen friction slope (the necessary frozen-slope bound; "
-               "sufficiency is tested by simulation, docs/further.md)" if stable else
-               "the error linearised at the steepest Stribeck slope grows, so e = 0 is not globally "
-               "asymptotically stable")
+            + ("no rest state with e != 0 near the origin (the bound is necessary; its sufficiency is "
+               "tested by simulation, docs/further.md)" if stable else
+               "rest states with e != 0 exist near the origin (and the error linearised at the steepest "
+               "Stribeck slope grows), so e = 0 is not globally asymptotically stable")
         )
     return result
