@@ -16,6 +16,7 @@ from fricobs.errors import RunError
 SMOOTH_YAML = FIG413_YAML.replace("model: nonsmooth, treatment: switch, eta: 1.0e-9", "model: smooth, eps: 1000")
 assert SMOOTH_YAML != FIG413_YAML
 LONG = ["compensation.r=1.05", "observer.L=73.5", "simulation.t_end=300"]  # 3 chunks of 128 s, a limit cycle
+EVENT = ["friction.treatment=event", "friction.eta=null"]
 CASES = {
     "default": (None, []),
     "smooth": (SMOOTH_YAML, ["compensation.r=0.9", "simulation.t_end=10"]),
@@ -24,6 +25,12 @@ CASES = {
     "long": (FIG413_YAML, LONG),
     "long-grid": (FIG413_YAML, [*LONG, "simulation.output_dt=0.05"]),
     "event": (ASYM_YAML, []),
+    # the event treatment in chunks (issue 21): rest after one long stick phase, a limit cycle over three
+    # chunks of 128 s, the same on an output grid, asymmetric friction over-compensated
+    "event-rest": (None, [*EVENT, "compensation.r=0.9", "simulation.t_end=300"]),
+    "event-cycle": (None, [*EVENT, *LONG]),
+    "event-cycle-grid": (None, [*EVENT, *LONG, "simulation.output_dt=0.01"]),
+    "event-asym": (ASYM_YAML, ["compensation.r=1.05", "simulation.t_end=200"]),
     "sampled": (FIG413_YAML, ["sampling.rate=200", "compensation.r=0", "simulation.x0=[0.1, 0.0, 0.3]",
                               "simulation.t_end=0.5"]),
 }
@@ -161,3 +168,159 @@ def test_blocks_split_across_many_hdf5_chunks_give_the_same_file(tmp_path, monke
     assert_same_file(tmp_path / "memory.h5", tmp_path / "stream.h5")
     with h5py.File(tmp_path / "stream.h5", "r") as f:
         assert f["trajectory/x"].chunks == (1000, 3) and f["trajectory/x"].maxshape == (None, 3)
+
+
+# --------------------------------------------------------------------------- event treatment in chunks
+
+class Blocks:
+    """A sink that keeps copies of the blocks it receives."""
+
+    def __init__(self):
+        self.blocks = []
+
+    def write(self, cols):
+        self.blocks.append({k: np.array(v) for k, v in cols.items()})
+
+    def rows(self):
+        return {k: np.concatenate([b[k] for b in self.blocks]) for k in engine.COLUMNS}
+
+
+def unchunked(cfg, monkeypatch):
+    """The event run in one kernel call: no chunk ends at a time or a row count (the driver as it was
+    before chunks: every slip phase one integrator call with the run's whole step budget)."""
+    with monkeypatch.context() as m:
+        m.setattr(engine, "EVENT_CHUNK_ROWS", 10**12)
+        m.setattr(engine, "CHUNK_SPAN", 1e12)
+        return engine.simulate(cfg)
+
+
+def assert_same_rows(a: dict, b: dict):
+    for k in engine.COLUMNS:
+        assert np.asarray(a[k]).dtype == np.asarray(b[k]).dtype, k
+        assert np.asarray(a[k]).tobytes() == np.asarray(b[k]).tobytes(), k  # bit for bit
+
+
+EVENT_CHUNKS = {
+    "rest-grid": (None, [*EVENT, "compensation.r=0.9", "simulation.t_end=60", "simulation.output_dt=0.01"]),
+    "cycle": (None, [*EVENT, "compensation.r=1.05", "observer.L=73.5", "simulation.t_end=40"]),
+    # loose tolerances: many rejected steps, so chunks end right after a rejection (run again one attempt
+    # further: without that the step sizes after the chunk's end differ from the unchunked run)
+    "cycle-loose": (None, [*EVENT, "compensation.r=1.05", "observer.L=73.5", "simulation.t_end=100",
+                           "simulation.rtol=1e-6", "simulation.atol=1e-8"]),
+    "asym": (ASYM_YAML, ["compensation.r=1.05", "simulation.t_end=40"]),
+    "estimate": (None, [*EVENT, "simulation.coordinates=estimate", "simulation.t_end=20"]),
+}
+
+
+@pytest.mark.parametrize("name", list(EVENT_CHUNKS))
+@pytest.mark.parametrize("chunk_rows", [3, 11])
+def test_event_chunks_change_no_step_and_no_row(monkeypatch, name, chunk_rows):
+    text, sets = EVENT_CHUNKS[name]
+    cfg = config.load(None, sets) if text is None else config.loads(text, "c.yaml", sets)
+    whole = unchunked(cfg, monkeypatch)
+    monkeypatch.setattr(engine, "EVENT_CHUNK_ROWS", chunk_rows)  # chunks end inside slip and stick phases
+    monkeypatch.setattr(engine, "CHUNK_SPAN", 0.37)  # and at phase boundaries
+    memory = engine.simulate(cfg)
+    sink = Blocks()
+    lean = engine.simulate(cfg, sink=sink)
+    assert len(sink.blocks) > 5 and len(whole.t) > 20
+    assert_same_rows(engine.trajectory_columns(memory), engine.trajectory_columns(whole))
+    assert_same_rows(sink.rows(), engine.trajectory_columns(whole))
+    assert_same_rows(engine.trajectory_columns(lean), engine.trajectory_columns(whole))  # no keep_from: all kept
+    # the same steps, rejections, events and phases; a chunk that ends inside a slip phase evaluates its
+    # first stage once more when it goes on (at most one per block)
+    same = {k: v for k, v in whole.stats.items() if k != "rhs_evals"}
+    for run in (memory, lean):
+        assert {k: v for k, v in run.stats.items() if k != "rhs_evals"} == same
+        assert whole.stats["rhs_evals"] <= run.stats["rhs_evals"] <= whole.stats["rhs_evals"] + len(sink.blocks)
+    assert memory.stats == lean.stats and lean.extra["rows"] == len(whole.t)
+    assert lean.extra["transitions"] == whole.transitions == memory.transitions
+    np.testing.assert_array_equal(lean.final_state, whole.final_state)
+
+
+def test_event_stream_keeps_the_first_row_and_the_window(monkeypatch):
+    cfg = config.load(None, [*EVENT, "compensation.r=1.05", "observer.L=73.5", "simulation.t_end=300"])
+    whole = unchunked(cfg, monkeypatch)
+    sink = Blocks()
+    lean = engine.simulate(cfg, sink=sink, keep_from=250.0)
+    assert len(sink.blocks) >= 3  # a chunk per 128 s (at the phase boundary after it)
+    assert_same_rows(sink.rows(), engine.trajectory_columns(whole))
+    sel = whole.t >= 250.0 - 1e-6 * 300
+    sel[0] = True
+    assert len(lean.t) == sel.sum() < len(whole.t) / 4
+    assert_same_rows(engine.trajectory_columns(lean), {k: getattr(whole, k)[sel] for k in engine.COLUMNS})
+    assert lean.stats == whole.stats and lean.transitions == whole.transitions > 50
+
+
+def test_a_failed_event_stream_stops_within_a_chunk_of_the_limit(tmp_path, monkeypatch):
+    monkeypatch.setattr(engine, "EVENT_CHUNK_ROWS", 1000)
+    base = [*EVENT, "compensation.r=1.05", "observer.L=73.5", "simulation.t_end=300"]
+    limit_rows = 20_000
+    cfg = config.load(None, [*base, f"simulation.max_output_mb={limit_rows * engine.BYTES_PER_ROW / 1e6}"])
+    out = tmp_path / "r.h5"
+    out.write_bytes(b"previous result")
+    with pytest.raises(RunError, match="max_output_mb"):
+        with results.SimulationWriter(out, cfg, "test") as sink:
+            experiment.run(cfg, sink=sink)
+    # one chunk is at most 2 x EVENT_CHUNK_ROWS rows (a chunk's rows, then the rest of a slip phase's share)
+    assert limit_rows - 2000 < sink.rows <= limit_rows + 2 * 1000
+    assert out.read_bytes() == b"previous result" and list(tmp_path.iterdir()) == [out]
+
+
+MEMORY_SCRIPT = """
+import resource, sys
+from fricobs import config, engine, experiment, results
+
+def peak_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
+
+sets = ["friction.treatment=event", "friction.eta=null", "compensation.r=1.05", "observer.L=73.5"]
+engine.CHUNK_SPAN = 32.0  # smaller chunks than the default (the same rows): the fixed part of the bound
+short = config.load(None, [*sets, "simulation.t_end=5"])
+with results.SimulationWriter(sys.argv[1] + "/warm.h5", short, "test") as sink:  # compile, import, open a file
+    run = experiment.run(short, tail=1.0, sink=sink)
+    sink.finish(run.trajectory, run.summary)
+cfg = config.load(None, [*sets, "simulation.t_end=" + sys.argv[2]])
+base = peak_mb()
+with results.SimulationWriter(sys.argv[1] + "/stream.h5", cfg, "test") as sink:
+    run = experiment.run(cfg, tail=20.0, sink=sink)
+    sink.finish(run.trajectory, run.summary)
+streamed = peak_mb()
+kept = len(run.trajectory.t)
+run = experiment.run(cfg, tail=20.0)  # the control: the same run held in memory
+results.write_simulation(sys.argv[1] + "/memory.h5", run.trajectory, cfg, run.summary, "test")
+print(sink.rows, kept, len(run.trajectory.t), streamed - base, peak_mb() - base)
+"""
+
+
+def test_a_long_streamed_event_run_keeps_its_memory_bounded(tmp_path):
+    """Peak RSS of a real process: the streamed run (every step kept, 1600 s: about 360 000 rows, 29 MB of
+    columns) grows the peak by less than 30 % of the trajectory's size, while the same run in memory grows
+    it by more than the trajectory (so the measurement sees a trajectory-sized allocation). The bound is
+    the chunk, the writer's pending HDF5 chunk and the 20 s window, independent of the run's length:
+    bench/streaming.py measures 1e5 s."""
+    import subprocess
+    import sys
+
+    # Linux carries a process's peak RSS over an exec from its parent's size at the fork (this test
+    # process, a few hundred MB): the script runs as the child of a small launcher process instead
+    launch = [sys.executable, "-c", "import subprocess, sys; sys.exit(subprocess.run(sys.argv[1:]).returncode)"]
+    # compile (or load) the kernels first in a process of its own: a compile's peak would hide the runs'
+    # (an edit of the numerics meanwhile can force one again: the control below then shows no growth, and
+    # the measurement is taken again)
+    for _ in range(2):
+        subprocess.run([sys.executable, "-c", MEMORY_SCRIPT.split("cfg = ")[0], str(tmp_path)], check=True,
+                       capture_output=True, timeout=300)
+        proc = subprocess.run([*launch, sys.executable, "-c", MEMORY_SCRIPT, str(tmp_path), "1600"],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        rows, kept, memory_rows, streamed_mb, memory_mb = proc.stdout.split()
+        rows, kept, streamed_mb, memory_mb = int(rows), int(kept), float(streamed_mb), float(memory_mb)
+        trajectory_mb = rows * engine.BYTES_PER_ROW / 1e6
+        if memory_mb > trajectory_mb:
+            break
+    assert rows == int(memory_rows) > 300_000 and kept < rows / 50
+    assert memory_mb > trajectory_mb, (memory_mb, trajectory_mb)
+    assert streamed_mb < 0.3 * trajectory_mb, (streamed_mb, trajectory_mb)
+    with h5py.File(tmp_path / "stream.h5", "r") as f:
+        assert f["trajectory/t"].shape == (rows,)

@@ -140,21 +140,35 @@ def _state(x1, x2, xh, e, coords, y):
     y[2] = e if coords == loop.ERROR else xh
 
 
-@jit
-def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts, prog, max_rows):
-    """Integrate the event treatment from ``(0, y0)`` to ``t_end``.
+# where a run stands between two calls of :func:`run` (``icarry[I_WHERE]``)
+AT_BOUNDARY = 0  # between two phases: ``ystate[0]`` is the state at ``carry[F_T]``, ``icarry[I_MODE]`` the next mode
+IN_SLIP = 1  # inside a slip phase that started at ``carry[F_T]``: ``ystate[1]`` at local time ``carry[F_TL]``
+IN_STICK = 2  # inside a stick phase's grid output: the next grid point ``carry[F_KK]`` is still to be written
 
-    Output rows go to ``ts, ys`` with the kernel mode (``-1`` stick, ``1..4``
-    slip) in ``ks``; beyond ``max_rows`` rows the run stops (``OUTPUT_FULL``).
-    Returns ``(status, t, y, nout, ts, ys, ks)``.
-    """
-    y = y0.copy()
-    t = 0.0
-    ev_kinds = np.array([X2, XH], dtype=np.int64)
-    ev_signs = np.empty(2)
-    ybuf = np.empty(3)
-    x1, x2, xh, e = loop.split(y, coords, p)
-    # initial mode
+# the float carry (``carry``)
+F_T = 0  # start of the current phase (at a boundary: the time reached)
+F_H = 1  # the step size the next slip call starts with
+F_TL = 2  # IN_SLIP: local time reached in the phase
+F_LEFT = 3  # IN_SLIP: attempted steps left of the phase's budget
+F_TAU = 4  # IN_STICK: the phase's duration (inf: beyond the end)
+F_XH_EXIT = 5  # IN_STICK: xh at its exit
+F_KK = 6  # IN_STICK: the next grid index
+NF = 7
+# the integer carry (``icarry``)
+I_MODE = 0
+I_WHERE = 1
+NI = 2
+
+PAUSED = 3
+"""Status of :func:`run` only: the chunk ended (``t_pause`` or ``chunk_rows`` reached); call it again with
+the same carry to go on. Never a status of a finished run."""
+
+
+@jit
+def start(y0, coords, p, carry, icarry, ystate):
+    """Set the carry of a run from ``(0, y0)``: its initial mode (stick if ``x2 = 0`` and the loop does
+    not break away, else slip by the signs of ``x2`` or ``u``, and of ``xh``)."""
+    x1, x2, xh, e = loop.split(y0, coords, p)
     if x2 == 0.0:
         if _breaks_away(x1, xh, p):
             u = _u_stick(x1, xh, p)
@@ -165,22 +179,93 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
     else:
         sh = 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0
         mode = loop.slip_mode(1.0 if x2 > 0.0 else -1.0, sh)
-    h = 0.0
+    for i in range(carry.shape[0]):
+        carry[i] = 0.0
+    icarry[I_MODE] = mode
+    icarry[I_WHERE] = AT_BOUNDARY
+    for i in range(y0.shape[0]):
+        ystate[0, i] = y0[i]
+        ystate[1, i] = y0[i]
+
+
+@jit
+def _accepted_last(work):
+    """Whether the last attempt of a :func:`dopri5.integrate_in` call that ran out of steps was accepted:
+    an accepted step copies ``y_new`` (row 8 of its work array) into ``y`` (row 12) and the last stage
+    ``k7`` (row 6) into ``k1`` (row 0); a rejected one leaves its trial ``y_new`` and ``k7`` beside them
+    (a trial equal to the state to the bit cannot fail the error test at any rtol above the precision)."""
+    for i in range(work.shape[1]):
+        if work[8, i] != work[12, i] or work[6, i] != work[0, i]:
+            return False
+    return True
+
+
+@jit
+def _pause(carry, icarry, ystate, t, h, mode, where, y):
+    carry[F_T] = t
+    carry[F_H] = h
+    icarry[I_MODE] = mode
+    icarry[I_WHERE] = where
+    for i in range(y.shape[0]):
+        ystate[0, i] = y[i]
+
+
+@jit
+def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts, prog, max_rows,
+        carry, icarry, ystate, t_pause, chunk_rows):
+    """Integrate the event treatment towards ``t_end``, from where ``carry``, ``icarry`` and ``ystate``
+    stand (:func:`start`: from ``(0, y0)``), in chunks.
+
+    Output rows go to ``ts, ys`` from row ``nout`` on, with the kernel mode (``-1`` stick, ``1..4``
+    slip) in ``ks``; beyond ``max_rows`` rows the run stops (``OUTPUT_FULL``; checked between phases).
+    A chunk ends (status :data:`PAUSED`, the carry updated) at the first phase boundary at or after
+    ``t_pause``, or once it holds ``chunk_rows`` rows: between two phases, inside a stick phase's grid
+    output, or inside a slip phase after ``chunk_rows`` attempted steps (at an accepted step). A paused
+    slip phase goes on exactly as if it had not stopped: the integrator starts again from the accepted
+    step's state with the step size its controller chose there, and the growth limit after an accepted
+    step is the one it starts with (a chunk whose last attempt was rejected, or whose next step would be
+    clipped to the end, is integrated again one attempt further); only the first stage is evaluated once
+    more (``rhs_evals`` + 1). Chunks change no step and no row.
+
+    Returns ``(status, t, y, nout, ts, ys, ks)``; on ``PAUSED`` ``t`` is the time reached.
+    """
+    y = ystate[0].copy()
+    t = carry[F_T]
+    h = carry[F_H]
+    mode = icarry[I_MODE]
+    where = icarry[I_WHERE]
+    n_chunk = nout  # rows before this chunk
+    ev_kinds = np.array([X2, XH], dtype=np.int64)
+    ev_signs = np.empty(2)
+    ybuf = np.empty(3)
+    saved = np.empty(stats.shape[0], np.int64)
     while t < t_end:
-        counts[N_PHASES] += 1
-        if counts[N_PHASES] > max_steps:
-            return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
-        if nout > max_rows:
-            return C.OUTPUT_FULL, t, y, nout, ts, ys, ks
+        if where == AT_BOUNDARY:
+            if t >= t_pause or nout - n_chunk >= chunk_rows:
+                _pause(carry, icarry, ystate, t, h, mode, AT_BOUNDARY, y)
+                return PAUSED, t, y, nout, ts, ys, ks
+            counts[N_PHASES] += 1
+            if counts[N_PHASES] > max_steps:
+                return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
+            if nout > max_rows:
+                return C.OUTPUT_FULL, t, y, nout, ts, ys, ks
         x1, x2, xh, e = loop.split(y, coords, p)
         if mode == STICK:
             tau_max = t_end - t
-            tau, xh_exit = stick_exit(x1, xh, tau_max, p)
+            if where == IN_STICK:
+                tau, xh_exit, kk = carry[F_TAU], carry[F_XH_EXIT], carry[F_KK]
+            else:
+                tau, xh_exit = stick_exit(x1, xh, tau_max, p)
+                kk = math.floor(t / dt_out) + 1.0 if dt_out > 0.0 else 0.0
+            where = AT_BOUNDARY
             tau_stop = min(tau, tau_max)
             # output inside the stick phase (closed form)
             if dt_out > 0.0:
-                kk = math.floor(t / dt_out) + 1.0
                 while kk * dt_out <= t + tau_stop:
+                    if nout - n_chunk >= chunk_rows:
+                        carry[F_TAU], carry[F_XH_EXIT], carry[F_KK] = tau, xh_exit, kk
+                        _pause(carry, icarry, ystate, t, h, mode, IN_STICK, y)
+                        return PAUSED, t, y, nout, ts, ys, ks
                     xh_k = _xh_stick(x1, xh, kk * dt_out - t, p)
                     _state(x1, 0.0, xh_k, -xh_k, coords, ybuf)
                     ts, ys, ks, nout = _put(ts, ys, ks, nout, kk * dt_out, ybuf, STICK)
@@ -212,18 +297,47 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
         sx, sh = loop.mode_signs(mode)
         ev_signs[0] = sx
         ev_signs[1] = sh
+        if where == IN_SLIP:
+            tl0 = carry[F_TL]
+            left = int(carry[F_LEFT])
+            y_from = ystate[1].copy()
+        else:
+            left = max_steps - stats[C.STEPS]  # one budget for the whole run, not per phase
+            if left <= 0:
+                return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
+            tl0 = 0.0
+            y_from = y.copy()
+        where = AT_BOUNDARY
         n_before = nout
-        budget = max_steps - stats[C.STEPS]  # one budget for the whole run, not per phase
-        if budget <= 0:
-            return C.TOO_MANY_STEPS, t, y, nout, ts, ys, ks
         work, coef, g_work = dopri5.workspace(3, 2)  # fresh: y_new is a row of work
-        status, tl, y_new, h, nout, ts, ys, k_ev = dopri5.integrate_in(
-            y, 0.0, t_end - t, h, p, slip_loop_model(coords, mode), 0.0, rtol, atol, budget, dt_out, -t,
-            ev_kinds, ev_signs, ts, ys, nout, stats, prog, t, work, coef, g_work)
+        share = chunk_rows  # attempts before the chunk may end inside the phase (a chunk: up to 2 chunk_rows rows)
+        while True:
+            budget = min(left, share)
+            for i in range(stats.shape[0]):
+                saved[i] = stats[i]
+            status, tl, y_new, h_new, nout, ts, ys, k_ev = dopri5.integrate_in(
+                y_from, tl0, t_end - t, h, p, slip_loop_model(coords, mode), 0.0, rtol, atol, budget, dt_out, -t,
+                ev_kinds, ev_signs, ts, ys, nout, stats, prog, t, work, coef, g_work)
+            if status != C.TOO_MANY_STEPS or budget == left:
+                break  # (the phase's whole budget spent: a failure, as without chunks)
+            if _accepted_last(work) and tl + h_new < t_end - t:
+                break  # a clean end of the chunk inside the phase
+            for i in range(stats.shape[0]):  # again from the same start, one attempt further
+                stats[i] = saved[i]
+            nout = n_before
+            share += 1
+        h = h_new
         ks = C.grow(ks, ts.shape[0])
         for i in range(n_before, nout):
             ts[i] += t
             ks[i] = mode
+        if status == C.TOO_MANY_STEPS and budget < left:
+            carry[F_TL] = tl
+            carry[F_LEFT] = left - budget
+            for i in range(y_new.shape[0]):
+                ystate[1, i] = y_new[i]
+            _pause(carry, icarry, ystate, t, h, mode, IN_SLIP, y)
+            return PAUSED, t + tl, y_new.copy(), nout, ts, ys, ks
         if status < 0:
             return status, t + tl, y_new, nout, ts, ys, ks
         t_new = t + tl
@@ -264,4 +378,5 @@ def run(y0, t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, s
         if dt_out <= 0.0:
             ts, ys, ks, nout = _put(ts, ys, ks, nout, t, y, mode)
         h = 0.0 if k_ev == 0 else h
+    icarry[I_WHERE] = AT_BOUNDARY
     return C.DONE, t, y, nout, ts, ys, ks
