@@ -103,3 +103,17 @@ def test_cli_fold_curve_json_hdf5_and_figure(tmp_path):
 def test_cli_fold_curve_bad_usage_exits_2(args, tmp_path):
     result = CliRunner().invoke(app, ["continue", CONFIG, *args, "-o", str(tmp_path / "x.h5")])
     assert result.exit_code == 2, result.output
+
+
+def test_the_fold_curve_in_eps_reaches_the_second_row_of_table_5_2():
+    """From eps = 1e4 to 1e6 in equal ratios: the curve's last fold is the one-parameter fold of eps = 1e6
+    (Table 5.2, second row: 1.000033), whose cycles are 5 times smaller and 10 times thinner-layered."""
+    cfg = config.load(CONFIG, [])
+    curve = FC.follow(cfg, "friction.eps", (1e4, 1e6), steps=4)
+    eps = [f.second for f in curve.folds]
+    assert eps[0] == 1e4 and eps[-1] == 1e6
+    steps = np.diff(np.log(eps))  # equal ratios of 10^(1/2), halved where a fold was not found from the last
+    assert np.all(steps > 0) and np.all(steps < np.log(10) / 2 + 1e-12) and np.isclose(steps[0], np.log(10) / 2)
+    r1 = one_parameter_fold(config.override(cfg, {"friction.eps": 1e6}))
+    assert abs(curve.folds[-1].r - r1) < 1e-9
+    assert abs(r1 - 1.000033) < 1e-5

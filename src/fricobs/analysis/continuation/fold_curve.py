@@ -37,6 +37,8 @@ from .system import System, loop_system
 
 SECOND = ("observer.L", "controller.n2", "friction.eps")
 """Second parameters a fold curve can follow (the first is ``compensation.r``)."""
+GEOMETRIC = ("friction.eps",)
+"""Second parameters stepped in their logarithm (equal ratios, not equal differences)."""
 
 
 @dataclass
@@ -170,7 +172,8 @@ def follow(cfg, second: str, bounds: tuple[float, float] | None = None, steps: i
     """The fold curve r_Fold(p) and the Hopf curve r_b(p) of ``cfg`` for ``p`` = ``second``.
 
     From the config's value ``p0`` the curve is followed to each end of
-    ``bounds`` (default ``p0`` +/- 20 %) in ``steps`` equal steps a side. A step
+    ``bounds`` (default ``p0`` +/- 20 %) in ``steps`` equal steps a side (equal
+    ratios for :data:`GEOMETRIC` parameters such as ``friction.eps``). A step
     whose fold cannot be located from the last one is halved (up to four times);
     then that side ends there, with a message. Raises ``KeyError`` for a second
     parameter that is not in :data:`SECOND`, ``ValueError`` when ``p0`` is outside
@@ -199,29 +202,39 @@ def _follow(cfg, second: str, bounds: tuple[float, float] | None, steps: int, pr
     fold0.second = p0
     folds = [fold0]
     done = 1
+    # steps in log(eps) for the atan steepness (its folds move with its decades), else in the value
+    geometric = second in GEOMETRIC and lo > 0.0
+
+    def coord(p: float) -> float:
+        return math.log(p) if geometric else p
+
+    def value(u: float) -> float:
+        return math.exp(u) if geometric else u
+
     for end in (hi, lo):
         if end == p0:
             continue
         prev = fold0
-        step = (end - p0) / steps
-        p = p0
+        u, u_end = coord(p0), coord(end)
+        step = (u_end - u) / steps
         halvings = 0
-        while (end - p) * np.sign(step) > 1e-12 * max(abs(end), 1.0):
-            target = p + step if abs(end - p) > abs(step) * (1 + 1e-9) else end
+        while (u_end - u) * np.sign(step) > 1e-12 * max(abs(u_end), 1.0):
+            last = abs(u_end - u) <= abs(step) * (1 + 1e-9)
+            target = end if last else value(u + step)
             sysm = system_at(target)
             try:
                 # the previous fold's orbit on a mesh re-adapted to it, corrected at the same size on the new p
                 f = locate(sysm, col.adapt(prev.orbit))
             except (FoldNotFound, col.NewtonFailure) as exc:
                 if halvings >= 4:
-                    messages.append(f"fold curve stops at {second} = {p:.6g} towards {end:.6g}: {exc}")
+                    messages.append(f"fold curve stops at {second} = {value(u):.6g} towards {end:.6g}: {exc}")
                     break
                 step *= 0.5
                 halvings += 1
                 continue
             f.second = float(target)
             folds.append(f)
-            prev, p = f, target
+            prev, u = f, coord(target)
             done += 1
             if progress is not None:
                 progress(done, target)
