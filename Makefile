@@ -78,6 +78,12 @@ experiments: $(VENV)/.installed
 	@start=$$(date +%s); $(BIN)/python -m fricobs.studies.sampled --out results/experiments \
 	&& echo "make experiments: $$(( $$(date +%s) - start )) s"
 
+## further: the thesis's further research (section 6.2) as four studies, results/further/REPORT.md (docs/further.md)
+.PHONY: further
+further: $(VENV)/.installed
+	@start=$$(date +%s); $(BIN)/python -m fricobs.studies.further --out results/further \
+	&& echo "make further: $$(( $$(date +%s) - start )) s"
+
 ## ci-sweeps: the sweeps of configs/ci/ as CI gates (docs/ci.md): each checks its sweep.expect rules (exit 4 when
 ## one is violated) and is compared with its committed baseline CSV (exit 4 when they differ); JUnit XML reports
 ## in results/ci/

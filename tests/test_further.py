@@ -399,3 +399,20 @@ def test_sampled_lugre_runs_and_writes_every_state(blocks, tmp_path):
     p = P.frozen(P.from_config(cfg))
     np.testing.assert_allclose(tr.friction[::50], [fr.lugre(a, b, p)[1] for a, b in zip(x2[::50], z[::50],
                                                                                            strict=True)])
+
+
+# ---------------------------------------------------------------- the study
+
+
+@pytest.mark.slow
+def test_further_study_quick_writes_an_answer_per_question(tmp_path):
+    """`make further`'s study, reduced (--quick: every axis at its ends, runs a fifth as long): the report has
+    the four questions, each with an answer and its figure."""
+    from fricobs.studies import further
+
+    path = further.run_all(tmp_path, quick=True)
+    text = path.read_text()
+    assert text.count("**Answer.**") == 4
+    for name in ("lugre", "observers", "conjecture", "integral"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 0 and f"({name}.png)" in text
+    assert "in all" in text or "of" in text  # the conjecture's verdict is stated either way
