@@ -7,11 +7,11 @@ Two cases, each a fricobs config and the same model hand-written for ``solve_ivp
 * ``lugre``: Table 2.1's average curve as LuGre friction (sigma0 = 1e4, sigma1 = 0), the static
   compensation (4.2), reduced observer L = 74, r = 1.05 (the limit cycle), states [x1, x2, z, xh];
   fricobs ``method: auto`` = radau5, scipy ``Radau`` with the analytic Jacobian;
-* ``full``: the switch model (eta = 1e-9) with the full-order observer l1 = 148, l2 = 10952 and r = 1,
-  states [x1, x2, xh1, xh]; fricobs ``auto`` = dop853, scipy ``DOP853``.
+* ``full``: the switch model (eta = 1e-9) with the full-order observer l1 = 148, l2 = 10952 and r = 1.05
+  (its limit cycle, 200 s), states [x1, x2, xh1, xh]; fricobs ``auto`` = dop853, scipy ``DOP853``.
 
-Both at rtol 1e-10, atol 1e-12 over 20 s. Time: fricobs ``wall_s`` (the integration, as bench/run.py), best
-of 3 after a warm-up, and the whole ``fricobs simulate`` command as a user types it; scipy: the
+Both at rtol 1e-10, atol 1e-12 (the LuGre case over 20 s). Time: fricobs ``wall_s`` (the integration, as
+bench/run.py), best of 3 after a warm-up, and the whole ``fricobs simulate`` command as a user types it; scipy: the
 ``solve_ivp`` call, best of 2, and the whole script as a process. Accuracy: each final state against a
 reference at rtol 1e-13 (fricobs, the other integrator family: dop853 for the LuGre case, radau5 for the
 full-order one). ``python bench/further.py [--output bench/RESULTS-further.md]``.
@@ -32,7 +32,7 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from further_problem import ATOL, FC, FS, N1, N2, RTOL, T_END, VS, B, J, L, problem  # noqa: E402
+from further_problem import ATOL, FC, FS, N1, N2, RTOL, T_ENDS, VS, B, J, L, problem  # noqa: E402
 
 from fricobs import config, engine  # noqa: E402
 
@@ -44,18 +44,18 @@ friction: {{model: lugre, sigma0: 1.0e4, sigma1: 0.0, Fs: {FS}, Fc: {FC}, vs: {V
 controller: {{n1: {N1}, n2: {N2}}}
 observer: {{L: {L}}}
 compensation: {{r: 1.05}}
-simulation: {{t_end: {T_END}, x0: [1.0, 0.0, 0.0, 0.0], rtol: {RTOL}, atol: {ATOL}}}
+simulation: {{t_end: {T_ENDS["lugre"]}, x0: [1.0, 0.0, 0.0, 0.0], rtol: {RTOL}, atol: {ATOL}}}
 """,
         "scipy": "Radau", "reference": "dop853",
     },
     "full": {
-        "title": "switch model (eta = 1e-9), full-order observer l1 = 148, l2 = 10952, r = 1",
+        "title": "switch model (eta = 1e-9), full-order observer l1 = 148, l2 = 10952, r = 1.05 (200 s)",
         "yaml": f"""plant: {{J: {J}}}
 friction: {{model: nonsmooth, treatment: switch, eta: 1.0e-9, Fs: {FS}, Fc: {FC}, vs: {VS}, b: {B}}}
 controller: {{n1: {N1}, n2: {N2}}}
 observer: {{kind: full, l1: 148, l2: 10952}}
-compensation: {{r: 1.0}}
-simulation: {{t_end: {T_END}, x0: [1.0, 0.0, 0.0, 0.0], rtol: {RTOL}, atol: {ATOL}}}
+compensation: {{r: 1.05}}
+simulation: {{t_end: {T_ENDS["full"]}, x0: [1.0, 0.0, 0.0, 0.0], rtol: {RTOL}, atol: {ATOL}}}
 """,
         "scipy": "DOP853", "reference": "radau5",
     },
@@ -91,7 +91,7 @@ def run_scipy(key: str, repeats: int = 2):
     best, sol = math.inf, None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        sol = solve_ivp(fun, (0.0, T_END), x0, method=method, rtol=RTOL, atol=ATOL,
+        sol = solve_ivp(fun, (0.0, T_ENDS[key]), x0, method=method, rtol=RTOL, atol=ATOL,
                         **({"jac": jac} if jac is not None else {}))
         best = min(best, time.perf_counter() - t0)
     return best, sol
@@ -109,7 +109,7 @@ def commands(key: str) -> tuple[float, float]:
         subprocess.run(cmd, check=True, capture_output=True)
         t_fr = time.perf_counter() - t0
         script = Path(d) / "user_script.py"
-        script.write_text(SCRIPT.format(here=here, key=key, t_end=T_END, x0=[1.0, 0.0, 0.0, 0.0],
+        script.write_text(SCRIPT.format(here=here, key=key, t_end=T_ENDS[key], x0=[1.0, 0.0, 0.0, 0.0],
                                         method=CASES[key]["scipy"], rtol=RTOL, atol=ATOL))
         t0 = time.perf_counter()
         subprocess.run([sys.executable, str(script)], check=True, capture_output=True)
@@ -122,8 +122,7 @@ def main(argv=None) -> int:
     ap.add_argument("--output", type=Path, help="write the Markdown table here")
     args = ap.parse_args(argv)
     lines = ["# The further-research loops against a plain solve_ivp script", "",
-             f"`python bench/further.py`, {time.strftime('%Y-%m-%d')}, rtol {RTOL:g}, atol {ATOL:g}, "
-             f"t_end {T_END:g} s. "
+             f"`python bench/further.py`, {time.strftime('%Y-%m-%d')}, rtol {RTOL:g}, atol {ATOL:g}. "
              "fricobs: integration time (`wall_s`), best of 3 after a warm-up; scipy: the `solve_ivp` call, best "
              "of 2. Errors: max |x(t_end) - x_ref(t_end)| against a reference at rtol 1e-13 with the other "
              "integrator family. Commands: the whole `fricobs simulate CFG` and the whole scipy script, each a "

@@ -8,6 +8,7 @@ import math
 J, N1, N2, L = 0.026, 0.4, 0.02, 74.0
 FS, FC, VS, B = 0.5429, 0.3939, 0.0753, 0.0809
 T_END, RTOL, ATOL = 20.0, 1e-10, 1e-12
+T_ENDS = {"lugre": 20.0, "full": 200.0}  # s: the full-order case follows the r = 1.05 cycle for 29 periods
 
 
 def problem(key: str):
@@ -46,13 +47,13 @@ def problem(key: str):
 
         return fun, jac
 
-    l1, l2, eta = 148.0, 10952.0, 1e-9
+    l1, l2, eta, r = 148.0, 10952.0, 1e-9, 1.05
 
     def fun(t, y):
         x1, x2, xh1, xh = y
         uc = -N1 * x1 - N2 * xh
         fc = g(xh) * sgn(xh) if abs(xh) > eta else FS * sgn(uc)  # (4.52)
-        u = uc + fc
+        u = uc + r * fc
         if abs(x2) > eta:
             f = g(x2) * sgn(x2)
         elif abs(u) <= FS:

@@ -457,9 +457,12 @@ def q_integral(out: Path, quick: bool, where: Path | None) -> Answer:
         for ax in (left, right):
             ax.set_xscale("log")
             ax.set_xlim(min(nis) / 1.5, max(nis) * 1.5)
+            ax.set_xticks(nis, [fmt(v) for v in nis])
+            ax.xaxis.set_minor_formatter(mpl.ticker.NullFormatter())
             ax.set_xlabel("$n_i$ [Nm/(rad s)]")
             ax.legend(fontsize=6)
-        left.set_ylabel("hunting amplitude max |x1| over the tail [rad] (dotted: PD rest error)")
+        left.set_ylabel("max |x1| over the tail [rad]")
+        left.set_title("hunting amplitude (dotted: the PD loop's rest error)", fontsize=9)
         right.set_ylabel("hunting period [s]")
         if any(math.isfinite(o.period) and o.period > 0 for o, _ in res.values()):
             right.set_yscale("log")
