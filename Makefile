@@ -42,6 +42,7 @@ test-slow: $(VENV)/.installed-dev
 bench: $(VENV)/.installed-dev
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/sampled.py --output bench/RESULTS-sampled.md
+	$(BIN)/python bench/further.py --output bench/RESULTS-further.md
 	$(BIN)/python bench/continuation.py --output bench/RESULTS-continuation.md
 	$(BIN)/python bench/sweep.py --output bench/RESULTS-sweep.md
 	$(BIN)/python bench/cold_start.py --output bench/RESULTS-cold-start.md
