@@ -108,29 +108,68 @@ def deferred_signals():
 METADATA_MARGIN = 4 * 2**20  # bytes kept free beyond a write's data, for the HDF5 metadata written with it
 
 
-def ensure_room(path: str | Path, nbytes: float) -> None:
-    """Raise ``OSError`` (``ENOSPC``, or ``EFBIG`` for the process's file-size limit) before ``nbytes`` more
-    are written to ``path`` where they would not fit.
-
-    HDF5 does not survive a failed write (ENOSPC or EFBIG in the middle of a chunk or of its metadata):
-    the file is left inconsistent and closing it can crash the process. Writers of result files therefore
-    check before each block they hand to h5py (the data's uncompressed size, plus
-    :data:`METADATA_MARGIN`), so that a full disk stops the write cleanly: the caller removes its
-    temporary file and reports the error.
-    """
-    path = Path(path)
+def _shown(path: Path) -> str:
+    """The file the user asked for, not its temporary name."""
     m = _TMP.match(path.name)
-    shown = str(path.parent / m["name"]) if m else str(path)  # the file the user asked for, not its temporary name
-    need = float(nbytes) + METADATA_MARGIN
+    return str(path.parent / m["name"]) if m else str(path)
+
+
+def _check_size_limit(path: Path, need: float, shown: str) -> None:
     size = path.stat().st_size if path.exists() else 0
     limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
     if limit != resource.RLIM_INFINITY and size + need > limit:
         raise OSError(errno.EFBIG, f"{os.strerror(errno.EFBIG)} (the file-size limit, ulimit -f, is {limit} bytes)",
                       shown)
-    st = os.statvfs(path.parent)
+
+
+def _check_free_space(folder: Path, need: float, shown: str) -> None:
+    st = os.statvfs(folder)
     if need > st.f_bavail * st.f_frsize:
         raise OSError(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} ({st.f_bavail * st.f_frsize / 1e6:.3g} MB free, "
                       f"about {need / 1e6:.3g} MB needed)", shown)
+
+
+def ensure_room(path: str | Path, nbytes: float, margin: float = METADATA_MARGIN) -> None:
+    """Raise ``OSError`` (``ENOSPC``, or ``EFBIG`` for the process's file-size limit) before ``nbytes`` more
+    are written to ``path`` where they would not fit.
+
+    HDF5 does not survive a failed write (ENOSPC or EFBIG in the middle of a chunk or of its metadata):
+    the file is left inconsistent and closing it can crash the process. Writers of result files therefore
+    check before each block they hand to h5py (the data's uncompressed size, plus ``margin``:
+    :data:`METADATA_MARGIN` for HDF5, 0 for a file written in one piece), so that a full disk stops the
+    write cleanly: the caller removes its temporary file and reports the error.
+    """
+    path = Path(path)
+    shown = _shown(path)
+    need = float(nbytes) + margin
+    _check_size_limit(path, need, shown)
+    _check_free_space(path.parent, need, shown)
+
+
+def write_files(contents: dict[str | Path, bytes | str]) -> list[Path]:
+    """Write each ``path: content`` (bytes, or text as UTF-8) atomically (:func:`atomic_path`), all or none
+    of them where the room is short: the room for every file (the file-size limit) and for all together
+    (the free space) is checked before the first is written. Any ``OSError`` names the file it concerns
+    (the final name), so that a command reports one message naming it; a previous file under a name
+    that was not written stays as it was."""
+    data = {Path(p): c.encode("utf-8") if isinstance(c, str) else bytes(c) for p, c in contents.items()}
+    for path, blob in data.items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _check_size_limit(temporary_path(path), len(blob), str(path))
+    folders: dict[Path, int] = {}
+    for path, blob in data.items():
+        folders[path.parent] = folders.get(path.parent, 0) + len(blob)
+    for folder, need in folders.items():
+        _check_free_space(folder, need, str(next(p for p in data if p.parent == folder)))
+    for path, blob in data.items():
+        try:
+            with atomic_path(path) as tmp:
+                tmp.write_bytes(blob)
+        except OSError as exc:
+            if exc.filename is None or exc.filename != str(path):
+                raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+            raise
+    return list(data)
 
 
 def temporary_path(path: str | Path) -> Path:

@@ -8,6 +8,7 @@ or software stamps, a fixed SVG hash salt.
 
 from __future__ import annotations
 
+import io
 import re
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .. import results
-from .._files import atomic_path
+from .._files import write_files
 from ..errors import UserError
 
 # result-file kinds (root attribute ``kind``) that have figures, in listing order
@@ -269,6 +270,10 @@ def save(fig: Figure, output: str | Path) -> Path:
     """Write ``fig`` reproducibly (same figure, same bytes), via a temporary file and a rename."""
     output = Path(output)
     fmt = output_format(output)
-    with atomic_path(output) as tmp, mpl.rc_context(STYLE):
-        fig.savefig(tmp, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
+    # drawn in memory first: the file's room is checked before any of it is written, and a failed write
+    # (a full disk) names the figure file (a matplotlib write error names none)
+    buf = io.BytesIO()
+    with mpl.rc_context(STYLE):
+        fig.savefig(buf, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
+    write_files({output: buf.getvalue()})
     return output

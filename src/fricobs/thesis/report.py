@@ -13,6 +13,7 @@ import json
 from datetime import UTC, datetime
 from pathlib import Path
 
+from .._files import write_files
 from .checks import FAILING, STATUSES, counts, failing, status_of
 
 LABELS = {"agree": "agree", "disagree": "disagree (explained)", "new": "new (the thesis leaves it open)",
@@ -93,9 +94,9 @@ def chapter_markdown(ch: dict, image_prefix: str = "", level: int = 1) -> str:
 def write_chapter(result) -> Path:
     """``chapter.json`` and ``REPORT.md`` in the chapter's folder."""
     data = result.as_dict()
-    (result.folder / "chapter.json").write_text(json.dumps(data, indent=1))
     path = result.folder / "REPORT.md"
-    path.write_text(chapter_markdown(data))
+    # both or neither (a full disk leaves the previous pair), each via a temporary file
+    write_files({result.folder / "chapter.json": json.dumps(data, indent=1), path: chapter_markdown(data)})
     return path
 
 
@@ -148,9 +149,9 @@ def assemble(out_root: Path) -> tuple[Path, Path, dict]:
     for c in chapters:
         md.append(chapter_markdown(c, image_prefix=f"{c['folder']}/", level=2))
     md_path = out_root / "REPORT.md"
-    md_path.write_text("\n".join(md) + "\n")
     html_path = out_root / "REPORT.html"
-    html_path.write_text(render_html(chapters, out_root))
+    # both or neither (a full disk leaves the previous pair), each via a temporary file
+    write_files({md_path: "\n".join(md) + "\n", html_path: render_html(chapters, out_root)})
     return md_path, html_path, tot
 
 
