@@ -326,16 +326,97 @@ class Observer(_Section):
         return self.kind == "full"
 
 
+class CompensationSide(_Section):
+    """One parameter set of the compensation's Stribeck curve (2.2); ``b`` is accepted for symmetry with
+    ``friction:`` but no compensation rule ((3.1), (4.2), (4.52)) reads it."""
+
+    Fs: PosFloat = Field(description="static (break-away) level the compensation assumes, Nm")
+    Fc: PosFloat = Field(description="Coulomb level the compensation assumes, Nm")
+    vs: PosFloat = Field(description="Stribeck velocity the compensation assumes, rad/s")
+    b: NonNegFloat | None = Field(None, description="viscous coefficient, Nms/rad (optional; unused by the rules)")
+    beta: float = Field(1.0, ge=1, description="Stribeck shape, -")
+
+    @model_validator(mode="after")
+    def _levels(self):
+        _check_levels(self.Fs, self.Fc)
+        return self
+
+
+class CompensationModel(_Section):
+    """The friction model the compensation uses (``compensation.model``): the symmetric keys ``Fs, Fc, vs``
+    (optional ``b``, ``beta``) or ``positive:`` and ``negative:`` sets, as in ``friction:``. Absent: the
+    plant's own parameters (the thesis's loop)."""
+
+    Fs: PosFloat | None = None
+    Fc: PosFloat | None = None
+    vs: PosFloat | None = None
+    b: NonNegFloat | None = None
+    beta: float | None = Field(None, ge=1)
+    positive: CompensationSide | None = None
+    negative: CompensationSide | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _shape(cls, data):
+        if not isinstance(data, dict):
+            return data
+        sym = [k for k in ("Fs", "Fc", "vs", "b", "beta") if k in data]
+        asym = [k for k in ("positive", "negative") if k in data]
+        if sym and asym:
+            raise ValueError(
+                f"give either Fs, Fc, vs, b, beta (symmetric) or positive: and negative: (asymmetric), "
+                f"not both (found {', '.join(sym + asym)})"
+            )
+        if asym and len(asym) != 2:
+            raise ValueError("an asymmetric compensation model needs both positive: and negative: parameter sets")
+        if not asym:
+            missing = [k for k in ("Fs", "Fc", "vs") if data.get(k) is None]  # "Fs: ~" is missing too
+            if missing:
+                raise ValueError(
+                    f"missing compensation model parameter(s) {', '.join(missing)}: expected Fs, Fc, vs (and "
+                    "optional b, beta) for a symmetric model, or positive: and negative: sets"
+                )
+        return data
+
+    @model_validator(mode="after")
+    def _levels(self):
+        if self.positive is None:
+            _check_levels(self.Fs, self.Fc)
+            if self.beta is None:
+                self.beta = 1.0
+        return self
+
+    def sides(self) -> tuple[CompensationSide, CompensationSide]:
+        """``(positive, negative)`` sets; equal for a symmetric model."""
+        if self.positive is not None:
+            return self.positive, self.negative
+        s = CompensationSide(Fs=self.Fs, Fc=self.Fc, vs=self.vs, b=self.b, beta=self.beta)
+        return s, s
+
+
 class Compensation(_Section):
     """Model-based friction compensation scaled by ``r`` (5.1)/(5.7). The thesis's loop compensates with
-    its own friction model; with a LuGre plant the compensation is the static rule ``law``."""
+    its own friction model; ``model:`` gives the compensation a friction model of its own (a plant whose
+    friction has drifted from it); with a LuGre plant the compensation is the static rule ``law``."""
 
     r: NonNegFloat = Field(1.0, description="compensation scale, -")
+    model: CompensationModel | None = Field(
+        None, description="the compensation's own friction model (Fs, Fc, vs, optional b, beta; or positive: "
+        "and negative: sets); absent: the plant's friction parameters")
     law: Literal["nonsmooth", "smooth"] | None = Field(
         None, description="with friction.model: lugre only: nonsmooth (default; rule (4.2)) or smooth ((3.1), "
         "with eps)")
     eps: PosFloat | None = Field(None, description="atan steepness of the smooth compensation (3.1), s/rad "
                                  "(with law: smooth)")
+
+    def sides(self, pos: FrictionSide, neg: FrictionSide) -> tuple[FrictionSide, FrictionSide]:
+        """The compensation's ``(positive, negative)`` sets as full friction sides: ``model``'s (an absent
+        ``b`` is the plant's side's, unread by the rules), else the plant's ``pos``, ``neg``."""
+        if self.model is None:
+            return pos, neg
+        cpos, cneg = self.model.sides()
+        return tuple(FrictionSide(Fs=c.Fs, Fc=c.Fc, vs=c.vs, b=plant.b if c.b is None else c.b, beta=c.beta)
+                     for c, plant in ((cpos, pos), (cneg, neg)))
 
 
 DEFAULT_MIN_STEPS = 5_000_000
@@ -442,6 +523,11 @@ class Config(_Section):
             raise ValueError("@compensation.eps: compensation law: smooth needs eps (atan steepness of (3.1), s/rad)")
         elif comp.law != "smooth" and comp.eps is not None:
             raise ValueError("@compensation.eps: eps applies to compensation law: smooth only")
+        if comp.model is not None and self.friction.law == "event" and self.sampling is None:
+            raise ValueError("@compensation.model: the event treatment's exact stick/slip (its slip phases and stick "
+                             "exit) compensates with the plant's own friction sets; with compensation.model use "
+                             "treatment: switch or model: smooth (a sampled-data loop, sampling:, runs it with the "
+                             "event treatment)")
         extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
         if "actuator.lag" in extra and self.sampling is not None:
             raise ValueError("@sampling: the sampled-data loop holds the controller's torque on the plant; it does "

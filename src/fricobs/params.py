@@ -6,7 +6,10 @@ handed to the compiled engine as a tuple (:func:`frozen`): a tuple is passed
 by value, so the many small inlined kernels do no reference counting on it
 (measured: 16% of a step). Friction parameters
 come in two sets, one per direction of motion (Table 2.1); symmetric friction
-fills both with the same values.
+fills both with the same values. The compensation's own friction model
+(``compensation.model``) has a second pair of sets, ``CPOS`` and ``CNEG``, laid out
+like ``POS`` and ``NEG``; without that key they hold copies of the plant's sets
+(the thesis's loop compensates with its own friction model).
 """
 
 from __future__ import annotations
@@ -41,7 +44,11 @@ SIGMA1 = 23  # LuGre bristle damping, Nms/rad (friction.sigma1)
 L1 = 24  # full-order observer's position gain, 1/s (observer.l1; 0: reduced observer)
 L2 = 25  # full-order observer's velocity gain, 1/s^2 (observer.l2)
 NI = 26  # integral gain, Nm/(rad s) (controller.ni)
-NPAR = 27
+# the compensation's friction model (compensation.model; else the plant's sets): offset + FS ... offset + BETA
+# (its B is kept for the record's symmetry; no compensation rule reads it)
+CPOS = 27
+CNEG = 32
+NPAR = 37
 
 SMOOTH = 0
 SWITCH = 1
@@ -76,19 +83,28 @@ def make(
     l1: float = 0.0,
     l2: float = 0.0,
     ni: float = 0.0,
+    comp_positive: tuple[float, float, float, float, float] | None = None,
+    comp_negative: tuple[float, float, float, float, float] | None = None,
 ) -> np.ndarray:
     """Build a parameter record from plain numbers.
 
     ``positive`` and ``negative`` are ``(Fs, Fc, vs, b, beta)``; ``negative``
     defaults to ``positive`` (symmetric friction) and ``b_obs`` to the mean of
-    the two sides' ``b``.
+    the two sides' ``b``. ``comp_positive`` and ``comp_negative`` are the
+    compensation's sets (``compensation.model``): ``comp_negative`` defaults to
+    ``comp_positive``, and both to the plant's sets.
     """
     negative = positive if negative is None else negative
+    if comp_positive is None:
+        comp_positive, comp_negative = positive, negative
+    comp_negative = comp_positive if comp_negative is None else comp_negative
     p = np.zeros(NPAR)
     p[J_] = J
     p[N1], p[N2], p[L_], p[R] = n1, n2, L, r
     p[POS : POS + 5] = positive
     p[NEG : NEG + 5] = negative
+    p[CPOS : CPOS + 5] = comp_positive
+    p[CNEG : CNEG + 5] = comp_negative
     p[B_OBS] = 0.5 * (positive[B] + negative[B]) if b_obs is None else b_obs
     p[EPS], p[ETA] = eps, eta
     p[MODEL] = MODEL_CODES[model]
@@ -97,8 +113,6 @@ def make(
     p[L1], p[L2] = l1, l2
     p[NI] = ni
     return p
-
-
 
 
 def frozen(p: np.ndarray) -> tuple:
@@ -110,6 +124,7 @@ def from_config(cfg) -> np.ndarray:
     """Parameter record of a validated :class:`fricobs.config.Config`."""
     fr = cfg.friction
     pos, neg = fr.sides()
+    cpos, cneg = cfg.compensation.sides(pos, neg)
     model = fr.law
     eps = fr.eps or 0.0
     if model == "lugre":  # the record's law is the compensation's (the plant's is the kernel model's)
@@ -134,4 +149,6 @@ def from_config(cfg) -> np.ndarray:
         l1=obs.l1 or 0.0,
         l2=obs.l2 or 0.0,
         ni=ctl.ni or 0.0,
+        comp_positive=cpos.as_tuple(),
+        comp_negative=cneg.as_tuple(),
     )

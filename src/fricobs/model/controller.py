@@ -29,12 +29,14 @@ def compensation_law(uc, xh, p, law):
 
     Smooth: ``f(xh)`` (3.1). Non-smooth: rule (4.2), ``g(xh) sgn(xh)`` for ``xh != 0`` and
     ``Fs sgn(uc)`` at ``xh = 0`` (the switch treatment applies it on the band ``|xh| <= eta``, (4.52)).
+    Every rule reads the compensation's own parameter sets (``compensation.model``; the plant's copies when
+    that key is absent, the same numbers).
     """
     if law == SMOOTH:
-        return fr.smooth(xh, p)
+        return fr.comp_smooth(xh, p)
     if law == SWITCH:
-        return fr.switch_compensation(uc, xh, p)
-    return fr.compensation(uc, xh, p)
+        return fr.model_switch_compensation(uc, xh, p)
+    return fr.model_compensation(uc, xh, p)
 
 
 @kernel
@@ -70,5 +72,5 @@ def digital_torque(y, xh, p):
 def digital_compensated(uc, xh, p):
     """``(uc, fc, u)`` of the digital controller for a computed torque ``uc`` (PD or PID): the compensation
     of :func:`digital_torque` at ``xh`` and ``u = uc + r fc``."""
-    fc = fr.smooth(xh, p) if p[MODEL] == SMOOTH else fr.compensation(uc, xh, p)
+    fc = fr.comp_smooth(xh, p) if p[MODEL] == SMOOTH else fr.model_compensation(uc, xh, p)
     return uc, fc, uc + p[R] * fc

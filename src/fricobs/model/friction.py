@@ -2,7 +2,10 @@
 
 Every function takes the parameter record ``p`` of :mod:`fricobs.params`.
 Side selection: a positive velocity uses the ``positive`` set, a negative one
-the ``negative`` set (Table 2.1); symmetric friction has equal sets.
+the ``negative`` set (Table 2.1); symmetric friction has equal sets. The
+compensation rules (``comp_*``, :func:`model_compensation`) read the
+compensation's own sets (``CPOS``/``CNEG``, ``compensation.model``; the plant's
+sets when that key is absent), the friction laws the plant's.
 
 The *mean slopes* ``(f(c) - f(c - e)) / e`` are evaluated without
 cancellation, so that the observer-error dynamics in error coordinates keep
@@ -17,7 +20,7 @@ import math
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import BETA, EPS, ETA, FC, FS, NEG, POS, SIGMA0, SIGMA1, VS
+from ..params import BETA, CNEG, CPOS, EPS, ETA, FC, FS, NEG, POS, SIGMA0, SIGMA1, VS
 
 STATES = ()  # = layout.BLOCK_STATES["friction.static"]
 """Static friction laws have no state (the dynamic law, LuGre, adds its bristle state ``z``)."""
@@ -29,6 +32,12 @@ TWO_OVER_PI = 2.0 / math.pi
 def side(v):
     """Offset of the parameter set for velocity ``v`` (``v = 0``: positive)."""
     return NEG if v < 0.0 else POS
+
+
+@kernel
+def comp_side(v):
+    """Offset of the compensation's parameter set for velocity ``v`` (``v = 0``: positive)."""
+    return CNEG if v < 0.0 else CPOS
 
 
 @kernel
@@ -263,6 +272,43 @@ def switch_compensation(uc, v, p):
     if abs(v) > p[ETA]:
         return slip(v, p)
     return static_level(uc, p) * sgn(uc)
+
+
+# ------------------------------------ compensation by the compensation's own model (compensation.model)
+
+
+@jit
+def comp_smooth(v, p):
+    """Smooth compensation (3.1) with the compensation's sets, ``(2/pi) g_c(v) atan(eps v)``, Nm."""
+    return TWO_OVER_PI * stribeck(v, p, comp_side(v)) * math.atan(p[EPS] * v)
+
+
+@jit
+def comp_slip(v, p):
+    """``g_c(v) sgn(v)`` with the compensation's sets, for ``v != 0``, Nm."""
+    return stribeck(v, p, comp_side(v)) * sgn(v)
+
+
+@jit
+def comp_static_level(direction, p):
+    """The compensation's static level ``Fs`` in the direction ``sgn(direction)``, Nm."""
+    return p[comp_side(direction) + FS]
+
+
+@jit
+def model_compensation(uc, v, p):
+    """Rule (4.2) with the compensation's sets: ``Fs sgn(uc)`` at ``v = 0``, else ``g_c(v) sgn(v)``, Nm."""
+    if v == 0.0:
+        return comp_static_level(uc, p) * sgn(uc)
+    return comp_slip(v, p)
+
+
+@jit
+def model_switch_compensation(uc, v, p):
+    """Rule (4.52) with the compensation's sets (band half width ``eta``), Nm."""
+    if abs(v) > p[ETA]:
+        return comp_slip(v, p)
+    return comp_static_level(uc, p) * sgn(uc)
 
 
 # ------------------------------------------------------------ LuGre (DESIGN.md section 8)

@@ -183,6 +183,7 @@ BLOCK_STATES: dict[str, tuple[State, ...]] = {
     "controller.pd": (),
     "controller.pid": (Q,),
     "actuator.lag": (UA,),
+    "compensation.model": (),
 }
 """Each block family's states, declared once (the block modules read theirs from here, and so does
 :func:`for_config`, which a config's validation calls without loading the compiled blocks)."""
@@ -199,13 +200,16 @@ def blocks_of(cfg) -> tuple[str, ...]:
     observer, controller, then further blocks): ``friction.lugre`` with ``friction.model: lugre``,
     ``observer.full`` with ``observer.kind: full``, ``controller.pid`` where ``controller.ni`` is given
     (also ``ni: 0``, so a sweep over ``ni`` keeps one layout), ``actuator.lag`` with an ``actuator:``
-    section."""
+    section, ``compensation.model`` where the compensation has a friction model of its own (no state: the
+    loop runs composed, since the fused kernels' friction differences assume the plant's model)."""
     fr, obs, ctl = getattr(cfg, "friction", None), getattr(cfg, "observer", None), getattr(cfg, "controller", None)
     return ("plant",
             "friction.lugre" if getattr(fr, "model", None) == "lugre" else "friction.static",
             "observer.full" if getattr(obs, "kind", "reduced") == "full" else "observer.reduced",
             "controller.pid" if getattr(ctl, "integral", False) else "controller.pd") \
-        + (("actuator.lag",) if getattr(cfg, "actuator", None) is not None else ())
+        + (("actuator.lag",) if getattr(cfg, "actuator", None) is not None else ()) \
+        + (("compensation.model",) if getattr(getattr(cfg, "compensation", None), "model", None) is not None
+           else ())
 
 
 def thesis_loop_only(cfg, what: str) -> None:
