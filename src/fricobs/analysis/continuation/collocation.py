@@ -235,7 +235,23 @@ def point_times(tau: np.ndarray, m: int) -> np.ndarray:
     return (tau[:-1, None] + h[:, None] * np.linspace(0.0, 1.0, m + 1)[None, :-1]).ravel()
 
 
+_WEIGHTS: dict[tuple[bytes, int], np.ndarray] = {}
+
+
 def point_weights(tau: np.ndarray, m: int) -> np.ndarray:
+    """Quadrature weight of every point of the mesh ``tau`` (see :meth:`Orbit.weights`); the last few meshes'
+    weights are kept (a continuation step asks for them a dozen times)."""
+    key = (np.ascontiguousarray(tau, float).tobytes(), m)
+    W = _WEIGHTS.get(key)
+    if W is None:
+        if len(_WEIGHTS) > 16:
+            _WEIGHTS.clear()
+        W = _WEIGHTS[key] = _point_weights(tau, m)
+        W.setflags(write=False)
+    return W
+
+
+def _point_weights(tau: np.ndarray, m: int) -> np.ndarray:
     q = basis(m).quadrature
     h = np.diff(tau)
     N = h.size
