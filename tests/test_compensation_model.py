@@ -257,3 +257,18 @@ def test_event_treatment_with_a_model_is_refused_and_analyses_say_why(tmp_path):
     assert res.exit_code == 2
     lines = [x for x in res.stderr.splitlines() if x.strip()]
     assert len(lines) == 1 and "compensation.model" in lines[0], res.stderr
+
+
+def test_lugre_plant_compensates_with_the_model(default):
+    """A LuGre plant (composed loop either way) with the smooth compensation (3.1): the scaled model at r = 1 is
+    the plant's Stribeck curve at r = a, and an equal model changes nothing."""
+    lugre = {"friction.model": "lugre", "friction.treatment": None, "friction.eta": None, "friction.sigma0": 1e4,
+             "friction.sigma1": 2.0, "compensation.law": "smooth", "compensation.eps": 1e4,
+             "simulation.t_end": 3, "simulation.x0": [1.0, 0.0, 0.0, 0.0], **GRID}
+    a = 0.9
+    plain, same = runs(default, lugre, lugre, NOMINAL)
+    assert same.trajectory.layout.names == ("x1", "x2", "z", "xh")
+    assert np.all(gap(plain, same) <= 1e-12)  # the same kernels and numbers: equal to rounding
+    at_a, model = runs(default, {**lugre, "compensation.r": a}, lugre, scaled(a))
+    assert np.all(gap(at_a, model) <= TOL), gap(at_a, model)
+    assert np.max(gap(plain, model)) > 1e3 * TOL

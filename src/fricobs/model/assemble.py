@@ -9,7 +9,9 @@ the integrators, the result files, sweeps and plots stay the same when a block f
   cancellation-free friction difference need the fused form; ``tests/test_blocks.py`` checks it
   against the blocks' own rows);
 * any other combination (see :func:`fricobs.model.layout.blocks_of`) runs on the composed loop of
-  :mod:`.composed`, each block's rows written once, in the layout's own coordinates.
+  :mod:`.composed`, each block's rows written once, in the layout's own coordinates; so does a loop whose
+  compensation has a friction model of its own (``compensation.model``: the fused kernels' differences
+  ``f(c) - f(c - e)`` assume the compensation is the plant's friction).
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ fused kernels (:mod:`.loop`) keep their error coordinates and hot paths.
 The loop, in the layout's own coordinates (:func:`fricobs.model.layout.for_config`, DESIGN.md section 8)::
 
     uc = -n1 x1 - n2 xh [- ni q]                 PD (with integral action: the state q, q' = x1)
-    fc = compensation(uc, xh),  u = uc + r fc    the static compensation rule of the loop's law
+    fc = compensation(uc, xh),  u = uc + r fc    the static compensation rule of the loop's law, with the
+                                                 compensation's own sets (compensation.model, else the plant's)
     ua' = actuator.rate(ua, u)                   (with an actuator block; the plant then feels ua)
     [x1, x2]' = plant under the torque it feels  static friction (smooth or switch), or LuGre with z
     xh' (reduced) or [xh1, xh]' (full-order)     the observer, fed uc
