@@ -4,7 +4,9 @@ Oracles: brute force over random points of the box (the closed-form worst cases 
 over-compensation exactly when r > 1 - D, L_c at the corner Fs (1 + D), Fc (1 - D), the equilibrium-set
 bound at Fs (1 + D)); a second method for the bound (a dense scan of (5.10) in numpy, and
 equilibria.equilibrium_set with its brentq roots on the equivalent config); the recommendation against a
-search of the grid's arrays; the verification sweep, which must also catch an over-compensating point.
+search of the grid's arrays; the verification sweep over the whole box (the plant drifted, the compensation at
+the nominal compensation.model), whose run must rest where the rest condition with the drifted static level holds
+and must also catch an over-compensating point.
 """
 
 from __future__ import annotations
@@ -145,10 +147,12 @@ def _verification(cfg, rec, levels, ics):
 
 
 def test_verification_catches_over_compensation(default, tmp_path):
-    """A point with r = 1 under a 10 % drift: at a = 0.9 the plant is over-compensated (r / a = 1.11) and the
-    loop limit-cycles; the check must say so. At r = 0.9 the same levels all come to rest within the bound."""
+    """A point with r = 1 under a 10 % drift: at the corner where every level is 0.9 times the model the plant is
+    over-compensated (the compensation keeps the nominal model, r g_model = g_actual / 0.9) and the loop
+    limit-cycles; the check must say so. At r = 0.9 the same levels all come to rest within the bound."""
     base_rec = {"L": 148.0, "n1": 0.8, "n2": 0.01}
-    levels = np.array([1 + D, 1 - D])
+    levels = dz.box_levels(D, 2)
+    assert levels.tolist() == [[1 + D, 1 - D, 1 + D, 1 - D], [1 - D] * 4]
     ics = [[0.2, 0.0, 0.0]]
     verdicts = {}
     for r in (0.9, 1.0):
@@ -159,8 +163,75 @@ def test_verification_catches_over_compensation(default, tmp_path):
     assert verdicts[0.9].ok and verdicts[0.9].points == 2
     bad = verdicts[1.0]
     assert not bad.ok
-    assert [o["drift_factor"] for o in bad.offenders] == [1 - D]
-    assert bad.oscillating + bad.unresolved == 1
+    assert [1 - D] * 4 in [o["drift_factor"] for o in bad.offenders]
+    assert bad.oscillating + bad.unresolved >= 1
+
+
+def test_box_levels_fill_the_box_independently():
+    """The two worst-case corners first, then uniform draws: every factor in [1 - D, 1 + D], seeded, the four
+    factors uncorrelated (the diagonal they replace has correlation 1), both halves of the box reached."""
+    levels = dz.box_levels(D, 2002, seed=5)
+    assert levels.shape == (2002, 4)
+    assert np.array_equal(levels, dz.box_levels(D, 2002, seed=5)) and not np.array_equal(levels,
+                                                                                          dz.box_levels(D, 2002, 6))
+    draws = levels[2:]
+    assert np.all((draws >= 1 - D) & (draws <= 1 + D))
+    corr = np.corrcoef(draws.T)
+    assert np.max(np.abs(corr - np.eye(4))) < 0.1  # 2000 draws: the sample correlation's sd is about 0.022
+    assert np.all(draws.min(axis=0) < 1 - 0.95 * D) and np.all(draws.max(axis=0) > 1 + 0.95 * D)
+    assert np.mean(draws[:, 0] > 1.0) == pytest.approx(0.5, abs=0.05)
+    assert dz.box_levels(D, 1).tolist() == [[1 + D, 1 - D, 1 + D, 1 - D]]
+
+
+def test_verification_runs_the_drifted_plant_against_the_nominal_compensation(asym, tmp_path):
+    """One level off the diagonal (Fs up and Fc down on one side, the reverse on the other) of an asymmetric
+    config: the sweep's point has exactly those plant levels and the nominal model as compensation.model, and
+    its final state satisfies the rest condition of (5.10) with the drifted plant's static level against
+    r g_model (computed here from the raw numbers), within the bound of level_bound, which agrees with the
+    design's error_bound (bisection) on the same levels."""
+    rec = {"L": 120.0, "n1": 0.8, "n2": 0.01, "r": 0.9}
+    level = [1 + D, 1 - D, 1 - 0.5 * D, 1 + 0.5 * D]
+    base = dz.verification_config(asym, rec)
+    pos, neg = dz.sides_of(asym)
+    model = base.compensation.model
+    assert (model.positive.Fs, model.positive.Fc, model.negative.Fs, model.negative.Fc) == (pos[0], pos[1], neg[0],
+                                                                                           neg[1])
+    factors, base, spec = _verification(asym, rec, [level], [[0.3, 0.0, 0.0]])
+    assert factors == [level]
+    out = sweep_runner.run(base, spec, tmp_path / "one.h5", workers=1)
+    x1 = float(out.table.data["x1_final"][0])
+    xh = float(out.table.data["xh_final"][0])
+    J, bo = asym.plant.J, asym.observer_b()
+    side = pos if xh > 0 else neg
+    Fs_actual = side[0] * (level[0] if xh > 0 else level[2])
+    u = (bo + rec["L"] * J) * xh + rec["r"] * np.sign(xh) * stribeck_curve(xh, *side[:3], side[4])
+    assert abs(x1) > 1e-3  # under-compensated: it rests off the origin
+    assert abs(u) <= Fs_actual * (1 + 1e-9)
+    # the observer at rest: xh = -(n1/J) x1 / b4, b4 = (L J + b_obs + n2) / J
+    assert xh == pytest.approx(-rec["n1"] * x1 / (rec["L"] * J + bo + rec["n2"]), rel=1e-6)
+    bound = dz.level_bound(asym, rec, level)
+    assert abs(x1) <= bound + dz.BOUND_TOL
+    assert bound == pytest.approx(float(dz.error_bound(asym, 120.0, 0.8, 0.01, 0.9, level[0], level[2])), rel=1e-9)
+
+
+def test_event_treatment_is_verified_on_the_diagonal(default):
+    """The exact stick/slip cannot take a separate compensation.model: its verification keeps each level's first
+    factor for all four and compensates with r / a times the plant's own friction (the same loop, exactly)."""
+    event = config.override(default, {"friction.treatment": "event", "friction.eta": None})
+    rec = {"L": 148.0, "n1": 0.8, "n2": 0.01, "r": 0.9}
+    base = dz.verification_config(event, rec)
+    assert base.compensation.model is None and base.simulation.t_end == dz.HORIZON * event.simulation.t_end
+    levels = dz.box_levels(D, 3, seed=4)
+    axes, factors = dz.verify_points(event, rec, levels)
+    a = levels[:, 0]
+    assert factors == [[float(x)] * 4 for x in a]
+    axes = dict(axes)
+    assert axes["friction.positive.Fs"] == pytest.approx(list(0.5429 * a), rel=1e-15)
+    assert axes["friction.negative.Fc"] == pytest.approx(list(0.3939 * a), rel=1e-15)
+    assert axes["compensation.r"] == pytest.approx(list(np.minimum(0.9 / a, 1.0)), rel=1e-15)
+    switch = dz.verification_config(default, rec)
+    assert switch.compensation.model.sides()[0].Fs == 0.5429 and "compensation.r" not in dict(
+        dz.verify_points(default, rec, levels)[0])
 
 
 def test_cli_design_json_chart_hdf5_and_verify(tmp_path, monkeypatch):

@@ -25,11 +25,14 @@ friction levels may differ from it: each of ``Fs`` and ``Fc`` of each side by a 
 The recommended point has the smallest worst-case error bound among the points where no limit cycle
 is possible (``r <= r_safe``) and ``L`` exceeds the worst-case ``L_c``.
 
-Verification (:func:`verify_points`): the engine compensates with ``r`` times the plant's own friction,
-so a drifted plant is simulated exactly when the drift is one factor ``a`` for every level
-(plant friction ``a`` times the model, ``compensation.r = r / a``): the box's diagonal. It holds both
-extreme cases above (``a = 1 + D``: the largest equilibrium set; ``a = 1 - D``: the closest approach to
-over-compensation); levels are drawn on it, seeded, with both ends included.
+Verification (:func:`verify_points`): the recommended point is simulated with the plant's friction levels
+drawn in the whole box (:func:`box_levels`: ``Fs`` and ``Fc`` of each side each by its own factor, seeded,
+``Fc`` kept at most ``Fs``; the first two levels are the corners holding the worst cases above, ``Fs (1 + D)``
+with ``Fc (1 - D)`` (the worst-case ``L_c`` and the largest equilibrium set) and every level ``(1 - D)`` (the
+closest approach to over-compensation)), while the compensation keeps the config's nominal friction
+(``compensation.model`` = the model, ``compensation.r`` = the recommended ``r``). The event treatment's exact
+stick/slip compensates with the plant's own friction only, so a config with ``treatment: event`` is verified
+on the box's diagonal instead (one factor ``a`` for every level, ``compensation.r = r / a``: the same loop).
 """
 
 from __future__ import annotations
@@ -205,31 +208,79 @@ def design(cfg, D: float, axes: list[tuple[str, list]] | None = None) -> Design:
 # ------------------------------------------------------------------ verification
 
 
-def diagonal_levels(D: float, n: int, seed: int = 0) -> np.ndarray:
-    """``n`` drift factors on the box's diagonal: both ends, then uniform draws (seeded)."""
+FACTORS = ("Fs+", "Fc+", "Fs-", "Fc-")
+"""The order of a verification level's four drift factors."""
+
+
+def box_levels(D: float, n: int, seed: int = 0) -> np.ndarray:
+    """``n`` levels of drift factors ``(Fs+, Fc+, Fs-, Fc-)``, shape ``(n, 4)``: the corner ``Fs (1 + D)``,
+    ``Fc (1 - D)`` (worst-case ``L_c`` and error bound), the corner ``(1 - D)`` everywhere (closest to
+    over-compensation), then uniform draws in the box (seeded)."""
     if n < 1:
         raise UserError(f"--verify {n}: expected a number of friction levels >= 1")
-    ends = [1.0 + D, 1.0 - D][: n]
-    rest = np.random.default_rng(seed).uniform(1.0 - D, 1.0 + D, max(n - 2, 0))
-    return np.r_[ends, rest]
+    corners = np.array([[1 + D, 1 - D, 1 + D, 1 - D], [1 - D] * 4])[:n]
+    rest = np.random.default_rng(seed).uniform(1.0 - D, 1.0 + D, (max(n - 2, 0), 4))
+    return np.vstack([corners, rest])
+
+
+def diagonal_levels(D: float, n: int, seed: int = 0) -> np.ndarray:
+    """The levels the verification draws (:func:`box_levels`; the name the command uses). A config with the
+    event treatment is verified on the diagonal: :func:`verify_points` keeps the first factor of each level."""
+    return box_levels(D, n, seed)
+
+
+def _diagonal(cfg) -> bool:
+    """Whether ``cfg``'s verification runs on the box's diagonal (the event treatment cannot take a separate
+    ``compensation.model``)."""
+    return cfg.friction.law == "event"
+
+
+def _model_keys(pos: tuple, neg: tuple) -> dict:
+    keys = ("Fs", "Fc", "vs", "b", "beta")
+    return {name: dict(zip(keys, map(float, side), strict=True)) for name, side in (("positive", pos),
+                                                                                    ("negative", neg))}
+
+
+HORIZON = 4.0
+"""The verification runs each point for this many times the config's ``t_end``: a run counts as at rest only
+if the second half of it is (:func:`fricobs.analysis.steady_state.classify`), and levels off the diagonal
+settle later (measured at the default config's recommendation, 200 box levels x 4 initial states: the last
+``|x2| > 1e-6`` at up to 22.5 s, 42 of 800 runs after 10 s; on the diagonal at most 8.6 s)."""
 
 
 def verification_config(cfg, rec: dict):
-    """The recommended point's config, with asymmetric friction keys (the sweep's axes name the sides)."""
+    """The recommended point's config, with asymmetric friction keys (the sweep's axes name the sides), the
+    compensation's model fixed at the nominal friction (``compensation.model``; the event treatment: none) and
+    ``t_end`` :data:`HORIZON` times the config's."""
     pos, neg = sides_of(cfg)
-    return with_friction(cfg, pos, neg, {"observer.L": rec["L"], "controller.n1": rec["n1"],
-                                         "controller.n2": rec["n2"], "compensation.r": rec["r"]})
+    extra = {"observer.L": rec["L"], "controller.n1": rec["n1"], "controller.n2": rec["n2"],
+             "compensation.r": rec["r"], "simulation.t_end": HORIZON * cfg.simulation.t_end}
+    if not _diagonal(cfg):
+        extra["compensation.model"] = _model_keys(pos, neg)
+    return with_friction(cfg, pos, neg, extra)
 
 
 def verify_points(cfg, rec: dict, levels: np.ndarray) -> tuple[list, list]:
-    """Sweep axes (zipped) of the verification: the plant's friction levels and ``r / a`` per level."""
+    """Sweep axes (zipped) of the verification: the plant's friction levels, each drifted by its own factor of
+    ``levels`` (rows ``(Fs+, Fc+, Fs-, Fc-)``, or one factor per level for all four; ``Fc`` kept at most
+    ``Fs``), and the factors as run (rows of four). The
+    compensation is the base config's (:func:`verification_config`). The event treatment: the diagonal, each
+    level's first factor ``a`` on every level and ``compensation.r = r / a``."""
     pos, neg = sides_of(cfg)
-    axes = [(f"friction.{name}.{key}", [side[i] * a for a in levels])
-            for name, side in (("positive", pos), ("negative", neg)) for i, key in ((0, "Fs"), (1, "Fc"))]
-    # r <= r_safe <= a: the plant is never over-compensated, r / a <= 1 (min() removes a rounding of r / a above 1)
-    safe = rec["r"] <= 1.0 - max(abs(a - 1.0) for a in levels) + 1e-12
-    axes.append(("compensation.r", [min(rec["r"] / a, 1.0) if safe else rec["r"] / a for a in levels]))
-    return axes, [float(a) for a in levels]
+    levels = np.asarray(levels, float)
+    if levels.ndim == 1:  # one factor per level: the diagonal
+        levels = np.repeat(levels[:, None], 4, axis=1)
+    if _diagonal(cfg):
+        levels = np.repeat(levels[:, :1], 4, axis=1)
+    plants = [(drifted(pos, f[0], f[1]), drifted(neg, f[2], f[3])) for f in levels]
+    axes = [(f"friction.{name}.{key}", [float(pl[j][i]) for pl in plants])
+            for j, name in enumerate(("positive", "negative")) for i, key in ((0, "Fs"), (1, "Fc"))]
+    if _diagonal(cfg):
+        # r <= r_safe <= a: the plant is never over-compensated, r / a <= 1 (min() removes a rounding above 1)
+        a = levels[:, 0]
+        safe = rec["r"] <= 1.0 - float(np.max(np.abs(a - 1.0))) + 1e-12
+        axes.append(("compensation.r", [min(rec["r"] / x, 1.0) if safe else rec["r"] / x for x in a]))
+    return axes, [[float(x) for x in f] for f in levels]
 
 
 def initial_states(cfg) -> list[list[float]]:
@@ -239,14 +290,22 @@ def initial_states(cfg) -> list[list[float]]:
     return [x0, [-x for x in x0], [0.0, scale, 0.0], [-0.5 * scale, 0.0, scale]]
 
 
-def level_bound(cfg, rec: dict, a: float) -> float:
-    """The exact equilibrium-set bound at drift factor ``a`` (the simulated plant), rad: an independent
-    computation (:func:`~fricobs.analysis.equilibria.equilibrium_set` on that point's config)."""
-    pos, neg = sides_of(cfg)
-    point = with_friction(cfg, drifted(pos, a, a), drifted(neg, a, a),
-                          {"observer.L": rec["L"], "controller.n1": rec["n1"], "controller.n2": rec["n2"],
-                           "compensation.r": rec["r"] / a})
-    return equilibrium_set(point).x1_max_abs
+def level_bound(cfg, rec: dict, level) -> float:
+    """The exact equilibrium-set bound of the simulated plant at one verification level (drift factors
+    ``(Fs+, Fc+, Fs-, Fc-)``, or one factor for all four), with the compensation at the nominal model, rad: an
+    independent computation (:func:`~fricobs.analysis.equilibria.equilibrium_set`, brentq on (5.10)). At rest
+    only the plant's static level ``a Fs`` enters; each side is the equilibrium set of the equivalent loop
+    whose friction is that side's model times ``a`` (``Fs`` and ``Fc``) with ``r / a`` (``(r / a) a g_model =
+    r g_model`` exactly), that side on both sides."""
+    f = np.broadcast_to(np.asarray(level, float), (4,))
+    worst = 0.0
+    for side, a in zip(sides_of(cfg), (f[0], f[2]), strict=True):
+        equivalent = drifted(side, a, a)
+        point = with_friction(cfg, equivalent, equivalent,
+                              {"observer.L": rec["L"], "controller.n1": rec["n1"], "controller.n2": rec["n2"],
+                               "compensation.r": rec["r"] / a})
+        worst = max(worst, equilibrium_set(point).x1_max_abs)
+    return worst
 
 
 @dataclass
