@@ -79,6 +79,14 @@ compensation:
   # default 1. r = 1 exact compensation, r < 1 under-compensation (an equilibrium set appears,
   # (5.8)-(5.10)), r > 1 over-compensation, r = 0 no compensation.
   r: 1.0
+  # model (optional; absent: the plant's own friction parameters above, the thesis's loop): the
+  # friction model the compensation uses, for a plant whose friction has drifted from it. Symmetric
+  # keys Fs: (Nm), Fc: (Nm), vs: (rad/s), required, and beta: (-, default 1) and b: (Nms/rad,
+  # accepted, unused by the rules), or positive: and negative: sets of those keys, checked like the
+  # friction section's (Fs >= Fc > 0). The compensation (3.1)/(4.2)/(4.52) is then r times this
+  # model's curve while the plant keeps its own; the loop runs on the composed blocks, same states.
+  # Not with treatment: event (unless sampling: is given). For example:
+  # model: {Fs: 0.5, Fc: 0.36, vs: 0.0753}
 
 simulation:
   # t_end: end time of the simulation, s; > 0 and finite. Optional, default 20.
