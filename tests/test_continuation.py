@@ -289,3 +289,14 @@ def test_mesh_growth_is_sized_by_the_miss_not_doubled():
     assert B.refined_intervals(128, 1.6e-4, s) == 544  # (1.6e-4 / 5e-7)^(1/4) = 4.2 times
     assert B.refined_intervals(800, 1e-2, s) == 1024
     assert all(B.refined_intervals(n, e, s) % 8 == 0 for n in (64, 176, 520) for e in (2e-6, 3e-5))
+
+
+def test_a_fold_beyond_the_until_value_ends_the_run_after_its_points():
+    """r = 1.0001 lies below the fold (1.000618): the stable side moves away from it, so the run stops the given
+    number of points after the fold instead of running on to --max-points."""
+    cfg = smooth_cfg()
+    settings = B.Settings(stop_after_folds=1, points_after_fold=2, until_after_fold=1.0001, max_points=150)
+    res = driver.run(cfg, settings=settings, confirm=False)
+    (fold,) = res.branch.of_kind("fold")
+    assert res.branch.stop.startswith("fold 1 at 1.00061813") and "lies beyond 1.0001" in res.branch.stop
+    assert len(res.branch.points) == fold.index + 1 + 2 + 1

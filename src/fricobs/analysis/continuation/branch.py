@@ -301,6 +301,10 @@ class Continuation:
                     fold = [x for x in self.special if x.kind == "fold"][s.stop_after_folds - 1]
                     if (point.value - until) * (fold.value - until) <= 0.0:
                         return f"passed {until:g} after fold {s.stop_after_folds}"
+                    if (point.value - fold.value) * (fold.value - until) > 0.0:
+                        # the fold itself lies beyond `until` and the branch moves away from it: it never passes
+                        return (f"fold {s.stop_after_folds} at {fold.value:.9g} lies beyond {until:g}: "
+                                f"{s.points_after_fold} points after it")
 
     # ---- special points
     def _detect(self, prev: Point, point: Point):
