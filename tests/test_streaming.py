@@ -324,3 +324,21 @@ def test_a_long_streamed_event_run_keeps_its_memory_bounded(tmp_path):
     assert streamed_mb < 0.3 * trajectory_mb, (streamed_mb, trajectory_mb)
     with h5py.File(tmp_path / "stream.h5", "r") as f:
         assert f["trajectory/t"].shape == (rows,)
+
+
+def test_an_event_summary_run_keeps_only_the_window_with_the_same_result():
+    """Sweep points (detail=False) of the event treatment keep the first row and the rows from the window
+    on (chunk by chunk, without a sink): the same steps, steady state, final state and mode changes as
+    with every row kept, and the same rows in the window."""
+    cfg = config.load(None, [*EVENT, "compensation.r=1.05", "observer.L=73.5", "simulation.t_end=400"])
+    full = experiment.run(cfg, tail=50.0)
+    lean = experiment.run(cfg, tail=50.0, detail=False)
+    assert lean.steady == full.steady and lean.steady.classification == "periodic"
+    assert lean.trajectory.stats == full.trajectory.stats
+    assert lean.summary == full.summary and lean.trajectory.transitions == full.trajectory.transitions > 50
+    sel = full.trajectory.t >= 350.0 - 1e-6 * 400
+    sel[0] = True
+    assert len(lean.trajectory.t) == sel.sum() < 0.2 * len(full.trajectory.t)
+    for k in ("t", "x", "e", "mode"):
+        assert getattr(lean.trajectory, k).tobytes() == getattr(full.trajectory, k)[sel].tobytes(), k
+    assert np.isnan(lean.trajectory.u).all()  # no torques without detail

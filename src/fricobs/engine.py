@@ -352,8 +352,9 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     ``detail=False`` (sweep points) skips what only figures and result files need: the
     torques along the trajectory (NaN) and the recorded modes (all 0), and runs in the
     calling thread (no signal watching). ``keep_from`` (s): the smooth and switch models
-    keep output rows only from the chunk of time that contains it on (and the first row);
-    the steps and the rows after it are the same.
+    keep output rows only from the chunk of time that contains it on (and the first row),
+    the event treatment only from ``keep_from`` on (and the first row); the steps and the
+    rows after it are the same.
 
     ``sink``: an object whose ``write(columns)`` receives the run's rows block by block (one per
     kernel call; :data:`COLUMNS`, values bit-identical to a run without a sink), in the calling
@@ -564,6 +565,13 @@ def _write_whole(traj: Trajectory, sink) -> Trajectory:
     return traj
 
 
+class _Discard:
+    """A sink that keeps nothing (an event run that needs only the rows from ``keep_from`` on)."""
+
+    def write(self, cols) -> None:
+        pass
+
+
 EVENT_CHUNK_ROWS = 65536
 """Rows per chunk of an event-treatment run (about 5 MB of columns): a chunk ends at the first phase
 boundary :data:`CHUNK_SPAN` on, or at this many rows (inside a phase too: :func:`fricobs.integrate.hybrid.run`
@@ -574,7 +582,8 @@ def _simulate_event(cfg, progress=None, detail: bool = True, keep_from: float | 
                     sink=None) -> Trajectory:
     """Event treatment: exact stick/slip, the mode machine of :mod:`fricobs.integrate.hybrid`, in chunks
     (:data:`EVENT_CHUNK_ROWS`); with a ``sink`` each chunk's rows are written and dropped (:class:`_Stream`,
-    ``keep_from`` as in :func:`simulate`). The chunks are the same with and without a sink."""
+    ``keep_from`` as in :func:`simulate`), and without one ``keep_from`` drops the rows before it likewise.
+    The chunks are the same with and without a sink."""
     from .integrate import hybrid
     sim = cfg.simulation
     p = P.frozen(P.from_config(cfg))
@@ -592,9 +601,11 @@ def _simulate_event(cfg, progress=None, detail: bool = True, keep_from: float | 
         return {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": modes.recorded(ks)}
 
     stream = None
+    keep = None if keep_from is None or keep_from <= 0.0 else float(keep_from) - 1e-6 * sim.t_end
     if sink is not None:
-        keep = None if keep_from is None or keep_from <= 0.0 else float(keep_from) - 1e-6 * sim.t_end
         stream = _Stream(sink, keep, columns)
+    elif keep is not None:  # a summary run (sweep point): the rows before the window are dropped chunk by chunk
+        stream = _Stream(_Discard(), keep, columns)
 
     def call(y_start, t_end, max_steps, stream):
         ts, ys, ks = np.empty(256), np.empty((256, len(y_start))), np.empty(256, np.int64)
