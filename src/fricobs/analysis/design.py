@@ -277,7 +277,7 @@ def verify_points(cfg, rec: dict, levels: np.ndarray) -> tuple[list, list]:
             for j, name in enumerate(("positive", "negative")) for i, key in ((0, "Fs"), (1, "Fc"))]
     if _diagonal(cfg):
         # r <= r_safe <= a: the plant is never over-compensated, r / a <= 1 (min() removes a rounding above 1)
-        a = levels[:, 0]
+        a = levels.T[0]  # the first factor of each level
         safe = rec["r"] <= 1.0 - float(np.max(np.abs(a - 1.0))) + 1e-12
         axes.append(("compensation.r", [min(rec["r"] / x, 1.0) if safe else rec["r"] / x for x in a]))
     return axes, [[float(x) for x in f] for f in levels]
