@@ -1,0 +1,142 @@
+#!/usr/bin/env python
+"""Peak memory of long event-treatment runs that keep every step (issue 21): streamed against in memory.
+
+``.venv/bin/python bench/streaming.py [--t-end 1e5] [--memory-t-end 2e4] [--reference TREE] [--output FILE]``
+
+The config: the packaged default with ``friction.treatment: event``, ``r = 1.05``, ``L = 73.5`` (a limit
+cycle of figure 5.9's kind, about 226 rows a second), every accepted step kept (no ``output_dt``). Each
+measurement is a child process; its peak RSS is the ``ru_maxrss`` that ``os.wait4`` reports for it (this
+script imports nothing large, so its children start small: Linux carries a parent's size at the fork into
+the child's peak). Cases:
+
+* ``simulate`` (``fricobs simulate -o FILE --json``): the trajectory streamed into the file chunk by chunk,
+  the classification's window (the run's second half, the command's default) kept in memory;
+* ``api, 100 s window``: ``experiment.run(cfg, tail=100, sink=SimulationWriter(...))``: memory = one chunk
+  plus a window of 100 s, whatever the length;
+* ``in memory``: ``experiment.run(cfg)`` then ``results.write_simulation``: the whole trajectory held, as
+  every event-treatment run was before it was streamed (at ``--memory-t-end``);
+* with ``--reference TREE``: ``fricobs simulate`` of another source tree (``PYTHONPATH=TREE/src``, e.g. a
+  ``git worktree`` of the commit before the streaming) at ``--memory-t-end``.
+
+Prints a Markdown table (peak RSS, rows, file size, wall time of the process); ``--output`` also writes it.
+Long: at 1e5 s a streamed run takes a few minutes (most of it compressing 22 million rows).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime
+from pathlib import Path
+
+SETS = ["friction.treatment=event", "friction.eta=null", "compensation.r=1.05", "observer.L=73.5",
+        "simulation.max_output_mb=4000"]  # 1e5 s of every step: 22 million rows, 1.8 GB uncompressed
+
+API = """
+import json, sys
+from fricobs import config, experiment, results
+cfg = config.load(None, [*sys.argv[3:]])
+if sys.argv[2] == "memory":
+    run = experiment.run(cfg)
+    results.write_simulation(sys.argv[1], run.trajectory, cfg, run.summary, "bench")
+    rows = len(run.trajectory.t)
+else:
+    with results.SimulationWriter(sys.argv[1], cfg, "bench") as sink:
+        run = experiment.run(cfg, tail=float(sys.argv[2]), sink=sink)
+        sink.finish(run.trajectory, run.summary)
+    rows = sink.rows
+print(json.dumps({"rows": rows, "kept": len(run.trajectory.t), "classification": run.steady.classification}))
+"""
+
+
+def measure(argv: list[str], env: dict | None = None) -> tuple[float, float, str]:
+    """``(peak RSS in MB, wall seconds, stdout)`` of one child process."""
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(argv, stdout=out, stderr=err, text=True, env=env)
+        _, status, usage = os.wait4(proc.pid, 0)  # reaps the child, with its own resource usage
+        wall = time.perf_counter() - t0
+        proc.returncode = code = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        if code != 0:
+            raise SystemExit(f"{argv[:4]}... failed (exit {code}): {err.read().strip()[-500:]}")
+        return usage.ru_maxrss / 1024, wall, out.read()
+
+
+def simulate(out: Path, t_end: float, env=None):
+    args = [sys.executable, "-m", "fricobs", "simulate", "-o", str(out), "--json"]
+    for s in [*SETS, f"simulation.t_end={t_end:g}"]:
+        args += ["--set", s]
+    peak, wall, stdout = measure(args, env)
+    payload = json.loads(stdout)
+    return peak, wall, payload["steps"] + 1, payload["classification"]  # every step a row, and t = 0
+
+
+def api(out: Path, t_end: float, tail: str):
+    peak, wall, stdout = measure([sys.executable, "-c", API, str(out), tail, *SETS, f"simulation.t_end={t_end:g}"])
+    payload = json.loads(stdout)
+    return peak, wall, payload["rows"], payload["classification"]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--t-end", type=float, default=1e5, help="length of the streamed runs, s (default 1e5)")
+    ap.add_argument("--memory-t-end", type=float, default=2e4, help="length of the in-memory runs, s (default 2e4)")
+    ap.add_argument("--reference", type=Path, help="a source tree whose fricobs simulate is measured too")
+    ap.add_argument("--output", type=Path, help="also write the Markdown report here")
+    opts = ap.parse_args()
+    if os.wait4 is None or sys.platform != "linux":
+        raise SystemExit("needs Linux (ru_maxrss in kB of a reaped child)")
+    # the compiled kernels loaded (or compiled) once before, so that no measurement includes a compile
+    ref_env = None if opts.reference is None else {**os.environ, "PYTHONPATH": str(opts.reference.resolve() / "src")}
+    with tempfile.TemporaryDirectory() as tmp:
+        api(Path(tmp) / "warm.h5", 5.0, "1")
+        if ref_env is not None:
+            simulate(Path(tmp) / "warm-reference.h5", 5.0, ref_env)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+
+        def record(case: str, t_end: float, result, path: Path):
+            peak, wall, n, kind = result
+            size = path.stat().st_size / 1e6
+            rows.append((case, t_end, n, size, peak, wall, kind))
+            print(f"{case:38s} t_end={t_end:g} rows={n} file={size:.1f} MB peak={peak:.0f} MB wall={wall:.1f} s",
+                  flush=True)
+            path.unlink()
+
+        for t_end in sorted({opts.memory_t_end, opts.t_end}):
+            p = folder / "cli.h5"
+            record("fricobs simulate (streamed)", t_end, simulate(p, t_end), p)
+        p = folder / "api.h5"
+        record("api, 100 s window (streamed)", opts.t_end, api(p, opts.t_end, "100"), p)
+        p = folder / "memory.h5"
+        record("api, in memory", opts.memory_t_end, api(p, opts.memory_t_end, "memory"), p)
+        if ref_env is not None:
+            p = folder / "reference.h5"
+            record("reference tree: fricobs simulate", opts.memory_t_end, simulate(p, opts.memory_t_end, ref_env), p)
+    stamp = datetime.now().strftime("%Y-%m-%d %H:%M")
+    lines = [f"# fricobs streaming benchmark ({stamp})", "",
+             "The packaged default config with `friction.treatment: event`, r = 1.05, L = 73.5 (a limit cycle), "
+             "every accepted step kept. Peak RSS of each child process (`os.wait4`), after a warm-up process "
+             f"(no compile measured). Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+             f"{platform.python_version()}.", "",
+             "| case | t_end [s] | rows | file [MB] | peak RSS [MB] | wall [s] | classification |",
+             "|---|---:|---:|---:|---:|---:|---|"]
+    lines += [f"| {c} | {t:g} | {n} | {s:.1f} | {m:.0f} | {w:.1f} | {k} |" for c, t, n, s, m, w, k in rows]
+    text = "\n".join(lines) + "\n"
+    print()
+    print(text)
+    if opts.output:
+        opts.output.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
