@@ -169,7 +169,7 @@ def fold(system: System, y0, T: float, value: float, *, width: float = 0.03, rto
 
     Every shot at a fixed amplitude ``a = y0[0]`` also gives the slope ``d value /
     d a`` of the branch (the bordered shooting Jacobian's tangent); the fold is its
-    zero, found by the secant method from ``a0`` and ``a0 (1 + 1e-3)``, kept
+    zero, found by the secant method from ``a0`` and ``a0 (1 + 1e-5)``, kept
     within ``[1 - width, 1 + width]`` times ``a0``. The parameter is extremal
     there, so its error is quadratic in that of ``a``: ``xtol`` (relative, in ``a``)
     of 1e-7 leaves about 1e-16 in the parameter on the loop's folds, and is above
@@ -189,7 +189,7 @@ def fold(system: System, y0, T: float, value: float, *, width: float = 0.03, rto
 
     lo, hi = a0 * (1 - width), a0 * (1 + width)
     a_prev, g_prev = a0, shot_at(a0)
-    a, g = a0 * (1 + 1e-3), shot_at(a0 * (1 + 1e-3))
+    a, g = a0 * (1 + 1e-5), shot_at(a0 * (1 + 1e-5))
     while abs(a - a_prev) > xtol * a0:
         if len(history) >= max_evaluations:
             raise ShootingFailure(f"fold not located in {max_evaluations} shots (last amplitude step "
