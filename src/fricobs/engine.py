@@ -625,7 +625,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True, keep_from: float | 
             flushed = stream.rows if stream is not None else 0
             status, t, y, nout, ts, ys, ks = hybrid.run(
                 t_end, p, coords, sim.rtol, sim.atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts, prog,
-                row_limit - flushed, carry, icarry, ystate, t_pause, EVENT_CHUNK_ROWS)
+                row_limit - flushed, carry, icarry, ystate, t_pause, max(int(EVENT_CHUNK_ROWS), 1))
             if status == hybrid.PAUSED and nout + flushed > row_limit:
                 status = C.OUTPUT_FULL  # checked per chunk: memory (or the file) stays within a chunk of the limit
             if nout > 0:
