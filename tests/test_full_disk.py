@@ -140,3 +140,39 @@ def test_reproduce_past_the_file_size_limit_leaves_the_chapter_report(chapter_re
     assert "Traceback" not in proc.stderr and len(errors) == 1, proc.stderr
     assert f"error: {out / 'chapter.json'}: cannot write: File too large" in errors[0]
     assert_untouched(out, previous)
+
+
+class _Full:
+    """``os.statvfs`` of a full disk."""
+
+    f_bavail = 0
+    f_frsize = 4096
+
+
+def test_report_on_a_full_disk_in_process(chapter_results, monkeypatch):
+    """The free-space side of the check (ENOSPC, which RLIMIT_FSIZE cannot produce): the same message and
+    exit, and both pages keep their previous content."""
+    out = chapter_results
+    (out / "REPORT.md").write_text(PREVIOUS)
+    (out / "REPORT.html").write_text(PREVIOUS)
+    from fricobs import _files
+
+    monkeypatch.setattr(_files.os, "statvfs", lambda path: _Full())
+    res = CliRunner().invoke(app, ["report", "--out", str(out)])
+    assert res.exit_code == 1, res.output
+    errors = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(errors) == 1 and f"{out / 'REPORT.md'}: cannot write: No space left on device" in errors[0], errors
+    assert "MB free" in errors[0]
+    assert_untouched(out, {"REPORT.md": PREVIOUS, "REPORT.html": PREVIOUS})
+
+
+def test_plot_on_a_full_disk_in_process(tmp_path, result_file, monkeypatch):
+    figure = tmp_path / "fig.png"
+    figure.write_text(PREVIOUS)
+    from fricobs import _files
+
+    monkeypatch.setattr(_files.os, "statvfs", lambda path: _Full())
+    res = CliRunner().invoke(app, ["plot", str(result_file), "--kind", "phase", "-o", str(figure)])
+    assert res.exit_code == 1, res.output
+    assert f"{figure}: cannot write: No space left on device" in res.stderr
+    assert_untouched(tmp_path, {figure.name: PREVIOUS})
