@@ -4,7 +4,8 @@
 ``.venv/bin/python bench/streaming.py [--t-end 1e5] [--memory-t-end 2e4] [--reference TREE] [--output FILE]``
 
 The config: the packaged default with ``friction.treatment: event``, ``r = 1.05``, ``L = 73.5`` (a limit
-cycle of figure 5.9's kind, about 226 rows a second), every accepted step kept (no ``output_dt``). Each
+cycle of figure 5.9's kind, about 226 rows a second), every accepted step kept (no ``output_dt``;
+``simulation.max_output_mb=4000``, as 1e5 s of it is 1.8 GB of rows). Each
 measurement is a child process; its peak RSS is the ``ru_maxrss`` that ``os.wait4`` reports for it (this
 script imports nothing large, so its children start small: Linux carries a parent's size at the fork into
 the child's peak). Cases:
@@ -19,7 +20,8 @@ the child's peak). Cases:
   ``git worktree`` of the commit before the streaming) at ``--memory-t-end``.
 
 Prints a Markdown table (peak RSS, rows, file size, wall time of the process); ``--output`` also writes it.
-Long: at 1e5 s a streamed run takes a few minutes (most of it compressing 22 million rows).
+Long: about a minute for each 1e5 s run (most of it compressing 22 million rows), 3 minutes in all;
+bench/RESULTS-streaming.md holds a measurement.
 """
 
 from __future__ import annotations
