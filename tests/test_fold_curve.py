@@ -117,3 +117,20 @@ def test_the_fold_curve_in_eps_reaches_the_second_row_of_table_5_2():
     r1 = one_parameter_fold(config.override(cfg, {"friction.eps": 1e6}))
     assert abs(curve.folds[-1].r - r1) < 1e-9
     assert abs(r1 - 1.000033) < 1e-5
+
+
+def test_pair_error_measures_a_fold_by_its_multiplier_pair_not_the_nearest_multiplier():
+    """A Jordan block at 1 (the fold) perturbed by e in a corner splits its multipliers by sqrt(e); a perturbation
+    e of the diagonal moves their mean by e. pair_error sees e; the nearest multiplier's distance sees sqrt(e)."""
+    e = 1e-10
+    split = np.block([[np.array([[1.0, 1.0], [e, 1.0]]), np.zeros((2, 1))], [np.zeros((1, 2)), np.array([[0.3]])]])
+    shifted = split.copy()
+    shifted[0, 0] += 2 * e
+    assert FC.pair_error(split) < 1e-15
+    assert abs(FC.pair_error(shifted) - e) < 1e-14
+    assert np.min(np.abs(np.linalg.eigvals(split) - 1.0)) > 0.5 * np.sqrt(e)
+
+
+def test_every_fold_of_the_curve_is_resolved_to_the_continuations_mesh_target(curve_L):
+    cfg, curve = curve_L
+    assert all(f.trivial_error < 1e-6 for f in curve.folds)

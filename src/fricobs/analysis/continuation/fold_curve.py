@@ -50,6 +50,7 @@ class Fold:
     slope_iterations: int
     change: float  # |change of a| in the last secant step, relative
     orbit: col.Orbit
+    trivial_error: float = math.nan  # mesh quality at the fold: see pair_error
 
 
 @dataclass
@@ -72,6 +73,7 @@ class Curve:
         return {"output": output, "second": self.second, "start": self.start, "points": len(self.folds),
                 "fold_curve": self.fold_rows(), "hopf_curve": self.hopf_rows(),
                 "max_slope_change": max((f.change for f in self.folds), default=math.nan),
+                "max_trivial_multiplier_error": max((f.trivial_error for f in self.folds), default=math.nan),
                 "wall_s": self.wall_s, "messages": list(self.messages)}
 
     def tables(self, samples: int = 200) -> tuple[dict, dict]:
@@ -80,6 +82,8 @@ class Curve:
         fold = {"second": np.array([f.second for f in self.folds]), "r": np.array([f.r for f in self.folds]),
                 "x1_max": np.array([f.x1_max for f in self.folds]),
                 "period": np.array([f.period for f in self.folds]),
+                "trivial_error": np.array([f.trivial_error for f in self.folds]),
+                "intervals": np.array([f.orbit.N for f in self.folds]),
                 "tau": tau, "x": np.array([f.orbit(tau) for f in self.folds])}
         hopf = {"second": np.array([h["second"] for h in self.hopf]), "r": np.array([h["r"] for h in self.hopf]),
                 "period": np.array([h["period"] for h in self.hopf])}
@@ -118,10 +122,10 @@ def locate(system: System, orbit: col.Orbit, *, rel_step: float = 2e-3, xtol: fl
         U0 = state["U"]
         guess = np.concatenate([U0[:-2] * (a / col.dot(row, U0)), U0[-2:]])
         ref = prob.orbit(guess)
-        U, _, lin = prob.solve(guess, [(prob.phase_row(ref), 0.0), (row, a)], tol=1e-12, max_iter=20)
+        U, _, lin = prob.solve(guess, [(prob.phase_row(ref), 0.0), (row, a)], tol=1e-10, max_iter=20)
         lin = prob.linearise(U)
         t = prob.tangent(U, prob.phase_row(prob.orbit(U)), row, lin)
-        state["U"] = U
+        state["U"], state["lin"] = U, lin
         return float(t[-1])
 
     a0 = col.dot(row, state["U"])
@@ -142,8 +146,42 @@ def locate(system: System, orbit: col.Orbit, *, rel_step: float = 2e-3, xtol: fl
     U = state["U"]
     fold_orbit = prob.orbit(U)
     lo, hi = fold_orbit.extremes(system.amplitude)
+    mono = state["lin"].monodromy
+    trivial = pair_error(mono) if mono is not None else math.nan
     return Fold(second=math.nan, r=float(U[-1]), x1_max=hi, period=float(U[-2]), slope_iterations=it,
-                change=abs(a - a_prev) / a0, orbit=fold_orbit)
+                change=abs(a - a_prev) / a0, orbit=fold_orbit, trivial_error=trivial)
+
+
+def pair_error(monodromy: np.ndarray) -> float:
+    """How far the Floquet multipliers of a fold miss their exact pair at 1.
+
+    At a fold the trivial multiplier and the one that crosses 1 meet (a 2 x 2
+    Jordan block), so a discretisation error ``e`` splits them by about
+    ``sqrt(e)``: the distance of the nearest one from 1 says little. The mean of
+    the two nearest 1 is perturbed by ``O(e)``: that is the mesh's quality here.
+    """
+    mu = np.linalg.eigvals(monodromy).astype(complex)
+    near = mu[np.argsort(np.abs(mu - 1.0))[:2]]
+    return float(abs(near.mean() - 1.0))
+
+
+def locate_refined(system: System, orbit: col.Orbit, *, mesh_target: float = 1e-6,
+                   max_intervals: int = 1024) -> Fold:
+    """:func:`locate` on a mesh re-adapted to ``orbit``, refined (by half, up to ``max_intervals``) while
+    Newton fails or the fold's multiplier pair misses 1 by more than ``mesh_target`` (:func:`pair_error`)."""
+    N = orbit.N
+    while True:
+        try:
+            f = locate(system, col.adapt(orbit, N))
+        except (FoldNotFound, col.NewtonFailure):
+            if N >= max_intervals:
+                raise
+            N = min(int(math.ceil(1.5 * N / 8.0)) * 8, max_intervals)
+            continue
+        if not f.trivial_error > mesh_target or N >= max_intervals:
+            return f
+        N = min(int(math.ceil(1.5 * N / 8.0)) * 8, max_intervals)
+        orbit = f.orbit
 
 
 def hopf_point(cfg) -> dict:
@@ -198,7 +236,7 @@ def _follow(cfg, second: str, bounds: tuple[float, float] | None, steps: int, pr
     def system_at(p: float) -> System:
         return loop_system(config_mod.override(cfg, {second: p}), "compensation.r")
 
-    fold0 = locate(system_at(p0), orbit0)
+    fold0 = locate_refined(system_at(p0), orbit0)
     fold0.second = p0
     folds = [fold0]
     done = 1
@@ -224,7 +262,7 @@ def _follow(cfg, second: str, bounds: tuple[float, float] | None, steps: int, pr
             sysm = system_at(target)
             try:
                 # the previous fold's orbit on a mesh re-adapted to it, corrected at the same size on the new p
-                f = locate(sysm, col.adapt(prev.orbit))
+                f = locate_refined(sysm, prev.orbit)
             except (FoldNotFound, col.NewtonFailure) as exc:
                 if halvings >= 4:
                     messages.append(f"fold curve stops at {second} = {value(u):.6g} towards {end:.6g}: {exc}")
