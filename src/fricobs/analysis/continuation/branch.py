@@ -220,10 +220,10 @@ class Continuation:
     def run(self, prob: Problem, U: np.ndarray, t: np.ndarray, it0: int = 0) -> str:
         """Continue from a solution ``U`` with unit tangent ``t`` until a stop condition; returns the reason.
 
-        Before each step the mesh is re-distributed for the current orbit; if the
+        Before each step the mesh is re-distributed for the predicted orbit; if the
         new point's trivial multiplier misses 1 by more than ``mesh_target`` the
-        step is redone on a mesh with twice as many intervals, adapted to the new
-        orbit (up to ``max_intervals``).
+        step is redone on a mesh re-adapted to the new orbit, then on one with more
+        intervals (:func:`refined_intervals`, up to ``max_intervals``).
         """
         s = self.s
         theta = metric(prob, prob.orbit(U), s)
