@@ -6,8 +6,12 @@ on ``N`` mesh intervals, collocated at the ``m`` Gauss-Legendre points of each
 interval (Doedel's lecture notes on AUTO; de Boor and Swartz). The period and the
 continuation parameter are unknowns; the two missing equations are the
 integral phase condition ``int <y, y_old'> dtau = 0`` and, in continuation,
-the pseudo-arclength equation (:mod:`.branch`). Newton's method runs on the
-sparse Jacobian (SuperLU).
+the pseudo-arclength equation (:mod:`.branch`). Newton's method solves with
+the Jacobian condensed interval by interval in compiled code
+(:class:`Linearisation`, :func:`._kernels.condense`: AUTO's local elimination),
+which also gives the tangent and the monodromy matrix, hence the Floquet
+multipliers, from the same factorisation; SuperLU on the sparse matrix is the
+fallback where a local block is singular.
 
 Why collocation first: the unstable cycles near the Hopf point of (5.1) have
 Floquet multipliers of 10-1000, which single shooting (:mod:`.shooting`) cannot
