@@ -482,6 +482,14 @@ class Linearisation:
 
     Where a local block is singular (not seen on the friction loop) the sparse
     matrix is factored by SuperLU instead and the monodromy is not available.
+
+    The trivial and the slow multipliers agree with the Radau IIA integration of
+    the variational equation (:meth:`Problem.monodromy`); the loop's fast mode
+    (``lambda_3`` ~ -1e5 1/s) comes out as the product of Gauss collocation's
+    stability function over the intervals, which tends to 1 in modulus for very
+    stiff steps: 0.3-0.5 on coarse meshes instead of about 0. It stays inside the
+    unit circle (the method is A-stable), so stability is read correctly;
+    ``branch.Settings(monodromy="radau")`` gives the integrated value.
     """
 
     def __init__(self, prob: Problem, vals: np.ndarray, res: np.ndarray):
