@@ -80,7 +80,10 @@ def main(argv=None):
         for _ in range(args.repeat):  # alternating, so that the load of the shared machine hits both alike
             fr.append(fricobs_run(tmp))
             if why is None:
-                au.append(auto_run(cfg))
+                try:
+                    au.append(auto_run(cfg))
+                except Exception as exc:  # AUTO installed but failing: say so, no ratio
+                    why = f"installed, but the AUTO run failed: {type(exc).__name__}: {exc}"
     last = fr[-1]
     points = last["points"]
     cmd_wall = med([r["command_wall_s"] for r in fr])
