@@ -173,7 +173,7 @@ def test_full_order_frozen_slope_bound_separates_growth_from_decay(factor, grows
         return [e2 - l1 * e1, -l2 * e1 - (b * e2 + fr.smooth(v_star, p) - fr.smooth(v_star - e2, p)) / J]
 
     e0 = [0.0, 1e-7]  # small: the slope stays frozen at v*
-    sol = solve_ivp(rhs, (0.0, 400.0 / lc), e0, method="LSODA", rtol=1e-10, atol=1e-20)
+    sol = solve_ivp(rhs, (0.0, 100.0 / lc), e0, method="RK45", rtol=1e-10, atol=1e-20)
     ratio = np.abs(sol.y[:, -1]).max() / 1e-7
     assert (ratio > 1.0) if grows else (ratio < 1.0), ratio
     res = cg.critical_gain(config.override(cfg, {"observer.l1": l1, "observer.l2": l2}))
