@@ -618,8 +618,8 @@ def _simulate_event(cfg, progress=None, detail: bool = True, keep_from: float | 
         stats = np.zeros(C.NSTATS, np.int64)
         counts = np.zeros(hybrid.NCOUNT, np.int64)
         carry, icarry = np.zeros(hybrid.NF), np.zeros(hybrid.NI, np.int64)
-        ystate = np.empty((2, len(y_start)))
-        hybrid.start(y_start, coords, p, carry, icarry, ystate)
+        icarry[hybrid.I_WHERE] = hybrid.START
+        ystate = np.array([y_start, y_start], float)
         t_pause = CHUNK_SPAN
         while True:
             flushed = stream.rows if stream is not None else 0

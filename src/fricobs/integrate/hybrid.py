@@ -141,6 +141,7 @@ def _state(x1, x2, xh, e, coords, y):
 
 
 # where a run stands between two calls of :func:`run` (``icarry[I_WHERE]``)
+START = -1  # at t = 0, ``ystate[0]`` the start: the initial mode follows from it (``carry`` all 0)
 AT_BOUNDARY = 0  # between two phases: ``ystate[0]`` is the state at ``carry[F_T]``, ``icarry[I_MODE]`` the next mode
 IN_SLIP = 1  # inside a slip phase that started at ``carry[F_T]``: ``ystate[1]`` at local time ``carry[F_TL]``
 IN_STICK = 2  # inside a stick phase's grid output: the next grid point ``carry[F_KK]`` is still to be written
@@ -165,56 +166,10 @@ the same carry to go on. Never a status of a finished run."""
 
 
 @jit
-def start(y0, coords, p, carry, icarry, ystate):
-    """Set the carry of a run from ``(0, y0)``: its initial mode (stick if ``x2 = 0`` and the loop does
-    not break away, else slip by the signs of ``x2`` or ``u``, and of ``xh``)."""
-    x1, x2, xh, e = loop.split(y0, coords, p)
-    if x2 == 0.0:
-        if _breaks_away(x1, xh, p):
-            u = _u_stick(x1, xh, p)
-            sx = 1.0 if u > 0.0 else -1.0
-            mode = loop.slip_mode(sx, 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0)
-        else:
-            mode = STICK
-    else:
-        sh = 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0
-        mode = loop.slip_mode(1.0 if x2 > 0.0 else -1.0, sh)
-    for i in range(carry.shape[0]):
-        carry[i] = 0.0
-    icarry[I_MODE] = mode
-    icarry[I_WHERE] = AT_BOUNDARY
-    for i in range(y0.shape[0]):
-        ystate[0, i] = y0[i]
-        ystate[1, i] = y0[i]
-
-
-@jit
-def _accepted_last(work):
-    """Whether the last attempt of a :func:`dopri5.integrate_in` call that ran out of steps was accepted:
-    an accepted step copies ``y_new`` (row 8 of its work array) into ``y`` (row 12) and the last stage
-    ``k7`` (row 6) into ``k1`` (row 0); a rejected one leaves its trial ``y_new`` and ``k7`` beside them
-    (a trial equal to the state to the bit cannot fail the error test at any rtol above the precision)."""
-    for i in range(work.shape[1]):
-        if work[8, i] != work[12, i] or work[6, i] != work[0, i]:
-            return False
-    return True
-
-
-@jit
-def _pause(carry, icarry, ystate, t, h, mode, where, y):
-    carry[F_T] = t
-    carry[F_H] = h
-    icarry[I_MODE] = mode
-    icarry[I_WHERE] = where
-    for i in range(y.shape[0]):
-        ystate[0, i] = y[i]
-
-
-@jit
 def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats, counts, prog, max_rows,
         carry, icarry, ystate, t_pause, chunk_rows):
     """Integrate the event treatment towards ``t_end``, from where ``carry``, ``icarry`` and ``ystate``
-    stand (:func:`start`: from ``(0, y0)``), in chunks.
+    stand (from ``(0, y0)``: ``carry`` all 0, ``icarry = [0, START]``, ``ystate[0] = y0``), in chunks.
 
     Output rows go to ``ts, ys`` from row ``nout`` on, with the kernel mode (``-1`` stick, ``1..4``
     slip) in ``ks``; beyond ``max_rows`` rows the run stops (``OUTPUT_FULL``; checked between phases).
@@ -234,6 +189,19 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
     h = carry[F_H]
     mode = icarry[I_MODE]
     where = icarry[I_WHERE]
+    if where == START:  # the initial mode
+        x1, x2, xh, e = loop.split(y, coords, p)
+        if x2 == 0.0:
+            if _breaks_away(x1, xh, p):
+                u = _u_stick(x1, xh, p)
+                sx = 1.0 if u > 0.0 else -1.0
+                mode = loop.slip_mode(sx, 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0)
+            else:
+                mode = STICK
+        else:
+            sh = 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0
+            mode = loop.slip_mode(1.0 if x2 > 0.0 else -1.0, sh)
+        where = AT_BOUNDARY
     n_chunk = nout  # rows before this chunk
     ev_kinds = np.array([X2, XH], dtype=np.int64)
     ev_signs = np.empty(2)
@@ -242,7 +210,12 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
     while t < t_end:
         if where == AT_BOUNDARY:
             if t >= t_pause or nout - n_chunk >= chunk_rows:
-                _pause(carry, icarry, ystate, t, h, mode, AT_BOUNDARY, y)
+                icarry[I_WHERE] = AT_BOUNDARY
+                icarry[I_MODE] = mode
+                carry[F_T] = t
+                carry[F_H] = h
+                for i in range(y.shape[0]):
+                    ystate[0, i] = y[i]
                 return PAUSED, t, y, nout, ts, ys, ks
             counts[N_PHASES] += 1
             if counts[N_PHASES] > max_steps:
@@ -264,7 +237,12 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
                 while kk * dt_out <= t + tau_stop:
                     if nout - n_chunk >= chunk_rows:
                         carry[F_TAU], carry[F_XH_EXIT], carry[F_KK] = tau, xh_exit, kk
-                        _pause(carry, icarry, ystate, t, h, mode, IN_STICK, y)
+                        icarry[I_WHERE] = IN_STICK
+                        icarry[I_MODE] = mode
+                        carry[F_T] = t
+                        carry[F_H] = h
+                        for i in range(y.shape[0]):
+                            ystate[0, i] = y[i]
                         return PAUSED, t, y, nout, ts, ys, ks
                     xh_k = _xh_stick(x1, xh, kk * dt_out - t, p)
                     _state(x1, 0.0, xh_k, -xh_k, coords, ybuf)
@@ -320,7 +298,15 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, t, work, coef, g_work)
             if status != C.TOO_MANY_STEPS or budget == left:
                 break  # (the phase's whole budget spent: a failure, as without chunks)
-            if _accepted_last(work) and tl + h_new < t_end - t:
+            # the last attempt was accepted if it copied y_new (row 8 of the work array) into y (row 12) and
+            # its last stage k7 (row 6) into k1 (row 0); a rejected one leaves its trial y_new and k7 beside
+            # them (a trial equal to the state to the bit cannot fail the error test at an rtol above the
+            # precision)
+            accepted = True
+            for i in range(work.shape[1]):
+                if work[8, i] != work[12, i] or work[6, i] != work[0, i]:
+                    accepted = False
+            if accepted and tl + h_new < t_end - t:
                 break  # a clean end of the chunk inside the phase
             for i in range(stats.shape[0]):  # again from the same start, one attempt further
                 stats[i] = saved[i]
@@ -336,7 +322,12 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
             carry[F_LEFT] = left - budget
             for i in range(y_new.shape[0]):
                 ystate[1, i] = y_new[i]
-            _pause(carry, icarry, ystate, t, h, mode, IN_SLIP, y)
+            icarry[I_WHERE] = IN_SLIP
+            icarry[I_MODE] = mode
+            carry[F_T] = t
+            carry[F_H] = h
+            for i in range(y.shape[0]):
+                ystate[0, i] = y[i]
             return PAUSED, t + tl, y_new.copy(), nout, ts, ys, ks
         if status < 0:
             return status, t + tl, y_new, nout, ts, ys, ks
