@@ -416,3 +416,48 @@ def test_further_study_quick_writes_an_answer_per_question(tmp_path):
     for name in ("lugre", "observers", "conjecture", "integral"):
         assert (tmp_path / f"{name}.png").stat().st_size > 0 and f"({name}.png)" in text
     assert "in all" in text or "of" in text  # the conjecture's verdict is stated either way
+
+
+# ---------------------------------------------------------------- continuation of a composed smooth loop
+
+FULL_SMOOTH = """\
+plant: {J: 0.026}
+friction: {model: smooth, eps: 1.0e4, Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809}
+controller: {n1: 0.4, n2: 0.02}
+observer: {kind: full, l1: 148, l2: 10952}
+compensation: {r: 1.0}
+simulation: {t_end: 20}
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ni", [None, 0.05])
+def test_continue_follows_a_composed_smooth_loop_to_its_fold(ni, tmp_path):
+    """fricobs continue on the full-order observer loop (with and without integral action): the branch starts
+    at the Hopf value that stability finds from the eigenvalues (two numerical methods, 1e-8), passes a fold
+    that shooting (integration of the composed field) confirms to 1e-9, and ends past r = 1.01 with every
+    trivial multiplier within 1e-5 of 1. Measured: r_b = 1.052511, r_Fold = 1.00061976 (shooting 2e-16 apart);
+    with ni = 0.05: 1.050777, 1.00059898."""
+    path = tmp_path / "full.yaml"
+    path.write_text(FULL_SMOOTH)
+    sets = [] if ni is None else ["--set", f"controller.ni={ni}", "--set", "simulation.x0=[0,0,0,0,0]"]
+    out = fricobs("continue", str(path), *sets, "-o", str(tmp_path / "b.h5"), "--json")
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    cfg = config.load(path, [s for s in sets if s != "--set"])
+    assert res["hopf"][0]["r"] == pytest.approx(S.loop_stability(cfg).r_hopf, abs=1e-8)
+    (fold,) = res["folds"]
+    assert 1.0 < fold["r"] < 1.001 and abs(fold["shooting_r"] - fold["r"]) < 1e-9
+    assert res["last_value"] >= 1.01 and res["max_trivial_multiplier_error"] < 1e-5
+
+
+def test_actuator_hopf_value_tends_to_5_6_as_the_lag_vanishes():
+    """The composed loop with an actuator lag tau: its numerical Hopf value tends to the thesis's (5.6) linearly
+    in tau (measured: r_b - (5.6) = -2.19e-5, -2.20e-6, -2.20e-7 for tau = 1e-4, 1e-5, 1e-6)."""
+    base = config.load("configs/table-5.2.yaml", [])
+    rb = S.hopf_value(base)
+    diffs = [S.loop_stability(config.override(base, {"actuator.tau": tau, "simulation.x0": [0.0] * 4})).r_hopf - rb
+             for tau in (1e-4, 1e-5, 1e-6)]
+    assert all(d < 0 for d in diffs)
+    for a, b in zip(diffs, diffs[1:], strict=False):
+        assert 8.0 < a / b < 12.0, diffs

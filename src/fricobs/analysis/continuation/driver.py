@@ -11,7 +11,6 @@ import numpy as np
 
 from ... import config as config_mod
 from ...errors import RunError, UserError
-from ...model.layout import thesis_loop_only
 from . import branch as B
 from . import collocation as col
 from . import shooting as SH
@@ -125,6 +124,16 @@ def _special_dict(s: B.SpecialPoint) -> dict:
 
 def hopf_start_value(cfg, system: System) -> float:
     """The Hopf value of the origin in the continuation parameter: (5.6) for ``r``, else a root search."""
+    from ...model.assemble import is_thesis_loop
+
+    if system.name == "compensation.r" and not is_thesis_loop(cfg):
+        from ..stability import loop_stability
+
+        r_b = loop_stability(cfg).r_hopf
+        if r_b is None:
+            raise RunError(f"{cfg.source}: the origin has no Hopf point in r in [0, 5] (fricobs stability); "
+                           "use --from simulation")
+        return float(r_b)
     if system.name == "compensation.r":
         from ..stability import hopf_value
 
@@ -174,7 +183,6 @@ def run(cfg, param: str = "compensation.r", start: str = "hopf", settings: B.Set
     eigenvector) or ``simulation`` (the cycle the config's simulation settles on).
     ``confirm``: re-locate every fold by shooting (:func:`.shooting.fold`).
     """
-    thesis_loop_only(cfg, "continuation")
     if param not in PARAMETERS:
         raise UserError(f"--param {param!r}: expected one of {', '.join(PARAMETERS)}")
     if start not in STARTS:
@@ -190,7 +198,7 @@ def run(cfg, param: str = "compensation.r", start: str = "hopf", settings: B.Set
             v_h = hopf_start_value(cfg, system)
             if settings.bounds is None:
                 settings.bounds = (v_h - 0.2 * abs(v_h), v_h + 0.2 * abs(v_h))
-            eps = cfg.friction.eps or 1.0
+            eps = cfg.friction.eps or cfg.compensation.eps or 1.0
             branch = B.from_hopf(system, v_h, 1e-2 / eps, settings, progress=progress)
         else:
             orbit = orbit_from_simulation(cfg, system, settings)

@@ -1,10 +1,11 @@
 """The vector field being continued: a model code of the kernel contract and a parameter record.
 
 Continuation works on any model of :mod:`fricobs.model.kernels` (closed loops,
-the van der Pol test model, later models with more states): it needs the model
+the van der Pol test model, the composed loops of further blocks): it needs the model
 code, the parameter record and the index of the continuation parameter in it.
-For the friction loop the state is ``[x1, x2, xh]`` (estimate coordinates, the
-thesis's (5.1)); the smooth model is the one with a well-defined Jacobian.
+For the thesis's loop the state is ``[x1, x2, xh]`` (estimate coordinates, the
+thesis's (5.1)); a composed loop steps its layout (``[x1, x2, xh1, xh, q]`` ...). A smooth
+loop is the one with a well-defined Jacobian.
 """
 
 from __future__ import annotations
@@ -22,6 +23,9 @@ PARAMETERS = {
     "observer.L": P.L,
     "controller.n2": P.N2,
     "friction.eps": P.EPS,
+    "controller.ni": P.NI,
+    "observer.l1": P.L1,
+    "observer.l2": P.L2,
 }
 """Config keys that can be continued, with their index in the parameter record."""
 
@@ -83,10 +87,24 @@ def loop_system(cfg, param: str = "compensation.r") -> System:
     Raises ``KeyError`` for a parameter that cannot be continued and
     ``ValueError`` for a non-smooth model (no Jacobian across ``x2 = 0``).
     """
+    from ...model import assemble
+
     if param not in PARAMETERS:
         raise KeyError(param)
-    if cfg.friction.model != "smooth":
-        raise ValueError("collocation needs the smooth friction model (3.1): set friction.model: smooth and eps")
-    rec = P.frozen(P.from_config(cfg))
+    if assemble.is_thesis_loop(cfg):
+        if cfg.friction.model != "smooth":
+            raise ValueError("collocation needs the smooth friction model (3.1): set friction.model: smooth and eps")
+        rec = P.frozen(P.from_config(cfg))
+        layout = loop.layout(cfg)
+        return System(kernels.loop_model(loop.ESTIMATE, rec[P.MODEL]), rec, PARAMETERS[param], len(layout), param,
+                      layout)
+    from ..stability import smooth_loop
+
+    if not smooth_loop(cfg):
+        raise ValueError("collocation needs a smooth loop: friction.model: smooth (with eps), or lugre with "
+                         "compensation.law: smooth (with compensation.eps)")
+    # a loop of further blocks: the composed kernels in the layout's own states (central-difference Jacobian)
+    p = P.from_config(cfg)
     layout = loop.layout(cfg)
-    return System(kernels.loop_model(loop.ESTIMATE, rec[P.MODEL]), rec, PARAMETERS[param], len(layout), param, layout)
+    return System(assemble.kernel_model(cfg, loop.ESTIMATE, p), P.frozen(p), PARAMETERS[param], len(layout), param,
+                  layout)
