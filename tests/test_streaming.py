@@ -342,3 +342,161 @@ def test_an_event_summary_run_keeps_only_the_window_with_the_same_result():
     for k in ("t", "x", "e", "mode"):
         assert getattr(lean.trajectory, k).tobytes() == getattr(full.trajectory, k)[sel].tobytes(), k
     assert np.isnan(lean.trajectory.u).all()  # no torques without detail
+
+
+# --------------------------------------------------------------------------- sampled-data runs in chunks
+
+SMOOTH_SETS = ["friction.model=smooth", "friction.eps=1e4", "friction.treatment=null", "friction.eta=null"]
+DIGITAL = ["sampling.quantization=3.835e-5", "sampling.noise=1e-5", "sampling.delay=1"]  # seeded noise
+FULL_SETS = ["observer.kind=full", "observer.L=null", "observer.l1=150", "observer.l2=5625"]
+LUGRE_SETS = ["friction.model=lugre", "friction.treatment=null", "friction.eta=null", "friction.sigma0=1e4"]
+SAMPLED = {
+    "smooth": [*SMOOTH_SETS, *DIGITAL, "sampling.rate=1000", "simulation.t_end=3"],
+    # a limit cycle of the switch model, quantized, noisy, delayed and saturated
+    "switch": [*DIGITAL, "sampling.rate=1000", "sampling.u_max=0.4", "compensation.r=1.05", "observer.L=73.5",
+               "simulation.t_end=4"],
+    "switch-grid": ["sampling.rate=500", "simulation.output_dt=0.003", "simulation.t_end=4"],
+    "event": [*EVENT, *DIGITAL, "sampling.rate=1000", "compensation.r=0.9", "simulation.t_end=4"],
+    "event-euler": [*EVENT, "sampling.rate=200", "sampling.observer=euler", "simulation.output_dt=0.002",
+                    "simulation.t_end=4"],
+    "full-integral": [*SMOOTH_SETS, *FULL_SETS, *DIGITAL, "controller.ni=0.1", "sampling.rate=2000",
+                      "compensation.r=0.9", "simulation.x0=[1, 0, 0, 0, 0]", "simulation.t_end=2"],
+    "lugre": [*LUGRE_SETS, *FULL_SETS, *DIGITAL, "controller.ni=0.1", "sampling.rate=1000",
+              "simulation.x0=[1, 0, 0, 0, 0, 0]", "simulation.t_end=2"],
+}
+
+
+class SampleBlocks(Blocks):
+    """A sink with ``write_samples``: keeps copies of the row and sample blocks it receives."""
+
+    def __init__(self):
+        super().__init__()
+        self.sample_blocks = []
+
+    def write_samples(self, block):
+        assert set(block) == set(results.SAMPLE_UNITS) and len({len(v) for v in block.values()}) == 1
+        self.sample_blocks.append({k: np.array(v) for k, v in block.items()})
+
+    def samples(self):
+        return {k: np.concatenate([b[k] for b in self.sample_blocks]) for k in results.SAMPLE_UNITS}
+
+
+def one_call(cfg, monkeypatch):
+    """The sampled run in one kernel call (no chunk ends at a sample count or a row count)."""
+    with monkeypatch.context() as m:
+        m.setattr(engine, "SAMPLED_CHUNK_SAMPLES", 10**12)
+        m.setattr(engine, "EVENT_CHUNK_ROWS", 10**12)
+        return engine.simulate(cfg)
+
+
+def assert_same_samples(a: dict, b: dict):
+    assert set(a) == set(b) == set(results.SAMPLE_UNITS)
+    for k in a:
+        assert np.asarray(a[k]).dtype == np.asarray(b[k]).dtype, k
+        assert np.asarray(a[k]).tobytes() == np.asarray(b[k]).tobytes(), k  # bit for bit
+
+
+def sampled_cfg(name):
+    return config.load(None, SAMPLED[name])
+
+
+@pytest.mark.parametrize("name", list(SAMPLED))
+@pytest.mark.parametrize("chunk", [(3, 10**12), (7, 5)])
+def test_sampled_chunks_change_no_step_no_row_and_no_sample(monkeypatch, name, chunk):
+    """Chunks of 3 samples, or of 7 samples ending earlier at the first sample after 5 dense rows (inside a
+    chunk's intervals), give every row, sample and counter of one kernel call, bit for bit, in memory and
+    streamed; the sink receives every row and sample once, in order."""
+    cfg = sampled_cfg(name)
+    whole = one_call(cfg, monkeypatch)
+    monkeypatch.setattr(engine, "SAMPLED_CHUNK_SAMPLES", chunk[0])
+    monkeypatch.setattr(engine, "EVENT_CHUNK_ROWS", chunk[1])
+    memory = engine.simulate(cfg)
+    sink = SampleBlocks()
+    lean = engine.simulate(cfg, sink=sink)
+    n_samples = round(cfg.simulation.t_end * cfg.sampling.rate) + 1
+    assert len(whole.samples["t"]) == n_samples and len(sink.sample_blocks) >= n_samples / 7 > 20
+    assert len(sink.blocks) == len(sink.sample_blocks)
+    for run in (memory, lean):
+        assert run.stats == whole.stats  # every interval is its own integrator call: not one evaluation more
+        np.testing.assert_array_equal(run.final_state, whole.final_state)
+    assert_same_rows(engine.trajectory_columns(memory), engine.trajectory_columns(whole))
+    assert_same_samples(memory.samples, whole.samples)
+    assert_same_rows(sink.rows(), engine.trajectory_columns(whole))
+    assert_same_samples(sink.samples(), whole.samples)
+    assert lean.extra["rows"] == len(whole.t) and lean.extra["transitions"] == whole.transitions
+    # the samples themselves: t_k = k h exactly, u_applied the computed u one sample later with delay 1
+    s = whole.samples
+    assert np.array_equal(s["t"], np.arange(n_samples) / cfg.sampling.rate) or \
+        np.array_equal(s["t"], np.arange(n_samples) * (1.0 / cfg.sampling.rate))
+    if cfg.sampling.delay:
+        assert s["u_applied"][0] == 0.0 and np.array_equal(s["u_applied"][1:], s["u"][:-1])
+
+
+@pytest.mark.parametrize("name", ["switch", "event", "lugre"])
+def test_sampled_streamed_file_is_bit_identical(tmp_path, monkeypatch, name):
+    """``fricobs simulate``'s streamed file of a sampled run (rows and samples written chunk by chunk, in
+    HDF5 chunks of 1000 rows) holds the in-memory file's data bit for bit, with the same summary."""
+    monkeypatch.setattr(engine, "SAMPLED_CHUNK_SAMPLES", 700)
+    monkeypatch.setattr(results.SimulationWriter, "ROWS_PER_CHUNK", 1000)
+    cfg = sampled_cfg(name)
+    full = in_memory(cfg, tmp_path / "memory.h5")
+    lean = streamed(cfg, tmp_path / "stream.h5")
+    assert_same_file(tmp_path / "memory.h5", tmp_path / "stream.h5")
+    assert lean.summary == full.summary
+    with h5py.File(tmp_path / "stream.h5", "r") as f:
+        assert f["samples/x"].chunks == (1000, len(full.trajectory.states))  # streamed, not written at the end
+        assert f["samples/t"].shape == (len(full.trajectory.samples["t"]),)
+    assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name]
+
+
+def test_sampled_stream_keeps_the_first_row_and_sample_and_the_window(monkeypatch):
+    monkeypatch.setattr(engine, "SAMPLED_CHUNK_SAMPLES", 500)
+    cfg = sampled_cfg("event")
+    whole = one_call(cfg, monkeypatch)
+    sink = SampleBlocks()
+    keep_from = 3.0
+    lean = engine.simulate(cfg, sink=sink, keep_from=keep_from)
+    assert len(sink.sample_blocks) == 8
+    assert_same_rows(sink.rows(), engine.trajectory_columns(whole))
+    assert_same_samples(sink.samples(), whole.samples)
+    sel = whole.t >= keep_from - 1e-6 * cfg.simulation.t_end
+    sel[0] = True
+    assert len(lean.t) == sel.sum() < len(whole.t) / 3
+    assert_same_rows(engine.trajectory_columns(lean), {k: getattr(whole, k)[sel] for k in engine.COLUMNS})
+    s_sel = whole.samples["t"] >= keep_from - 1e-6 * cfg.simulation.t_end
+    s_sel[0] = True
+    assert_same_samples(lean.samples, {k: v[s_sel] for k, v in whole.samples.items()})
+    assert lean.stats == whole.stats and lean.transitions == whole.transitions > 0
+
+
+def test_a_sink_without_write_samples_gets_every_sample_in_the_trajectory(monkeypatch):
+    monkeypatch.setattr(engine, "SAMPLED_CHUNK_SAMPLES", 500)
+    cfg = sampled_cfg("switch")
+    whole = one_call(cfg, monkeypatch)
+    sink = Blocks()
+    lean = engine.simulate(cfg, sink=sink, keep_from=3.0)
+    assert len(sink.blocks) == 8 and len(lean.t) < len(whole.t)
+    assert_same_rows(sink.rows(), engine.trajectory_columns(whole))
+    assert_same_samples(lean.samples, whole.samples)
+
+
+def test_a_failed_sampled_stream_stops_at_the_limit_and_leaves_the_previous_file(tmp_path, monkeypatch):
+    monkeypatch.setattr(engine, "SAMPLED_CHUNK_SAMPLES", 200)
+    base = SAMPLED["switch"]
+    whole = engine.simulate(config.load(None, base))
+    n_samples = len(whole.samples["t"])
+    limit_rows = len(whole.t) // 2
+    mb = (limit_rows * engine.BYTES_PER_ROW + n_samples * engine.BYTES_PER_SAMPLE) / 1e6
+    cfg = config.load(None, [*base, f"simulation.max_output_mb={mb}"])
+    with pytest.raises(RunError, match="max_output_mb") as in_memory_failure:
+        engine.simulate(cfg)
+    out = tmp_path / "r.h5"
+    out.write_bytes(b"previous result")
+    with pytest.raises(RunError, match="max_output_mb") as streamed_failure:
+        with results.SimulationWriter(out, cfg, "test") as sink:
+            experiment.run(cfg, sink=sink)
+    # the same limit, checked before each interval, stops both at the same sample; the chunks before the
+    # failing one had been streamed (a chunk: 200 samples, about 250 rows)
+    assert str(streamed_failure.value) == str(in_memory_failure.value)
+    assert limit_rows - 600 < sink.rows <= limit_rows and sink.samples > 0 and sink.samples % 200 == 0
+    assert out.read_bytes() == b"previous result" and list(tmp_path.iterdir()) == [out]

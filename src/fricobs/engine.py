@@ -369,7 +369,7 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         detail = True
     method = choose_method(cfg)
     if cfg.sampling is not None:
-        return _write_whole(_simulate_sampled(cfg, method, cfg.friction.law, progress, detail), sink)
+        return _simulate_sampled(cfg, method, cfg.friction.law, progress, detail, keep_from, sink)
     if cfg.friction.law == "event":
         return _simulate_event(cfg, progress, detail, keep_from, sink)
     run = _prepare(cfg, method, detail)
@@ -664,8 +664,46 @@ def _simulate_event(cfg, progress=None, detail: bool = True, keep_from: float | 
                                    "phases": int(counts[hybrid.N_PHASES])})
 
 
-def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True) -> Trajectory:
-    """Sampled-data loop (DESIGN.md section 7) via :mod:`fricobs.integrate.sampled`."""
+SAMPLED_CHUNK_SAMPLES = 4096
+"""Sample intervals per kernel call of a sampled-data run; a chunk also ends at the first sample after
+:data:`EVENT_CHUNK_ROWS` dense rows (:func:`fricobs.integrate.sampled.run` pauses at a sample and goes on
+from there without changing a step). With a sink, memory holds one chunk and the kept rows and samples."""
+
+
+class _Samples:
+    """The sample rows of a chunked sampled run: each chunk's block goes to ``write`` (a sink's
+    ``write_samples``; None: every block is kept), only the first sample and those from ``keep_from`` on
+    (all without it) are kept."""
+
+    def __init__(self, write, keep_from: float | None):
+        self.write, self.keep_from = write, keep_from
+        self.kept: list[dict] = []
+        self.rows = 0
+
+    def push(self, block: dict) -> None:
+        if self.write is not None:
+            self.write(block)
+        sel = np.ones(len(block["t"]), bool) if self.write is None or self.keep_from is None \
+            else block["t"] >= self.keep_from
+        if self.rows == 0:
+            sel[0] = True
+        if sel.all():
+            self.kept.append(block)
+        elif sel.any():
+            self.kept.append({k: v[sel] for k, v in block.items()})
+        self.rows += len(block["t"])
+
+    def samples(self) -> dict:
+        return {k: np.concatenate([b[k] for b in self.kept]) if len(self.kept) > 1 else self.kept[0][k]
+                for k in self.kept[0]}
+
+
+def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True, keep_from: float | None = None,
+                      sink=None) -> Trajectory:
+    """Sampled-data loop (DESIGN.md section 7) via :mod:`fricobs.integrate.sampled`, in chunks of samples
+    (:data:`SAMPLED_CHUNK_SAMPLES`). With a ``sink`` each chunk's dense rows go to ``sink.write`` and its
+    samples to ``sink.write_samples`` (a sink without it: the samples are all kept) and are dropped, keeping
+    the first row (sample) and those from ``keep_from`` on. The chunks are the same with and without a sink."""
     from .integrate import sampled
     sim, smp = cfg.simulation, cfg.sampling
     p = P.frozen(P.from_config(cfg))
@@ -698,66 +736,99 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     dt_out = sim.output_dt or 0.0
     prog = np.zeros(1)
     row_limit = max_rows(cfg)
+    chunk = max(int(SAMPLED_CHUNK_SAMPLES), 1)
+    chunk_rows = max(int(EVENT_CHUNK_ROWS), 1)
 
-    def call(x_start, n_samples, max_steps, noise_k):
-        samples = np.empty((n_samples + 1, sampled.NSAMPLE_COLS))
+    def table(srows, u_applied, k_lo: int) -> dict[str, np.ndarray]:
+        """The samples ``k_lo, k_lo + 1, ...`` of the kernel's rows ``srows`` as the samples group has them."""
+        cols = {"x1": srows[:, sampled.S_X1], "x2": srows[:, sampled.S_X2], "xh": srows[:, sampled.S_XH],
+                "z": srows[:, sampled.S_Z], "xh1": srows[:, sampled.S_XH1], "q": srows[:, sampled.S_Q]}
+        return {"t": np.arange(k_lo, k_lo + len(srows)) * h_s,  # the kernel's t_k = k h
+                "x": layout.stack(**{name: cols[name] for name in layout.names}),
+                "y": srows[:, sampled.S_Y].copy(), "u": srows[:, sampled.S_U].copy(),
+                "u_applied": np.array(u_applied, float), "uc": srows[:, sampled.S_UC].copy(),
+                "compensation": srows[:, sampled.S_FC].copy()}
+
+    def columns(ts, ys, ks, held: dict, k_lo: int) -> dict[str, np.ndarray]:
+        """The dense rows ``ts, ys, ks`` of a chunk; ``held``: the samples from ``k_lo`` on, which hold
+        every row's controller values (the sample of the interval ``[t_k, t_k+1)`` the row ends or lies in)."""
+        idx = np.clip(np.searchsorted(held["t"], ts, side="left") - 1 + k_lo, 0, n - 1) - k_lo
+        hx = held["x"][idx]
+        xh = layout.column(hx, "xh")
+        u = held["u_applied"][idx]
+        fric = np.empty(len(ts))
+        sampled.plant_friction(np.ascontiguousarray(ys), ks, u, p, fric)
+        if layout == system.LAYOUT:
+            x = system.with_held_estimate(ys, xh)
+        else:
+            held_x = {name: layout.column(hx, name) for name in ("xh", "xh1", "q") if name in layout}
+            x = layout.stack(**{nm: plant_layout.column(ys, nm) for nm in plant_layout.names}, **held_x)
+        e = system.observer_error(x, layout)
+        if treatment == "event":
+            mode = modes.recorded_sampled(ks, layout.column(x, "x2"))
+        else:
+            mode = _modes_continuous(x, u, p, treatment, layout)
+        with np.errstate(divide="ignore"):
+            log10_e = np.log10(np.abs(e))
+        return {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, "u": u, "uc": held["uc"][idx],
+                "friction": fric, "compensation": held["compensation"][idx], "mode": mode}
+
+    keep = None if keep_from is None or keep_from <= 0.0 else float(keep_from) - 1e-6 * sim.t_end
+    # without a sink every row and sample is kept (the same chunks)
+    stream = _Stream(sink if sink is not None else _Discard(), keep if sink is not None else None, columns)
+    samples_out = _Samples(getattr(sink, "write_samples", None) if sink is not None else None, keep)
+
+    def call(x_start, n_samples, max_steps, noise_k, stream, samples_out, k_chunk):
+        x = x_start.copy()
+        srows = np.empty((min(k_chunk, n_samples) + 1, sampled.NSAMPLE_COLS))
         ts, ys, ks = np.empty(256), np.empty((256, len(x_start))), np.empty(256, np.int64)
         ts[0], ys[0] = 0.0, x_start
         ks[0] = modes.KERNEL_STICK if (treatment == "event" and x_start[1] == 0.0) else modes.KERNEL_CONTINUOUS
+        nout = 1
         stats = np.zeros(C.NSTATS, np.int64)
-        out = sampled.run(x_start, xh0, n_samples, h_s, p, plant, kernel_method, sim.rtol, sim.atol,
-                          max_steps,
-                          dt_out, zoh, smp.quantization, noise_k, smp.delay, u_max, samples, ts, ys, ks, 1, stats,
-                          prog, row_limit, blocks)
-        return out, samples, stats
+        carry = np.zeros(sampled.NCARRY)
+        k0 = 0
+        prev = None  # the sample before the chunk's first (rows at the chunk's start are held by it)
+        while True:
+            status, k, nout, ts, ys, ks = sampled.run(
+                x, xh0, n_samples, h_s, p, plant, kernel_method, sim.rtol, sim.atol, max_steps, dt_out, zoh,
+                smp.quantization, noise_k, smp.delay, u_max, srows, ts, ys, ks, nout, stats, prog,
+                row_limit - stream.rows, blocks, carry, k0 + k_chunk, chunk_rows)
+            if status not in (sampled.PAUSED, C.DONE):
+                return status, k, stats
+            rows = srows[:k - k0 + 1]
+            u_computed = rows[:, sampled.S_U]
+            if smp.delay == 0:
+                u_applied = u_computed
+            else:
+                u_applied = np.concatenate([[0.0 if prev is None else float(prev["u"][-1])], u_computed[:-1]])
+            block = table(rows, u_applied, k0)
+            held = block if prev is None else {name: np.concatenate([prev[name][-1:], v])
+                                               for name, v in block.items()}
+            stream.push(ts[:nout], ys[:nout], ks[:nout], held, k0 if prev is None else k0 - 1)
+            nout = 0
+            if status == C.DONE:
+                samples_out.push(block)
+                return status, k, stats
+            # sample k is computed again by the next chunk (which starts there): this one's samples end before it
+            block = {name: v[:-1] for name, v in block.items()}
+            samples_out.push(block)
+            prev, k0 = block, k
 
-    compile_s = _compile_time(lambda: call(np.full(len(x0), 1e-3), 2, 10, np.zeros(3)))
-    ((status, k, nout, ts, ys, ks), smp_rows, stats), wall = run_timed(
-        lambda: call(x0, n, sim.step_budget, noise), prog, progress, threaded=detail)
+    compile_s = _compile_time(lambda: call(np.full(len(x0), 1e-3), 2, 10, np.zeros(3),
+                                           _Stream(_Discard(), None, columns), _Samples(None, None), 1))
+    (status, k, stats), wall = run_timed(lambda: call(x0, n, sim.step_budget, noise, stream, samples_out, chunk),
+                                         prog, progress, threaded=detail)
     if status < 0:
         raise RunError(f"{cfg.source}: sampled loop ({method}) failed at t = {k * h_s:.6g} s: "
                        f"{C.STATUS_MESSAGES[status]}")
-    ts, ys, ks = ts[:nout], ys[:nout], ks[:nout]
-    t_samples = np.arange(n + 1) * h_s
-    # the sample whose values are held on each dense row: the interval [t_k, t_k+1) it ends or lies in
-    idx = np.clip(np.searchsorted(t_samples, ts, side="left") - 1, 0, n - 1)
-    xh = smp_rows[idx, sampled.S_XH]
-    u_computed = smp_rows[:, sampled.S_U]
-    u_applied = u_computed if smp.delay == 0 else np.concatenate([[0.0], u_computed[:-1]])
-    u = u_applied[idx]
-    fric = np.empty(nout)
-    sampled.plant_friction(np.ascontiguousarray(ys), ks, u, p, fric)
-    held = {"xh": xh}  # the controller's states, held on each dense row
-    sample_cols = {"x1": smp_rows[:, sampled.S_X1], "x2": smp_rows[:, sampled.S_X2], "xh": smp_rows[:, sampled.S_XH],
-                   "z": smp_rows[:, sampled.S_Z], "xh1": smp_rows[:, sampled.S_XH1], "q": smp_rows[:, sampled.S_Q]}
-    for name in ("xh1", "q"):
-        if name in layout:
-            held[name] = sample_cols[name][idx]
-    if layout == system.LAYOUT:
-        x = system.with_held_estimate(ys, xh)
-    else:
-        x = layout.stack(**{n: plant_layout.column(ys, n) for n in plant_layout.names}, **held)
-    e = system.observer_error(x, layout)
-    if treatment == "event":
-        mode = modes.recorded_sampled(ks, layout.column(x, "x2"))
-    else:
-        mode = _modes_continuous(x, u, p, treatment, layout)
-    with np.errstate(divide="ignore"):
-        log10_e = np.log10(np.abs(e))
-    samples = {
-        "t": t_samples,
-        "x": layout.stack(**{n: sample_cols[n] for n in layout.names}),
-        "y": smp_rows[:, sampled.S_Y].copy(),
-        "u": u_computed.copy(),
-        "u_applied": u_applied,
-        "uc": smp_rows[:, sampled.S_UC].copy(),
-        "compensation": smp_rows[:, sampled.S_FC].copy(),
-    }
-    cols = {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, "u": u, "uc": smp_rows[idx, sampled.S_UC],
-            "friction": fric, "compensation": smp_rows[idx, sampled.S_FC], "mode": mode}
+    wall -= stream.seconds  # wall_s is the integration alone
+    streamed = {}
+    if sink is not None:
+        streamed = {"transitions": stream.transitions, "rows": stream.rows}
     return _trajectory(
-        cfg, cols, method=f"{method}+sampled", treatment=treatment, stats=stats, wall_s=wall, compile_s=compile_s,
-        coordinates="plant", samples=samples, more_stats={"samples": n + 1},
+        cfg, stream.columns(), method=f"{method}+sampled", treatment=treatment, stats=stats, wall_s=wall,
+        compile_s=compile_s, coordinates="plant", samples=samples_out.samples(), more_stats={"samples": n + 1},
         extra={"internal_coordinates": f"plant [{', '.join(plant_layout.names)}], controller at the samples",
                "error_accuracy": "n/a",
-               "sampling": smp.model_dump(mode="json")})
+               "sampling": smp.model_dump(mode="json"), **streamed})

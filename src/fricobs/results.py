@@ -103,10 +103,14 @@ def layout_of(group: dict) -> state_layout.Layout:
     return group.get("layout") or state_layout.from_names(["x1", "x2", "xh"])
 
 
-def _finish_simulation(f, traj, summary: dict) -> None:
+def _finish_simulation(f, traj, summary: dict, samples_written: bool = False) -> None:
+    """Groups ``solver``, ``summary`` and (a sampled run) ``samples``; ``samples_written``: its datasets are
+    in the file already (streamed), only the attributes are added."""
     _set_attrs(f.create_group("solver"), traj.solver)
     _set_attrs(f.create_group("summary"), summary)
-    if traj.samples is not None:
+    if samples_written:
+        _write_samples(f["samples"], None, traj.extra.get("sampling", {}), traj.layout)
+    elif traj.samples is not None:
         _write_samples(f.create_group("samples"), traj.samples, traj.extra.get("sampling", {}), traj.layout)
 
 
@@ -135,9 +139,9 @@ class SimulationWriter:
         self.cfg, self.command = cfg, command
         self.tmp = temporary_path(self.path)  # the file atomic_path renames in finish()
         self.rows = 0  # rows received
-        self._written = 0  # rows in the file
-        self._pending: list[dict] = []
-        self._pending_rows = 0
+        self.samples = 0  # sample rows received (write_samples)
+        # per group (trajectory, samples): rows in the file, pending blocks, pending rows
+        self._groups = {"trajectory": [0, [], 0], "samples": [0, [], 0]}
         self._file = None
         self._done = False
         self._lock = threading.Lock()  # write() runs in the engine's worker thread
@@ -156,20 +160,37 @@ class SimulationWriter:
         Rows are written in whole HDF5 chunks (each compressed once); fewer wait here until
         :meth:`finish`, so at most one chunk of rows (about 1.3 MB) is held beyond the block."""
         with self._lock:
-            if self._file is None:
-                raise RuntimeError(f"{self.path}: the result file is closed")
-            self._pending.append({name: np.asarray(block[name]) for name in TRAJECTORY_DATASETS})
-            self._pending_rows += len(block["t"])
+            self._append("trajectory", TRAJECTORY_DATASETS, block)
             self.rows += len(block["t"])
-            if self._pending_rows >= self.ROWS_PER_CHUNK:
-                self._flush(self._pending_rows // self.ROWS_PER_CHUNK * self.ROWS_PER_CHUNK)
 
-    def _flush(self, n: int) -> None:
-        """Write the first ``n`` pending rows (the lock is held)."""
-        cols = {name: np.concatenate([b[name] for b in self._pending]) if len(self._pending) > 1
-                else self._pending[0][name] for name in TRAJECTORY_DATASETS}
+    def write_samples(self, block: dict) -> None:
+        """Append sample rows of a sampled-data run (group ``samples``: each of :data:`SAMPLE_UNITS`' names,
+        arrays of the same length), as :meth:`write` the rows; :meth:`finish` then adds the group's
+        attributes and does not write the trajectory's samples again."""
+        with self._lock:
+            if self._file is not None and "samples" not in self._file:
+                self._file.create_group("samples")
+            self._append("samples", tuple(SAMPLE_UNITS), block)
+            self.samples += len(block["t"])
+
+    def _append(self, group: str, names, block: dict) -> None:
+        """Queue ``block``'s columns ``names`` for ``group`` and write its whole chunks (the lock is held)."""
+        if self._file is None:
+            raise RuntimeError(f"{self.path}: the result file is closed")
+        state = self._groups[group]
+        state[1].append({name: np.asarray(block[name]) for name in names})
+        state[2] += len(block["t"])
+        if state[2] >= self.ROWS_PER_CHUNK:
+            self._flush(group, state[2] // self.ROWS_PER_CHUNK * self.ROWS_PER_CHUNK)
+
+    def _flush(self, group: str, n: int) -> None:
+        """Write the first ``n`` pending rows of ``group`` (the lock is held)."""
+        state = self._groups[group]
+        written, pending, pending_rows = state
+        cols = {name: np.concatenate([b[name] for b in pending]) if len(pending) > 1 else pending[0][name]
+                for name in pending[0]}
         ensure_room(self.tmp, sum(data[:n].nbytes for data in cols.values()))  # before h5py writes any of it
-        g = self._file["trajectory"]
+        g = self._file[group]
         d = None
         for name, data in cols.items():
             if name not in g:  # created from the first rows: their dtype and row shape
@@ -178,28 +199,31 @@ class SimulationWriter:
                                  chunks=(self.ROWS_PER_CHUNK, *shape), compression="gzip", compression_opts=4,
                                  shuffle=True)
             d = g[name]
-            d.resize(self._written + n, axis=0)
-            d[self._written:] = data[:n]
-        self._written += n
-        rest = self._pending_rows - n
-        self._pending = [{name: data[n:].copy() for name, data in cols.items()}] if rest else []
-        self._pending_rows = rest
+            d.resize(written + n, axis=0)
+            d[written:] = data[:n]
+        rest = pending_rows - n
+        state[0] = written + n
+        state[1] = [{name: data[n:].copy() for name, data in cols.items()}] if rest else []
+        state[2] = rest
         # drop the h5py handles while the lock is held: freeing one takes h5py's own lock, and a
         # worker thread that did so after an abort could be stopped by the exit holding it (a hang)
         del g, d
 
     def finish(self, traj, summary: dict) -> Path:
-        """Complete the file (attributes, solver, summary) and rename it to ``path``."""
+        """Complete the file (attributes, solver, summary; the samples if they were not streamed) and
+        rename it to ``path``."""
         with atomic_path(self.path):
             with self._lock:
-                if self._pending_rows:
-                    self._flush(self._pending_rows)
+                for group, state in self._groups.items():
+                    if state[2]:
+                        self._flush(group, state[2])
                 f = self._file
-                samples = list(traj.samples.values()) if traj.samples is not None else []
+                streamed = self.samples > 0
+                samples = list(traj.samples.values()) if traj.samples is not None and not streamed else []
                 ensure_room(self.tmp, _nbytes(*samples))
                 _trajectory_attrs(f["trajectory"], traj.layout)
                 _root_attrs(f, self.cfg, self.command, "simulation")
-                _finish_simulation(f, traj, summary)
+                _finish_simulation(f, traj, summary, samples_written=streamed)
                 f.close()
                 self._file = None
         self._done = True
@@ -225,10 +249,14 @@ class SimulationWriter:
 SAMPLE_UNITS = {"t": "s", "x": None, "y": "rad", "u": "Nm", "u_applied": "Nm", "uc": "Nm", "compensation": "Nm"}
 
 
-def _write_samples(g, samples: dict, settings: dict, layout) -> None:
-    """Group ``samples`` of a sampled-data run (DESIGN.md section 7): one row per t_k."""
+def _write_samples(g, samples: dict | None, settings: dict, layout) -> None:
+    """Group ``samples`` of a sampled-data run (DESIGN.md section 7): one row per t_k (``samples`` None: the
+    datasets are there already, streamed by :meth:`SimulationWriter.write_samples`; only attributes)."""
     for name, unit in SAMPLE_UNITS.items():
-        d = g.create_dataset(name, data=samples[name], compression="gzip", compression_opts=4, shuffle=True)
+        if samples is None:
+            d = g[name]
+        else:
+            d = g.create_dataset(name, data=samples[name], compression="gzip", compression_opts=4, shuffle=True)
         if unit is not None:
             d.attrs["units"] = unit
     _state_attrs(g["x"], layout)

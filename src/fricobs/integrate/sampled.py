@@ -231,61 +231,107 @@ def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out,
     return C.DONE, h, nout, ts, ys, ks
 
 
+PAUSED = 3
+"""Status of :func:`run` only: the chunk ended at a sample (``k_stop`` or ``chunk_rows`` reached); call it
+again with the same ``x`` and ``carry`` to go on. Never a status of a finished run."""
+
+# the carry of a chunked run (``carry``, floats): where the loop stands at the sample it paused at
+C_K = 0  # the sample k to start from (0: the run's start)
+C_Z = 1  # reduced observer state z_k (the thesis's controller)
+C_Q = 2  # integral state q_k
+C_UPREV = 3  # u_{k-1} (delay 1)
+C_H = 4  # the step size the next interval starts with
+C_W = 5  # the observer state w_k of a loop with further blocks (1 or 2 entries)
+NCARRY = 7
+
+
 @jit
-def run(x0, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out, zoh, q, noise, delay, u_max,
-        samples, ts, ys, ks, nout, stats, prog, max_rows, blocks=None):
-    """Run the sampled loop over ``n_samples`` intervals of length ``h_s`` (s).
+def run(x, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out, zoh, q, noise, delay, u_max,
+        samples, ts, ys, ks, nout, stats, prog, max_rows, blocks=None, carry=None, k_stop=-1, chunk_rows=0):
+    """Run the sampled loop over ``n_samples`` intervals of length ``h_s`` (s), in chunks of samples.
 
     ``model``: the plant between samples, ``plant_model(p[MODEL])`` for the smooth and switch
     models or ``PLANT_SLIP_POS`` for the exact stick/slip treatment
     (:mod:`fricobs.model.kernels`).
 
-    ``x0``: plant state ``[x1, x2]``; ``xh0``: the estimate at ``t_0``;
-    ``noise``: the measurement noise ``n_k`` (rad) for ``k = 0 .. n_samples``;
+    ``x``: plant state ``[x1, x2]`` (``[x1, x2, z]`` for LuGre) at the start, updated in place;
+    ``xh0``: the estimate at ``t_0``;
+    ``noise``: the measurement noise ``n_k`` (rad) for ``k = 0 .. n_samples`` (indexed by the global k);
     ``delay``: 0 or 1 sample; ``u_max``: saturation (``inf``: none).
-    ``samples``: ``(n_samples + 1, NSAMPLE_COLS)``, filled row by row.
+
+    Chunks: ``carry`` (:data:`NCARRY` floats, all 0 at the start; None: one call, from the start) holds
+    the sample ``k`` to start from and the controller's state there (``z`` or ``w``, ``q``, ``u_{k-1}``,
+    the step size). The call ends with :data:`PAUSED` at the first sample ``k`` after its start with
+    ``k >= k_stop`` (``k_stop < 0``: none) or with ``chunk_rows`` dense rows in the buffer
+    (``chunk_rows <= 0``: no limit), having written sample row ``k`` (computed again, to the same values,
+    by the next call, which starts there) and not yet integrated its interval; ``carry`` then holds that
+    sample's state. A chunked run computes every sample, step and row as one call does.
+    ``samples``: ``(rows, NSAMPLE_COLS)``, row ``k - k_start`` for sample ``k``; it must hold the chunk's
+    samples (``n_samples + 1`` rows for one call).
     Returns ``(status, k, nout, ts, ys, ks)``: ``k`` is the last sample written.
     """
-    x = x0.copy()
     ev_kinds = np.array([X2], dtype=np.int64)
     ev_signs = np.empty(1)
     slip = len(model) == PLANT_SLIP  # a constant: numba prunes the other path of _interval
     work, coef, g_work = dopri5.workspace(x.shape[0], 1)
+    k_start = 0
+    if carry is not None:
+        k_start = int(carry[C_K])
     y0 = measure(x[0], q, noise[0])
     z = xh0 - p[P.L] * y0
+    u_prev = 0.0
+    h = 0.0
     # further blocks (None: the thesis's controller, compiled without this code): (w0, q0, full, disc), w the
     # observer's state ([z] or [xh1, xh]), q0 the integral state, disc its discretization
     if blocks is not None:
         w, qi, full, disc = blocks[0].copy(), blocks[1], blocks[2], blocks[3]
         if not full:
             w[0] = xh0 - p[P.L] * y0
-    u_prev = 0.0
-    h = 0.0
-    for k in range(n_samples + 1):
+    if k_start > 0:  # resume where the previous chunk paused
+        z = carry[C_Z]
+        u_prev = carry[C_UPREV]
+        h = carry[C_H]
+        if blocks is not None:
+            qi = carry[C_Q]
+            for i in range(w.shape[0]):
+                w[i] = carry[C_W + i]
+    for k in range(k_start, n_samples + 1):
         t_k = k * h_s
         y = measure(x[0], q, noise[k])
+        j = k - k_start  # the row of this sample in the chunk's samples
         if blocks is None:
             xh, uc, fc, u = control(y, z, p)
         else:
             xh, uc, fc, u = control_blocks(y, w, qi, p, full)
-            samples[k, S_XH1] = w[0] if full else 0.0
-            samples[k, S_Q] = qi
+            samples[j, S_XH1] = w[0] if full else 0.0
+            samples[j, S_Q] = qi
         if x.shape[0] > 2:
-            samples[k, S_Z] = x[2]
+            samples[j, S_Z] = x[2]
         if u > u_max:
             u = u_max
         elif u < -u_max:
             u = -u_max
-        samples[k, S_X1] = x[0]
-        samples[k, S_X2] = x[1]
-        samples[k, S_XH] = xh
-        samples[k, S_Y] = y
-        samples[k, S_U] = u
-        samples[k, S_UC] = uc
-        samples[k, S_FC] = fc
+        samples[j, S_X1] = x[0]
+        samples[j, S_X2] = x[1]
+        samples[j, S_XH] = xh
+        samples[j, S_Y] = y
+        samples[j, S_U] = u
+        samples[j, S_UC] = uc
+        samples[j, S_FC] = fc
         prog[0] = t_k
         if k == n_samples:
             return C.DONE, k, nout, ts, ys, ks
+        if carry is not None and k > k_start and ((k_stop >= 0 and k >= k_stop) or
+                                                  (chunk_rows > 0 and nout >= chunk_rows)):
+            carry[C_K] = k
+            carry[C_Z] = z
+            carry[C_UPREV] = u_prev
+            carry[C_H] = h
+            if blocks is not None:
+                carry[C_Q] = qi
+                for i in range(w.shape[0]):
+                    carry[C_W + i] = w[i]
+            return PAUSED, k, nout, ts, ys, ks
         u_applied = u if delay == 0 else u_prev
         u_prev = u
         budget = max_steps - stats[C.STEPS]
