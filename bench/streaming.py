@@ -46,7 +46,8 @@ from pathlib import Path
 SETS = ["friction.treatment=event", "friction.eta=null", "compensation.r=1.05", "observer.L=73.5",
         "simulation.max_output_mb=4000"]  # 1e5 s of every step: 22 million rows, 1.8 GB uncompressed
 
-SAMPLED_SETS = ["sampling.rate=20000", "compensation.r=1.05", "observer.L=73.5", "simulation.max_output_mb=8000"]
+SAMPLED_SETS = ["sampling.rate=20000", "compensation.r=1.05", "observer.L=73.5", "simulation.max_output_mb=8000",
+                "simulation.max_steps=100000000"]  # 500 s: 13 million steps
 
 API = """
 import json, sys

@@ -500,3 +500,56 @@ def test_a_failed_sampled_stream_stops_at_the_limit_and_leaves_the_previous_file
     assert str(streamed_failure.value) == str(in_memory_failure.value)
     assert limit_rows - 600 < sink.rows <= limit_rows and sink.samples > 0 and sink.samples % 200 == 0
     assert out.read_bytes() == b"previous result" and list(tmp_path.iterdir()) == [out]
+
+
+SAMPLED_MEMORY_SCRIPT = """
+import resource, sys
+from fricobs import config, engine, experiment, results
+
+def peak_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
+
+sets = ["sampling.rate=20000", "compensation.r=1.05", "observer.L=73.5"]
+short = config.load(None, [*sets, "simulation.t_end=0.5"])
+with results.SimulationWriter(sys.argv[1] + "/warm.h5", short, "test") as sink:  # compile, import, open a file
+    run = experiment.run(short, tail=0.1, sink=sink)
+    sink.finish(run.trajectory, run.summary)
+cfg = config.load(None, [*sets, "simulation.t_end=" + sys.argv[2]])
+base = peak_mb()
+with results.SimulationWriter(sys.argv[1] + "/stream.h5", cfg, "test") as sink:
+    run = experiment.run(cfg, tail=1.0, sink=sink)
+    sink.finish(run.trajectory, run.summary)
+streamed = peak_mb()
+kept = len(run.trajectory.t) + len(run.trajectory.samples["t"])
+run = experiment.run(cfg, tail=1.0)  # the control: the same run held in memory
+results.write_simulation(sys.argv[1] + "/memory.h5", run.trajectory, cfg, run.summary, "test")
+print(sink.rows, sink.samples, kept, len(run.trajectory.t), streamed - base, peak_mb() - base)
+"""
+
+
+def test_a_long_streamed_sampled_run_keeps_its_memory_bounded(tmp_path):
+    """Peak RSS of a real process, as the event treatment's test: a 40 s run at 20 kHz (every step kept:
+    about 960 000 rows and 800 000 samples, 130 MB of columns) streamed with a 1 s window grows the peak by
+    less than 30 % of its size; in memory the same run grows it by more than its size. bench/streaming.py
+    measures longer runs."""
+    import subprocess
+    import sys
+
+    launch = [sys.executable, "-c", "import subprocess, sys; sys.exit(subprocess.run(sys.argv[1:]).returncode)"]
+    for _ in range(2):  # compile first in a process of its own (see the event treatment's test)
+        subprocess.run([sys.executable, "-c", SAMPLED_MEMORY_SCRIPT.split("cfg = ")[0], str(tmp_path)],
+                       check=True, capture_output=True, timeout=300)
+        proc = subprocess.run([*launch, sys.executable, "-c", SAMPLED_MEMORY_SCRIPT, str(tmp_path), "40"],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        rows, n_samples, kept, memory_rows, streamed_mb, memory_mb = proc.stdout.split()
+        rows, n_samples, kept = int(rows), int(n_samples), int(kept)
+        streamed_mb, memory_mb = float(streamed_mb), float(memory_mb)
+        size_mb = (rows * engine.BYTES_PER_ROW + n_samples * engine.BYTES_PER_SAMPLE) / 1e6
+        if memory_mb > size_mb:
+            break
+    assert n_samples == 40 * 20000 + 1 and rows == int(memory_rows) > n_samples and kept < rows / 20
+    assert memory_mb > size_mb, (memory_mb, size_mb)
+    assert streamed_mb < 0.3 * size_mb, (streamed_mb, size_mb)
+    with h5py.File(tmp_path / "stream.h5", "r") as f:
+        assert f["trajectory/t"].shape == (rows,) and f["samples/t"].shape == (n_samples,)

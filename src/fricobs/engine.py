@@ -353,8 +353,8 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     torques along the trajectory (NaN) and the recorded modes (all 0), and runs in the
     calling thread (no signal watching). ``keep_from`` (s): the smooth and switch models
     keep output rows only from the chunk of time that contains it on (and the first row),
-    the event treatment only from ``keep_from`` on (and the first row); the steps and the
-    rows after it are the same.
+    the event treatment only from ``keep_from`` on (and the first row), sampled runs (without a
+    sink) every row; the steps and the rows after it are the same.
 
     ``sink``: an object whose ``write(columns)`` receives the run's rows block by block (one per
     kernel call; :data:`COLUMNS`, values bit-identical to a run without a sink), in the calling
@@ -362,7 +362,9 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     implied); the returned Trajectory holds only the first row and the rows from ``keep_from``
     on (all without ``keep_from``), and ``extra`` has ``transitions`` (mode changes over all
     rows) and ``rows`` (rows written). The event treatment streams its chunks likewise
-    (:data:`EVENT_CHUNK_ROWS`); sampled runs are computed in memory and written as one block.
+    (:data:`EVENT_CHUNK_ROWS`), and so do sampled runs (:data:`SAMPLED_CHUNK_SAMPLES`): their samples go
+    to ``sink.write_samples(block)`` if the sink has it (the returned samples: the first one and those
+    from ``keep_from`` on), else they are all kept in the returned Trajectory.
     """
     check(cfg)
     if sink is not None:
@@ -558,13 +560,6 @@ def _compile_time(call) -> float:
     return time.perf_counter() - t0
 
 
-def _write_whole(traj: Trajectory, sink) -> Trajectory:
-    """With a sink: a run computed in memory (event treatment, sampled loop) as one block."""
-    if sink is not None:
-        sink.write(trajectory_columns(traj))
-    return traj
-
-
 class _Discard:
     """A sink that keeps nothing (an event run that needs only the rows from ``keep_from`` on)."""
 
@@ -694,8 +689,14 @@ class _Samples:
         self.rows += len(block["t"])
 
     def samples(self) -> dict:
-        return {k: np.concatenate([b[k] for b in self.kept]) if len(self.kept) > 1 else self.kept[0][k]
-                for k in self.kept[0]}
+        """The kept samples, concatenated column by column (each column's blocks freed as it is done)."""
+        out = {}
+        for k in list(self.kept[0]):
+            parts = [b.pop(k) for b in self.kept]
+            out[k] = parts[0] if len(parts) == 1 else np.concatenate(parts)
+            del parts
+        self.kept = []
+        return out
 
 
 def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True, keep_from: float | None = None,
