@@ -72,9 +72,15 @@ def test_event_located_on_dense_output(kernel, kind, weights):
     def comp(s):
         return float(np.dot(weights, expm(A * s) @ y0))
 
-    # first sign change of the component on a fine grid, then brentq on the closed form
+    # first sign change of the component on a fine grid (stepped by one matrix exponential), then brentq on the
+    # closed form
     grid = np.linspace(0, 10, 20001)
-    vals = np.array([comp(s) for s in grid])
+    step = expm(A * (grid[1] - grid[0]))
+    ys = np.empty((grid.size, 3))
+    ys[0] = y0
+    for k in range(1, grid.size):
+        ys[k] = step @ ys[k - 1]
+    vals = ys @ np.asarray(weights, float)
     i = np.nonzero(np.sign(vals[1:]) != np.sign(vals[0]))[0][0]
     t_true = brentq(comp, grid[i], grid[i + 1], xtol=1e-15)
     status, t, y, *_ = kernel_run(kernel, y0, 10.0, ev=[kind], signs=[np.sign(vals[0])])
