@@ -426,8 +426,7 @@ def test_sampled_chunks_change_no_step_no_row_and_no_sample(monkeypatch, name, c
     assert lean.extra["rows"] == len(whole.t) and lean.extra["transitions"] == whole.transitions
     # the samples themselves: t_k = k h exactly, u_applied the computed u one sample later with delay 1
     s = whole.samples
-    assert np.array_equal(s["t"], np.arange(n_samples) / cfg.sampling.rate) or \
-        np.array_equal(s["t"], np.arange(n_samples) * (1.0 / cfg.sampling.rate))
+    assert np.array_equal(s["t"], np.arange(n_samples) * (1.0 / cfg.sampling.rate))
     if cfg.sampling.delay:
         assert s["u_applied"][0] == 0.0 and np.array_equal(s["u_applied"][1:], s["u"][:-1])
 
@@ -553,3 +552,15 @@ def test_a_long_streamed_sampled_run_keeps_its_memory_bounded(tmp_path):
     assert streamed_mb < 0.3 * size_mb, (streamed_mb, size_mb)
     with h5py.File(tmp_path / "stream.h5", "r") as f:
         assert f["trajectory/t"].shape == (rows,) and f["samples/t"].shape == (n_samples,)
+
+
+def test_simulate_command_streams_a_sampled_run_into_the_same_file(tmp_path, monkeypatch):
+    monkeypatch.setattr(engine, "SAMPLED_CHUNK_SAMPLES", 300)  # the command runs in this process
+    sets = SAMPLED["full-integral"]
+    args = [a for s in sets for a in ("--set", s)]
+    res = CliRunner().invoke(app, ["simulate", "-o", str(tmp_path / "cli.h5"), "--json", *args])
+    assert res.exit_code == 0, res.output
+    in_memory(config.load(None, sets), tmp_path / "memory.h5")
+    assert_same_file(tmp_path / "memory.h5", tmp_path / "cli.h5")
+    with h5py.File(tmp_path / "cli.h5", "r") as f:
+        assert f["samples/x"].maxshape == (None, 5)  # streamed
