@@ -59,14 +59,14 @@ _FOLDS = (".venv/bin/fricobs continue configs/table-5.2.yaml --set controller.n2
           "--json | jq .folds")
 QUICK = {
     _T52: (_T52 + " --max-points 20",
-           "the whole branch with its shooting check of the fold takes about 40 s; its first 20 points (from "
+           "the whole branch with its shooting check of the fold takes a few seconds warm; its first 20 points (from "
            "the Hopf point) take 2 s and give the next example, plot results/t52.h5, its file"),
     _LONG: (_LONG.replace(" --json", " --set simulation.t_end=50 --json"),
             "20 s and a 103 MB file; the same command to t_end = 50 s"),
 }
 
 SLOW = {
-    _FOLDS: "about 40 s to the fold (point 65, with its shooting check); the same command on the first points is "
+    _FOLDS: "seconds to the fold with its shooting check (more cold); the same command on the first points is "
             "the quick variant of the Table 5.2 example before it",
     ".venv/bin/fricobs continue configs/table-5.2.yaml --set compensation.r=1.01 --from simulation "
     "--range 1.0:1.02": "about 30 s (a 60 s Radau simulation, then 150 points)",
