@@ -84,15 +84,15 @@ def run_fricobs(key: str, method: str | None = None, rtol=RTOL, atol=ATOL, repea
     return best, tr
 
 
-def run_scipy(key: str, repeats: int = 2):
+def run_scipy(key: str, repeats: int = 2, method: str | None = None):
     fun, jac = problem(key)
     x0 = [1.0, 0.0, 0.0, 0.0]
-    method = CASES[key]["scipy"]
+    method = method or CASES[key]["scipy"]
     best, sol = math.inf, None
     for _ in range(repeats):
         t0 = time.perf_counter()
         sol = solve_ivp(fun, (0.0, T_ENDS[key]), x0, method=method, rtol=RTOL, atol=ATOL,
-                        **({"jac": jac} if jac is not None else {}))
+                        **({"jac": jac} if jac is not None and method == "Radau" else {}))
         best = min(best, time.perf_counter() - t0)
     return best, sol
 
@@ -131,6 +131,7 @@ def main(argv=None) -> int:
              "scipy error | steps (fricobs / scipy) | command: fricobs simulate [s] | scipy script [s] | ratio |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     ok = True
+    extra = []
     for key, case in CASES.items():
         t_fr, tr = run_fricobs(key)
         _, ref = run_fricobs(key, method=case["reference"], rtol=1e-13, atol=1e-15, repeats=1)
@@ -140,13 +141,18 @@ def main(argv=None) -> int:
         err_sp = float(np.max(np.abs(sol.y[:, -1] - x_ref)))
         c_fr, c_sp = commands(key)
         ratio = t_sp / t_fr
+        if case["scipy"] != "Radau":  # non-stiff: also a scipy user's default method, as bench/run.py compares
+            t_rk, sol_rk = run_scipy(key, repeats=1, method="RK45")
+            err_rk = float(np.max(np.abs(sol_rk.y[:, -1] - x_ref)))
+            extra.append(f"* {key}: scipy RK45 (the default) {t_rk:.4g} s, {sol_rk.t.size - 1} steps, error "
+                         f"{err_rk:.2g}: {t_rk / t_fr:.0f}x fricobs")
         ok &= ratio >= 100.0 and err_fr <= 10.0 * max(err_sp, 1e-13)
         lines.append(f"| {case['title']} | {tr.method} | {t_fr:.4g} | {case['scipy']} | {t_sp:.4g} | {ratio:.0f}x | "
                      f"{err_fr:.2g} | {err_sp:.2g} | {int(tr.stats['steps'])} / {sol.t.size - 1} | {c_fr:.3g} | "
                      f"{c_sp:.3g} | {c_sp / c_fr:.1f}x |")
         print(lines[-1], flush=True)
-    lines += ["", "Goal (issue 19): each at least 100x the plain script at equal accuracy: "
-              + ("met." if ok else "NOT met (see the table).")]
+    lines += ["", *extra, "", "Goal (issue 19): each at least 100x the plain script of the same algorithm at equal "
+              "accuracy: " + ("met." if ok else "NOT met (see the table).")]
     text = "\n".join(lines) + "\n"
     if args.output:
         args.output.write_text(text)
