@@ -24,7 +24,7 @@ import re
 from dataclasses import dataclass, field
 
 from .._format import fmt
-from .worker import COUNTERS, METRICS
+from .worker import CLASSES, COUNTERS, METRICS
 
 RULE_KEYS = ("name", "where", "classification", "max", "min")
 BOUND_KEYS = (*METRICS, *COUNTERS)
@@ -319,8 +319,6 @@ def parse_rule(number: int, data, location: str = "") -> Rule:
             raise RuleError(f"where: {exc}") from None
         rule.where = data["where"].strip()
     if "classification" in data:
-        from .table import CLASSES  # here: table imports spec, which imports this module
-
         classes = data["classification"]
         classes = [classes] if isinstance(classes, str) else classes
         if not isinstance(classes, list) or not classes or not all(isinstance(c, str) for c in classes):

@@ -27,9 +27,7 @@ import numpy as np
 from .._files import atomic_path
 from ..model import loop
 from .spec import Spec
-from .worker import COUNTERS, METRICS, state_columns
-
-CLASSES = ("rest_origin", "rest_set", "periodic", "unresolved", "failed")
+from .worker import CLASSES, COUNTERS, METRICS, state_columns
 
 
 def ic_columns(n: int) -> tuple[str, ...]:

@@ -26,6 +26,8 @@ def state_columns(layout) -> tuple[str, ...]:
     blocks): the final state by name (DESIGN.md section 8)."""
     return tuple(f"{n}_final" for n in layout.names if f"{n}_final" not in METRICS)
 COUNTERS = ("steps", "rhs_evals")
+CLASSES = ("rest_origin", "rest_set", "periodic", "unresolved", "failed")
+"""The classes a sweep point can get (the table's ``classification`` column)."""
 
 _BASES: dict[str, config.Config] = {}
 _CURRENT: list = []  # the process pool's base config (set by init_pool_worker)
