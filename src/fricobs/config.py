@@ -154,6 +154,23 @@ class Plant(_Section):
     J: PosFloat = Field(description="total inertia of driveline and arm, kg m^2/rad")
 
 
+def _sets_shape(data: dict, required: tuple[str, ...], asym_what: str, missing_what: str, expected: str) -> None:
+    """The one shape check of a friction parameter set: the symmetric keys or both ``positive:`` and
+    ``negative:`` sets, not a mix; the symmetric keys ``required`` present (``Fs: ~`` is missing too)."""
+    sym = [k for k in ("Fs", "Fc", "vs", "b", "beta") if k in data]
+    asym = [k for k in ("positive", "negative") if k in data]
+    if sym and asym:
+        raise ValueError(f"give either Fs, Fc, vs, b, beta (symmetric) or positive: and negative: (asymmetric), "
+                         f"not both (found {', '.join(sym + asym)})")
+    if asym and len(asym) != 2:
+        raise ValueError(f"{asym_what} needs both positive: and negative: parameter sets")
+    if not asym:
+        missing = [k for k in required if data.get(k) is None]
+        if missing:
+            raise ValueError(f"missing {missing_what} {', '.join(missing)}: expected {expected}, or positive: and "
+                             "negative: sets")
+
+
 def _check_levels(Fs, Fc) -> None:
     if Fs is not None and Fc is not None and Fs < Fc:
         raise ValueError(f"@Fc: expected Fs >= Fc > 0, got Fs = {Fs} < Fc = {Fc}")
@@ -205,22 +222,8 @@ class Friction(_Section):
     def _shape(cls, data):
         if not isinstance(data, dict):
             return data
-        sym = [k for k in ("Fs", "Fc", "vs", "b", "beta") if k in data]
-        asym = [k for k in ("positive", "negative") if k in data]
-        if sym and asym:
-            raise ValueError(
-                f"give either Fs, Fc, vs, b, beta (symmetric) or positive: and negative: (asymmetric), "
-                f"not both (found {', '.join(sym + asym)})"
-            )
-        if asym and len(asym) != 2:
-            raise ValueError("asymmetric friction needs both positive: and negative: parameter sets")
-        if not asym:
-            missing = [k for k in ("Fs", "Fc", "vs", "b") if data.get(k) is None]  # "Fs: ~" is missing too
-            if missing:
-                raise ValueError(
-                    f"missing friction parameter(s) {', '.join(missing)}: expected Fs, Fc, vs, b (and optional "
-                    "beta) for symmetric friction, or positive: and negative: sets"
-                )
+        _sets_shape(data, ("Fs", "Fc", "vs", "b"), "asymmetric friction", "friction parameter(s)",
+                    "Fs, Fc, vs, b (and optional beta) for symmetric friction")
         model = data.get("model")
         lugre_keys = [k for k in ("sigma0", "sigma1") if data.get(k) is not None]
         if lugre_keys and model != "lugre":
@@ -360,22 +363,8 @@ class CompensationModel(_Section):
     def _shape(cls, data):
         if not isinstance(data, dict):
             return data
-        sym = [k for k in ("Fs", "Fc", "vs", "b", "beta") if k in data]
-        asym = [k for k in ("positive", "negative") if k in data]
-        if sym and asym:
-            raise ValueError(
-                f"give either Fs, Fc, vs, b, beta (symmetric) or positive: and negative: (asymmetric), "
-                f"not both (found {', '.join(sym + asym)})"
-            )
-        if asym and len(asym) != 2:
-            raise ValueError("an asymmetric compensation model needs both positive: and negative: parameter sets")
-        if not asym:
-            missing = [k for k in ("Fs", "Fc", "vs") if data.get(k) is None]  # "Fs: ~" is missing too
-            if missing:
-                raise ValueError(
-                    f"missing compensation model parameter(s) {', '.join(missing)}: expected Fs, Fc, vs (and "
-                    "optional b, beta) for a symmetric model, or positive: and negative: sets"
-                )
+        _sets_shape(data, ("Fs", "Fc", "vs"), "an asymmetric compensation model", "compensation model parameter(s)",
+                    "Fs, Fc, vs (and optional b, beta) for a symmetric model")
         return data
 
     @model_validator(mode="after")

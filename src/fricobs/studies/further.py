@@ -35,7 +35,7 @@ from .._format import fmt
 from ..analysis import critical_gain as cg
 from ..errors import RunError
 from ..sweep import spec as sweep_spec
-from .common import Q, figure
+from .common import Q, Study, figure
 from .jaggedness import jaggedness
 from .report import rel
 from .report import table as _table
@@ -50,26 +50,6 @@ def config_dir() -> Path:
     return config.project_configs("further")
 
 
-@dataclass
-class Study:
-    """One question's config, its points and its quick variant."""
-
-    name: str
-    base: config.Config
-    spec: sweep_spec.Spec
-
-    @property
-    def points(self) -> list[dict]:
-        return self.spec.points(self.base)
-
-    @property
-    def tail(self) -> float | None:
-        return self.spec.tail
-
-    def config(self, overrides: dict) -> config.Config:
-        return config.override(self.base, overrides)
-
-
 def load(name: str, quick: bool, where: Path | None = None, sets: tuple = ()) -> Study:
     path = Path(where or config_dir()) / f"{name}.yaml"
     base, sections = config.load_with_sections(path, list(sets), ("sweep",))
@@ -80,7 +60,7 @@ def load(name: str, quick: bool, where: Path | None = None, sets: tuple = ()) ->
         base = config.override(base, {"simulation.t_end": base.simulation.t_end / 5})
         spec.tail = None if spec.tail is None else spec.tail / 5
     sweep_spec.validate(base, spec)
-    return Study(name, base, spec)
+    return Study(name, base, spec, path)
 
 
 @dataclass
