@@ -9,9 +9,9 @@ trailing comment states as ``# -> exit N``. A pipe into ``jq`` runs with ``pipef
 installed, the part before the pipe runs and its output must be one JSON object.
 
 Not every example can run in a test's time: ``SKIP`` lists the ones that never run here (``make``
-targets, servers), ``QUICK`` the ones that run in a stated quick variant and ``SLOW`` the ones
-left out of ``test_examples_run``. The ``slow`` test ``test_page_as_written`` runs each page that has
-``QUICK`` or ``SLOW`` examples once more with every example but the ``SKIP`` ones as written. Each
+targets, servers), ``QUICK`` the ones that have a stated quick variant and ``SLOW`` the ones that need
+minutes. A page with neither runs in ``test_examples_run``; a page with ``QUICK`` or ``SLOW`` examples
+runs in the ``slow`` test ``test_page_as_written``, every example but the ``SKIP`` ones as written. Each
 entry says why, and every entry must still be an example of some page
 (``test_lists_name_existing_examples``), so the lists cannot go stale.
 """
@@ -198,12 +198,17 @@ def _run_page(page: Path, folder: Path, as_written: bool) -> None:
     assert not failures, "\n\n".join(failures)
 
 
-@pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
+LONG_PAGES = [p for p in PAGES if any(ex.command in QUICK or ex.command in SLOW for ex in examples(p))]
+
+
+# a page with QUICK or SLOW examples runs whole in test_page_as_written (slow), which runs every example this
+# test would (the QUICK ones as written): it is left out here, so that `make test` stays within its time
+SHORT_PAGES = [p for p in PAGES if p not in LONG_PAGES]
+
+
+@pytest.mark.parametrize("page", SHORT_PAGES, ids=[p.name for p in SHORT_PAGES])
 def test_examples_run(page, tmp_path):
     _run_page(page, _session(tmp_path), as_written=False)
-
-
-LONG_PAGES = [p for p in PAGES if any(ex.command in QUICK or ex.command in SLOW for ex in examples(p))]
 
 
 @pytest.mark.slow
