@@ -388,26 +388,15 @@ def write_branch(path, cfg, groups: dict[str, dict[str, np.ndarray]], attrs: dic
     equilibrium branch: ``values``, ``stable``).
     """
 
-    def fill(f):
-        _root_attrs(f, cfg, command, "branch")
-        for name, datasets in groups.items():
-            g = f.create_group(name)
-            for key, data in datasets.items():
-                data = np.asarray(data)
-                if data.dtype.kind in ("U", "O"):
-                    g.create_dataset(key, data=[str(x) for x in data.ravel()], dtype=h5py.string_dtype())
-                else:
-                    g.create_dataset(key, data=data, compression="gzip" if data.size > 1000 else None)
-            _set_attrs(g, attrs.get(name, {}))
-
-    return atomic_write(path, fill, _nbytes(*(v for g in groups.values() for v in g.values())))
+    return write_groups(path, cfg, "branch", groups, attrs, command)
 
 
 def write_groups(path, cfg, kind: str, groups: dict[str, dict[str, np.ndarray]], attrs: dict[str, dict],
                  command: str) -> Path:
-    """A result of named groups of datasets, of result-file kind ``kind`` (root attribute ``kind``).
+    """A result of named groups of datasets, of result-file kind ``kind`` (root attribute ``kind``): the
+    writer of branches (:func:`write_branch`), fold curves (:func:`write_fold_curve`) and of
 
-    Used by ``fricobs identify`` (kind ``identification``: groups ``positive`` and ``negative`` with
+    ``fricobs identify`` (kind ``identification``: groups ``positive`` and ``negative`` with
     the measured ``velocity`` and ``torque``, the fitted ``curve_velocity`` and ``curve_torque``, the
     fitted parameters as attributes) and ``fricobs design`` (kind ``design``: group ``grid`` with one
     axis dataset per swept key and the worst-case ``error``, ``error_nominal``, ``limit_cycle_possible``,
@@ -440,13 +429,4 @@ def write_fold_curve(path, cfg, groups: dict[str, dict[str, np.ndarray]], attrs:
     config's value of it (``start``).
     """
 
-    def fill(f):
-        _root_attrs(f, cfg, command, "fold_curve")
-        for name, datasets in groups.items():
-            g = f.create_group(name)
-            for key, data in datasets.items():
-                data = np.asarray(data)
-                g.create_dataset(key, data=data, compression="gzip" if data.size > 1000 else None)
-            _set_attrs(g, attrs.get(name, {}))
-
-    return atomic_write(path, fill, _nbytes(*(v for g in groups.values() for v in g.values())))
+    return write_groups(path, cfg, "fold_curve", groups, attrs, command)
