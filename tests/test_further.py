@@ -461,3 +461,25 @@ def test_actuator_hopf_value_tends_to_5_6_as_the_lag_vanishes():
     assert all(d < 0 for d in diffs)
     for a, b in zip(diffs, diffs[1:], strict=False):
         assert 8.0 < a / b < 12.0, diffs
+
+
+@pytest.mark.slow
+def test_fold_curve_over_l2_of_the_full_order_loop_passes_through_its_one_parameter_folds(tmp_path):
+    """--fold-curve observer.l2 on the full-order loop: at l2 = 9976 and at the config's 10952 the curve's r_Fold is
+    the fold a one-parameter continuation finds there, within 1e-9 (measured: 1.0005067 and 1.0006198, the
+    latter 2e-16 apart); r_Fold grows with l2 and r_b falls (the coexistence region shrinks toward r = 1 as
+    l2/l1 approaches L_c)."""
+    path = tmp_path / "full.yaml"
+    path.write_text(FULL_SMOOTH)
+    out = fricobs("continue", str(path), "--fold-curve", "observer.l2", "--range", "9000:13000", "--fold-steps", "2",
+                  "-o", str(tmp_path / "fc.h5"), "--json")
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    curve = {row["observer.l2"]: row["r"] for row in res["fold_curve"]}
+    hopf = [row["r"] for row in sorted(res["hopf_curve"], key=lambda row: row["observer.l2"])]
+    rs = [curve[k] for k in sorted(curve)]
+    assert all(b > a for a, b in zip(rs, rs[1:], strict=False)) and all(b < a for a, b in zip(hopf, hopf[1:],
+                                                                                                 strict=False))
+    for l2 in (9976.0, 10952.0):
+        one = json.loads(fricobs("continue", str(path), "--set", f"observer.l2={l2}", "--json").stdout)
+        assert curve[l2] == pytest.approx(one["folds"][0]["r"], abs=1e-9)

@@ -108,7 +108,7 @@ def _fold_curve(cfg, set_, second, param, start, range_, steps, output, json_out
     """``fricobs continue --fold-curve KEY``: r_Fold and r_b against a second parameter."""
     from .. import plots, results
     from ..analysis.continuation import fold_curve as FC
-    from ..model.layout import thesis_loop_only
+    from ..analysis.stability import smooth_loop
 
     if second not in FC.SECOND:
         raise UserError(f"--fold-curve {second!r}: expected one of {', '.join(FC.SECOND)}")
@@ -118,10 +118,9 @@ def _fold_curve(cfg, set_, second, param, start, range_, steps, output, json_out
     if steps < 1:
         raise UserError("--fold-steps must be at least 1")
     conf = load_config(cfg, set_)
-    thesis_loop_only(conf, "continuation")
-    if conf.friction.model != "smooth":
-        raise UserError(f"{conf.source}: friction.model: the fold curve needs the smooth friction model (3.1): "
-                        "set friction.model: smooth and eps")
+    if not smooth_loop(conf):
+        raise UserError(f"{conf.source}: friction.model: the fold curve needs a smooth loop: the smooth friction "
+                        "model (3.1) (friction.model: smooth and eps), or LuGre with compensation.law: smooth")
     bounds = _parse_range(range_)
     out_path = check_output(output or Path("results") / f"{conf.name}-fold-curve.h5", (".h5", ".hdf5"),
                             inputs=(cfg,))

@@ -35,7 +35,7 @@ from . import branch as B
 from . import collocation as col
 from .system import System, loop_system
 
-SECOND = ("observer.L", "controller.n2", "friction.eps")
+SECOND = ("observer.L", "controller.n2", "friction.eps", "observer.l1", "observer.l2", "controller.ni")
 """Second parameters a fold curve can follow (the first is ``compensation.r``)."""
 GEOMETRIC = ("friction.eps",)
 """Second parameters stepped in their logarithm (equal ratios, not equal differences)."""
@@ -185,10 +185,19 @@ def locate_refined(system: System, orbit: col.Orbit, *, mesh_target: float = 1e-
 
 
 def hopf_point(cfg) -> dict:
-    """The Hopf value r_b (5.6) of ``cfg`` and the period of its critical pair."""
-    from ..stability import hopf_value
+    """The Hopf value r_b (5.6) of ``cfg`` (a loop of further blocks: found from its eigenvalues,
+    :func:`fricobs.analysis.stability.loop_stability`) and the period of its critical pair."""
+    from ...errors import RunError
+    from ...model.assemble import is_thesis_loop
+    from ..stability import hopf_value, loop_stability
 
-    r_b = float(hopf_value(cfg))
+    if is_thesis_loop(cfg):
+        r_b = float(hopf_value(cfg))
+    else:
+        found = loop_stability(cfg).r_hopf
+        if found is None:
+            raise RunError(f"{cfg.source}: the origin has no Hopf point in r in [0, 5] (fricobs stability)")
+        r_b = float(found)
     lam, _ = B.hopf_eigen(loop_system(cfg, "compensation.r"), r_b)
     return {"r": r_b, "period": 2 * math.pi / abs(lam.imag)}
 
