@@ -29,15 +29,15 @@ TWO_OVER_PI = 2.0 / math.pi
 
 
 @kernel
-def side(v):
-    """Offset of the parameter set for velocity ``v`` (``v = 0``: positive)."""
-    return NEG if v < 0.0 else POS
+def side_of(v, pos, neg):
+    """Offset of the set of the pair ``(pos, neg)`` for velocity ``v`` (``v = 0``: positive)."""
+    return neg if v < 0.0 else pos
 
 
 @kernel
-def comp_side(v):
-    """Offset of the compensation's parameter set for velocity ``v`` (``v = 0``: positive)."""
-    return CNEG if v < 0.0 else CPOS
+def side(v):
+    """Offset of the plant's parameter set for velocity ``v`` (``v = 0``: positive)."""
+    return side_of(v, POS, NEG)
 
 
 @kernel
@@ -170,9 +170,15 @@ def same_side(c, a):
 
 
 @jit
+def smooth_of(v, p, pos, neg):
+    """Smooth friction (3.1), ``f(v) = (2/pi) g(v) atan(eps v)``, with the sets ``(pos, neg)``, Nm."""
+    return TWO_OVER_PI * stribeck(v, p, side_of(v, pos, neg)) * math.atan(p[EPS] * v)
+
+
+@jit
 def smooth(v, p):
-    """Smooth friction (3.1), ``f(v) = (2/pi) g(v) atan(eps v)``, Nm."""
-    return TWO_OVER_PI * stribeck(v, p, side(v)) * math.atan(p[EPS] * v)
+    """Smooth friction (3.1) with the plant's sets, Nm."""
+    return smooth_of(v, p, POS, NEG)
 
 
 @jit
@@ -221,9 +227,15 @@ def smooth_mean_slope(c, e, p):
 
 
 @jit
+def slip_of(v, p, pos, neg):
+    """Slip friction ``g(v) sgn(v)`` of (4.1) for ``v != 0`` with the sets ``(pos, neg)``, Nm."""
+    return stribeck(v, p, side_of(v, pos, neg)) * sgn(v)
+
+
+@jit
 def slip(v, p):
     """Slip friction ``g(v) sgn(v)`` of (4.1) for ``v != 0``, Nm."""
-    return stribeck(v, p, side(v)) * sgn(v)
+    return slip_of(v, p, POS, NEG)
 
 
 @jit
@@ -233,9 +245,15 @@ def slip_slope(v, p):
 
 
 @jit
+def static_level_of(direction, p, pos, neg):
+    """Static level ``Fs`` of the sets ``(pos, neg)`` in the direction ``sgn(direction)``, Nm."""
+    return p[side_of(direction, pos, neg) + FS]
+
+
+@jit
 def static_level(direction, p):
     """Static level ``Fs`` in the direction ``sgn(direction)``, Nm."""
-    return p[side(direction) + FS]
+    return static_level_of(direction, p, POS, NEG)
 
 
 @jit
@@ -248,11 +266,17 @@ def nonsmooth(u, v, p):
 
 
 @jit
-def compensation(uc, v, p):
-    """Compensation rule (4.2): ``Fs sgn(uc)`` at ``v = 0``, else ``g(v) sgn(v)``."""
+def compensation_of(uc, v, p, pos, neg):
+    """Compensation rule (4.2) with the sets ``(pos, neg)``: ``Fs sgn(uc)`` at ``v = 0``, else ``g(v) sgn(v)``."""
     if v == 0.0:
-        return static_level(uc, p) * sgn(uc)
-    return slip(v, p)
+        return static_level_of(uc, p, pos, neg) * sgn(uc)
+    return slip_of(v, p, pos, neg)
+
+
+@jit
+def compensation(uc, v, p):
+    """Compensation rule (4.2) with the plant's sets."""
+    return compensation_of(uc, v, p, POS, NEG)
 
 
 @jit
@@ -267,11 +291,17 @@ def switch(u, v, p):
 
 
 @jit
-def switch_compensation(uc, v, p):
-    """Compensation for the switch model (4.52)."""
+def switch_compensation_of(uc, v, p, pos, neg):
+    """Compensation for the switch model (4.52) with the sets ``(pos, neg)``."""
     if abs(v) > p[ETA]:
-        return slip(v, p)
-    return static_level(uc, p) * sgn(uc)
+        return slip_of(v, p, pos, neg)
+    return static_level_of(uc, p, pos, neg) * sgn(uc)
+
+
+@jit
+def switch_compensation(uc, v, p):
+    """Compensation for the switch model (4.52) with the plant's sets."""
+    return switch_compensation_of(uc, v, p, POS, NEG)
 
 
 # ------------------------------------ compensation by the compensation's own model (compensation.model)
@@ -280,35 +310,19 @@ def switch_compensation(uc, v, p):
 @jit
 def comp_smooth(v, p):
     """Smooth compensation (3.1) with the compensation's sets, ``(2/pi) g_c(v) atan(eps v)``, Nm."""
-    return TWO_OVER_PI * stribeck(v, p, comp_side(v)) * math.atan(p[EPS] * v)
-
-
-@jit
-def comp_slip(v, p):
-    """``g_c(v) sgn(v)`` with the compensation's sets, for ``v != 0``, Nm."""
-    return stribeck(v, p, comp_side(v)) * sgn(v)
-
-
-@jit
-def comp_static_level(direction, p):
-    """The compensation's static level ``Fs`` in the direction ``sgn(direction)``, Nm."""
-    return p[comp_side(direction) + FS]
+    return smooth_of(v, p, CPOS, CNEG)
 
 
 @jit
 def model_compensation(uc, v, p):
     """Rule (4.2) with the compensation's sets: ``Fs sgn(uc)`` at ``v = 0``, else ``g_c(v) sgn(v)``, Nm."""
-    if v == 0.0:
-        return comp_static_level(uc, p) * sgn(uc)
-    return comp_slip(v, p)
+    return compensation_of(uc, v, p, CPOS, CNEG)
 
 
 @jit
 def model_switch_compensation(uc, v, p):
     """Rule (4.52) with the compensation's sets (band half width ``eta``), Nm."""
-    if abs(v) > p[ETA]:
-        return comp_slip(v, p)
-    return comp_static_level(uc, p) * sgn(uc)
+    return switch_compensation_of(uc, v, p, CPOS, CNEG)
 
 
 # ------------------------------------------------------------ LuGre (DESIGN.md section 8)
