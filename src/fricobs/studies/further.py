@@ -31,6 +31,7 @@ import matplotlib as mpl
 import numpy as np
 
 from .. import __version__, config, experiment, plots
+from .._files import write_files
 from .._format import fmt
 from ..analysis import critical_gain as cg
 from ..errors import RunError
@@ -521,10 +522,7 @@ def run_all(out: Path, quick: bool = False, names: tuple[str, ...] = NAMES, wher
         if progress:
             progress(f"{name}: {fmt(a.seconds, decimals=1, unit='s')}")
     path = out / "REPORT.md"
-    text = markdown(answers, out, time.perf_counter() - t0, quick)
-    tmp = path.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    write_files({path: markdown(answers, out, time.perf_counter() - t0, quick)})
     return path
 
 
