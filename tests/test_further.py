@@ -74,7 +74,7 @@ def test_lugre_approaches_the_exact_stick_slip_loop():
     1.1e-5 for sigma0 = 1e3 ... 1e6, a rate of about sigma0^-0.83 over the last two decades."""
     base = {"simulation.t_end": 20.0, "compensation.r": 0.5}
     exact = engine.simulate(default({**base, "friction.treatment": "event", "friction.eta": None}), detail=False)
-    x1_exact = exact.final_state[0] if hasattr(exact, "final_state") else exact.x[-1][0]
+    x1_exact = exact.layout.final(exact.x, "x1")
     errors = []
     sigmas = [1e3, 1e4, 1e5, 1e6]
     for s0 in sigmas:
