@@ -21,7 +21,7 @@ from . import modes
 from . import params as P
 from .errors import RunError, UserError
 from .integrate import common as C
-from .model import assemble, kernels
+from .model import assemble, kernels, specialised
 from .model import loop as system
 from .model import plant as plant_block
 from .model.layout import Layout
@@ -35,6 +35,15 @@ def integrator(method: str):
         raise ValueError(f"unknown integration method {method!r}")
     module = importlib.import_module(f"{__package__}.integrate.{method}")
     return module.integrate
+
+
+def specialise(model: tuple, method: str) -> tuple:
+    """The kernel model a run of ``method`` integrates: a composed loop with its field (and, where the method
+    has one, its stage loop) compiled for its composition (:mod:`fricobs.model.specialised`); the same
+    arithmetic, so the same bits. Other models as they are."""
+    model = specialised.model(model)
+    module = importlib.import_module(f"{__package__}.integrate.{method}")
+    return module.specialise(model) if hasattr(module, "specialise") else model
 
 MAX_RESTARTS = 100_000  # e = 0 restarts of the estimate-coordinate strategy (section 3.6)
 NO_OUTPUT = 1e300  # an output grid step beyond any run: no rows
@@ -432,7 +441,7 @@ def _prepare(cfg, method: str, detail: bool) -> _Continuous:
     else:
         ev_kinds = ev_signs = None  # the integrator's specialisation without event code
     pk = P.frozen(p)
-    model = assemble.kernel_model(cfg, coords, p)
+    model = specialise(assemble.kernel_model(cfg, coords, p), method)
     kernel = integrator(method)
     compile_s = _warm_up(kernel, pk, model, ev_kinds, dt_out)
     return _Continuous(cfg, method, cfg.friction.law, p, pk, coords, kernel, model, y0, dt_out, restart, ev_kinds,

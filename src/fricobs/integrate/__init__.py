@@ -20,8 +20,11 @@ must:
 1. Integrate the model ``model`` (a tuple of :mod:`fricobs.model.kernels`; its length is its family,
    which prunes the other models' code) with parameter record ``p`` and held input ``u`` from
    ``(t0, y0)`` towards ``t1``, calling only ``kernels.rhs`` / ``kernels.jacobian`` /
-   ``kernels.error_weights``: it knows nothing of friction, observers or layouts. The state size is
-   ``y0.shape[0]``; nothing assumes 3.
+   ``kernels.error_weights`` (its stages through ``specialised.stage_rhs``, which is ``kernels.rhs``
+   except for a composed loop with a field compiled for its composition, :mod:`fricobs.model.specialised`;
+   a method may also offer ``specialise(model)``, its whole stage loop compiled for a composition, as
+   :func:`fricobs.integrate.dop853.specialise` does): it knows nothing of friction, observers or
+   layouts. The state size is ``y0.shape[0]``; nothing assumes 3.
 2. Start from ``h`` if ``h > 0``, else choose the first step itself (Hairer's heuristic). Every call
    evaluates its first stage afresh at ``(t0, y0)``: nothing (no first-same-as-last stage, no
    Jacobian) is carried over from a previous call. That is what a driver relies on *after a switch*

@@ -18,10 +18,15 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
+from numba import types
 
 from .._jit import jit, kernel
+from ..model import composed, specialised
 from ..model.kernels import error_weights, rhs
+from ..model.specialised import record_array, stage_rhs
+from ..params import NPAR
 from . import common as C
 from .dopri5 import initial_step
 from .events import after_step, count
@@ -124,8 +129,8 @@ DEGREE = 7  # of the dense output polynomial
 
 
 @kernel
-def _stage(s, t, h, y, K, yt, p, model, u):
-    """``K[s] = f(t + c_s h, y + h sum_j a_sj K[j])``."""
+def _stage_point(s, h, y, K, yt):
+    """``yt = y + h sum_j a_sj K[j]``, the point of stage ``s``."""
     n = y.shape[0]
     first = FIRST[s]
     for i in range(n):
@@ -133,11 +138,54 @@ def _stage(s, t, h, y, K, yt, p, model, u):
         for j in range(first, s):
             acc += A[s, j] * K[j, i]
         yt[i] = y[i] + h * acc
-    rhs(t + NODES[s] * h, yt, p, model, u, K[s])
+
+
+@kernel
+def _stage(s, t, h, y, K, yt, p, p_array, model, u):
+    """``K[s] = f(t + c_s h, y + h sum_j a_sj K[j])`` (``p_array``: the record as an array, for the
+    specialised field of a composed loop, :mod:`fricobs.model.specialised`)."""
+    _stage_point(s, h, y, K, yt)
+    stage_rhs(t + NODES[s] * h, yt, p, p_array, model, u, K[s])
+
+
+_STAGES_SIGNATURE = types.void(types.float64, types.float64, *(types.CPointer(types.float64),) * 4)
+_STAGE_LOOPS: dict[tuple, object] = {}  # composition -> its compiled stage loop (kept alive: its address)
+
+
+def specialise(m: tuple) -> tuple:
+    """A composed model ``m`` with its :data:`~fricobs.model.composed.STAGES` entry set to the address of
+    this method's stage loop compiled for its composition (:mod:`fricobs.model.specialised`): stages 1..12
+    of a step in one native call, the field inlined with its composition a constant. Other models as they
+    are."""
+    if len(m) != composed.FAMILY or numba.config.DISABLE_JIT:
+        return m
+    key = specialised.bare(m)
+    if key not in _STAGE_LOOPS:
+        _STAGE_LOOPS[key] = _stage_loop(key)
+    return m[:composed.STAGES] + (_STAGE_LOOPS[key].address,) + m[composed.STAGES + 1:]
+
+
+def _stage_loop(m: tuple):
+    """The C callback ``(t, h, y*, K*, yt*, p*)`` computing stages 1..12 of a step of the composed model
+    ``m``. Stage 12 is ``f(t + h, y_new)``: row 12 of ``A`` holds the weights ``b``, so its point, left in
+    ``yt``, is the new solution, summed term by term as :func:`integrate_in` sums it."""
+    n = m[composed.N]
+    rows = A.shape[0]
+
+    def stages_of_composition(t, h, y_ptr, k_ptr, yt_ptr, p_ptr):
+        y = numba.carray(y_ptr, (n,))
+        K = numba.carray(k_ptr, (rows, n))
+        yt = numba.carray(yt_ptr, (n,))
+        p = numba.carray(p_ptr, (NPAR,))
+        for s in range(1, N_STAGES + 1):
+            _stage_point(s, h, y, K, yt)
+            composed.field(t + NODES[s] * h, yt, p, m, K[s])
+
+    return specialised.compile_callback(stages_of_composition, _STAGES_SIGNATURE)
 
 
 @jit
-def _dense(t, h, y, y_new, K, yt, p, model, u, coef):
+def _dense(t, h, y, y_new, K, yt, p, p_array, model, u, coef):
     """Monomial coefficients (``coef[k]`` of ``theta^k``) of the 7th-order dense output.
 
     Hairer's form ``y + theta (F0 + (1-theta) (F1 + theta (F2 + (1-theta) (F3 + theta (F4 +
@@ -146,7 +194,7 @@ def _dense(t, h, y, y_new, K, yt, p, model, u, coef):
     Compiled on its own (called from two places, on the few steps that need it).
     """
     for s in range(13, 16):
-        _stage(s, t, h, y, K, yt, p, model, u)
+        _stage(s, t, h, y, K, yt, p, p_array, model, u)
     n = y.shape[0]
     F = np.empty(7)
     for i in range(n):
@@ -186,6 +234,7 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
     coef = np.zeros((DEGREE + 1, n))
     nev = count(ev_kinds)
     g_new = np.empty(max(nev, 1))
+    p_array = record_array(p)
     t = t0
     rhs(t, y, p, model, u, K[0])
     stats[C.RHS] += 1
@@ -200,14 +249,20 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
         status, h, last = C.step_guard(steps, max_steps, t, h, t1)
         if status != C.RUNNING:
             return status, t, y, h, nout, ts, ys, -1
-        for s in range(1, N_STAGES):
-            _stage(s, t, h, y, K, yt, p, model, u)
-        for i in range(n):
-            acc = B[0] * K[0, i]
-            for j in range(5, N_STAGES):  # b_1 .. b_4 are zero
-                acc += B[j] * K[j, i]
-            y_new[i] = y[i] + h * acc
-        rhs(t + h, y_new, p, model, u, K[12])
+        stage_loop = specialised.address(model, composed.STAGES)
+        if stage_loop != 0:  # a composed loop's stages compiled for its composition (:func:`specialise`)
+            specialised.call(stage_loop, (t, h, y, K, yt, p_array))
+            for i in range(n):
+                y_new[i] = yt[i]
+        else:
+            for s in range(1, N_STAGES):
+                _stage(s, t, h, y, K, yt, p, p_array, model, u)
+            for i in range(n):
+                acc = B[0] * K[0, i]
+                for j in range(5, N_STAGES):  # b_1 .. b_4 are zero
+                    acc += B[j] * K[j, i]
+                y_new[i] = y[i] + h * acc
+            stage_rhs(t + h, y_new, p, p_array, model, u, K[12])
         stats[C.RHS] += N_STAGES
         steps += 1
         error_weights(y, y_new, rtol, atol, scale, model, p)
@@ -237,11 +292,11 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
         # the dense output only where it is used: events, or a grid point inside this step (without
         # either, ev_kinds and dt_out are None and both calls are pruned: _dense is not compiled)
         if ev_kinds is not None and nev > 0:
-            stats[C.RHS] += _dense(t, h, y, y_new, K, yt, p, model, u, coef)
+            stats[C.RHS] += _dense(t, h, y, y_new, K, yt, p, p_array, model, u, coef)
         elif dt_out is not None and dt_out > 0.0:
             tg = t_grid0 + (np.floor((t - t_grid0) / dt_out) + 1.0) * dt_out
             if t < tg <= t_new:
-                stats[C.RHS] += _dense(t, h, y, y_new, K, yt, p, model, u, coef)
+                stats[C.RHS] += _dense(t, h, y, y_new, K, yt, p, p_array, model, u, coef)
         k_ev, t_stop, ts, ys, nout = after_step(t, h, t_new, coef, y_new, p, model, ev_kinds, ev_signs, g_new,
                                                 ybuf, dt_out, t_grid0, ts, ys, nout)
         if k_ev >= 0:

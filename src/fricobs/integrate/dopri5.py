@@ -11,6 +11,7 @@ import numpy as np
 
 from .._jit import jit
 from ..model.kernels import error_weights, rhs
+from ..model.specialised import record_array, stage_rhs
 from . import common as C
 from .events import after_step
 
@@ -118,6 +119,7 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
     t = t0
     k1, k2, k3, k4, k5, k6, k7 = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
     yt, y_new, err, scale, ybuf = work[7], work[8], work[9], work[10], work[11]
+    p_array = record_array(p)
     rhs(t, y, p, model, u, k1)
     stats[C.RHS] += 1
     span = t1 - t0
@@ -133,22 +135,22 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
             return status, t, y, h, nout, ts, ys, -1
         for i in range(n):
             yt[i] = y[i] + h * A21 * k1[i]
-        rhs(t + C2 * h, yt, p, model, u, k2)
+        stage_rhs(t + C2 * h, yt, p, p_array, model, u, k2)
         for i in range(n):
             yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-        rhs(t + C3 * h, yt, p, model, u, k3)
+        stage_rhs(t + C3 * h, yt, p, p_array, model, u, k3)
         for i in range(n):
             yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        rhs(t + C4 * h, yt, p, model, u, k4)
+        stage_rhs(t + C4 * h, yt, p, p_array, model, u, k4)
         for i in range(n):
             yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        rhs(t + C5 * h, yt, p, model, u, k5)
+        stage_rhs(t + C5 * h, yt, p, p_array, model, u, k5)
         for i in range(n):
             yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-        rhs(t + h, yt, p, model, u, k6)
+        stage_rhs(t + h, yt, p, p_array, model, u, k6)
         for i in range(n):
             y_new[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-        rhs(t + h, y_new, p, model, u, k7)
+        stage_rhs(t + h, y_new, p, p_array, model, u, k7)
         stats[C.RHS] += 6
         steps += 1
         for i in range(n):

@@ -15,6 +15,7 @@ import numpy as np
 
 from .._jit import jit
 from ..model.kernels import error_weights, jacobian, rhs
+from ..model.specialised import record_array, stage_rhs
 from . import common as C
 from .events import after_step, count
 
@@ -80,7 +81,7 @@ def _collocation_coef(y, Z, coef):
 
 
 @jit
-def _newton(t, y, h, Z, p, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats):
+def _newton(t, y, h, Z, p, p_array, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats):
     """Simplified Newton iterations for the stage increments ``Z`` (in place).
 
     Returns ``(converged, iterations, rate)``.
@@ -103,7 +104,7 @@ def _newton(t, y, h, Z, p, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats
         for k in range(3):
             for i in range(n):
                 ys[i] = y[i] + Z[k, i]
-            rhs(t + NODES[k] * h, ys, p, model, u, F[k])
+            stage_rhs(t + NODES[k] * h, ys, p, p_array, model, u, F[k])
         stats[C.RHS] += 3
         for i in range(n):
             fr_[i] = TI[0, 0] * F[0, i] + TI[0, 1] * F[1, i] + TI[0, 2] * F[2, i] - mr * W[0, i]
@@ -165,6 +166,7 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
     g_new = np.empty(max(count(ev_kinds), 1))
     eps_mach = np.finfo(np.float64).eps
     tol = max(10.0 * eps_mach / rtol, min(0.03, rtol**0.5))
+    p_array = record_array(p)
     rhs(t, y, p, model, u, f0)
     stats[C.RHS] += 1
     span = t1 - t0
@@ -208,7 +210,7 @@ def integrate_in(y0, t0, t1, h, p, model, u, rtol, atol, max_steps, dt_out, t_gr
             Z[:, :] = 0.0
         error_weights(y, y, rtol, atol, scale, model, p)
         steps += 1
-        ok, n_iter, rate = _newton(t, y, h, Z, p, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats)
+        ok, n_iter, rate = _newton(t, y, h, Z, p, p_array, model, u, lu_r, piv_r, lu_c, piv_c, scale, tol, stats)
         if not ok:
             stats[C.REJECTED] += 1
             if not jac_current:

@@ -14,7 +14,9 @@ The loop, in the layout's own coordinates (:func:`fricobs.model.layout.for_confi
 A composed model (:func:`model`) is a tuple of the family :data:`fricobs.model.kernels.LOOP_COMPOSED`
 (its length) whose entries are the plant's and the compensation's friction laws and the columns of the
 blocks' states (-1: the block is absent), so one compiled kernel serves every composition; the Jacobian
-is a central difference of :func:`field` (the analytic one belongs to the fused thesis loop).
+is a central difference of :func:`field` (the analytic one belongs to the fused thesis loop). A run's
+integrator evaluates its stages with the field compiled for the run's own composition
+(:mod:`.specialised`, the model's last entries), the same arithmetic without the branches of the others.
 """
 
 from __future__ import annotations
@@ -27,17 +29,18 @@ from . import actuator, controller, observer, plant
 from . import friction as fr
 from .layout import Layout
 
-FAMILY = 12  # = kernels.LOOP_COMPOSED: the length of a composed model tuple
+FAMILY = 14  # = kernels.LOOP_COMPOSED: the length of a composed model tuple
 NONE = -1  # column of a block that is absent
 # entries of the model tuple
-LAW, COMP, X1, X2, Z, XH1, XH, Q, UA, N = 2, 3, 4, 5, 6, 7, 8, 9, 10, 11
+LAW, COMP, X1, X2, Z, XH1, XH, Q, UA, N, FIELD, STAGES = 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13
 
 
 def model(cfg, layout: Layout, law, comp=None) -> tuple:
     """The composed kernel model of a layout: ``(FAMILY, coords, law, comp, i_x1, i_x2, i_z, i_xh1, i_xh,
-    i_q, i_ua, n)``; ``law``: the plant's friction law (the record's ``p[MODEL]`` code, or
-    :data:`fricobs.params.LUGRE`), ``comp``: the compensation's (default: ``law``, the thesis's rule that
-    the loop compensates with its own model)."""
+    i_q, i_ua, n, 0, 0)``. The last two entries: the addresses of the field and of an integrator's stage
+    loop compiled for this composition (:mod:`fricobs.model.specialised`; 0: none). ``law``: the plant's
+    friction law (the record's ``p[MODEL]`` code, or :data:`fricobs.params.LUGRE`); ``comp``: the
+    compensation's (default: ``law``, the thesis's rule that the loop compensates with its own model)."""
     from .loop import ESTIMATE
 
     if layout.index("x2") != layout.index("x1") + 1:
@@ -50,7 +53,7 @@ def model(cfg, layout: Layout, law, comp=None) -> tuple:
 
     comp = law if comp is None else comp
     return (FAMILY, ESTIMATE, int(law), int(comp), col("x1"), col("x2"), col("z"), col("xh1"), col("xh"),
-            col("q"), col("ua"), len(layout))
+            col("q"), col("ua"), len(layout), 0, 0)
 
 
 def of_config(cfg, layout: Layout, record_law) -> tuple:
@@ -84,9 +87,11 @@ def torques(y, p, m):
     return uc, u_plant, f, fc, u
 
 
-@jit
+@kernel
 def field(t, y, p, m, out):
-    """Write the composed loop's field at ``y`` into ``out``: each block's own rows."""
+    """Write the composed loop's field at ``y`` into ``out``: each block's own rows. (Compiled into its
+    callers: :func:`fricobs.model.kernels.rhs`, :func:`jacobian` and the specialised copies of
+    :mod:`.specialised`.)"""
     x1, x2, xh = y[m[X1]], y[m[X2]], y[m[XH]]
     uc, fc, u = _controller(y, p, m)
     u_plant = u

@@ -18,7 +18,9 @@ A model is a tuple of ints ``(family, a, b, 0, ...)`` whose *length is its famil
 * ``PLANT_LUGRE`` (:data:`PLANT_LUGRE_MODEL`): the plant with LuGre friction, ``[x1, x2, z]``, under a held
   torque (the sampled-data loop with ``friction.model: lugre``);
 * ``LOOP_COMPOSED`` (:mod:`.composed`): a loop of any other blocks, each block's rows written once,
-  with the friction law and the blocks' state columns as entries (:func:`fricobs.model.composed.model`).
+  with the friction law and the blocks' state columns as entries (:func:`fricobs.model.composed.model`),
+  and, last, the addresses of its field and stage loop compiled for its composition (0: none;
+  :mod:`.specialised`).
 
 Why a tuple's length: numba rewrites ``len()`` of a tuple argument to a constant and
 prunes the branches of the other families before it types them, and the friction
@@ -48,7 +50,7 @@ PLANT_SMOOTH = 6
 PLANT_SWITCH = 7
 PLANT_SLIP = 8
 VAN_DER_POL_FAMILY = 9
-LOOP_COMPOSED = composed.FAMILY  # 12
+LOOP_COMPOSED = composed.FAMILY  # 14
 PLANT_LUGRE = 13
 FAMILY_NAMES = {PLANT_LUGRE: "plant (LuGre)",
                 LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
