@@ -74,11 +74,13 @@ def test_the_specialised_field_is_the_generic_one_to_the_bit(name, rng):
     assert np.isfinite(a).all()
 
 
-@pytest.mark.parametrize("method", ["dop853", "radau5", "dopri5"])
+@pytest.mark.parametrize("method, dt_out", [("dop853", None), ("dop853", 0.01), ("radau5", None),
+                                             ("dopri5", None)])
 @pytest.mark.parametrize("name", ["full-order, switch", "LuGre + full-order + integral, smooth compensation"])
-def test_a_specialised_run_gives_the_generic_runs_bits(name, method):
+def test_a_specialised_run_gives_the_generic_runs_bits(name, method, dt_out):
     """Every step, row and counter of a run equals the run on the generic kernel (the model without its
-    compiled addresses): the specialisation changes where the arithmetic is compiled, not the arithmetic."""
+    compiled addresses): the specialisation changes where the arithmetic is compiled, not the arithmetic.
+    With an output grid dop853's dense output reads the stages the compiled stage loop wrote."""
     cfg = _config(name)
     run = engine._prepare(cfg, method, False)
     sim = cfg.simulation
@@ -87,7 +89,7 @@ def test_a_specialised_run_gives_the_generic_runs_bits(name, method):
         ts, ys = engine._empty_buffers(len(run.y0))
         ts[0], ys[0] = 0.0, run.y0
         stats = np.zeros(C.NSTATS, np.int64)
-        out = run.kernel(run.y0, 0.0, sim.t_end, 0.0, run.pk, model, 0.0, sim.rtol, sim.atol, 10**7, None, 0.0,
+        out = run.kernel(run.y0, 0.0, sim.t_end, 0.0, run.pk, model, 0.0, sim.rtol, sim.atol, 10**7, dt_out, 0.0,
                          None, None, ts, ys, 1, stats, np.zeros(1), 0.0)
         assert out.status == C.DONE
         outs.append((out.ts[:out.nout].copy(), out.ys[:out.nout].copy(), stats))
