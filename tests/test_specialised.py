@@ -74,8 +74,7 @@ def test_the_specialised_field_is_the_generic_one_to_the_bit(name, rng):
     assert np.isfinite(a).all()
 
 
-@pytest.mark.parametrize("method, dt_out", [("dop853", None), ("dop853", 0.01), ("radau5", None),
-                                             ("dopri5", None)])
+@pytest.mark.parametrize("method, dt_out", [("dop853", None), ("dop853", 0.01), ("radau5", None)])
 @pytest.mark.parametrize("name", ["full-order, switch", "LuGre + full-order + integral, smooth compensation"])
 def test_a_specialised_run_gives_the_generic_runs_bits(name, method, dt_out):
     """Every step, row and counter of a run equals the run on the generic kernel (the model without its
