@@ -157,12 +157,7 @@ def specialise(m: tuple) -> tuple:
     this method's stage loop compiled for its composition (:mod:`fricobs.model.specialised`): stages 1..12
     of a step in one native call, the field inlined with its composition a constant. Other models as they
     are."""
-    if len(m) != composed.FAMILY or numba.config.DISABLE_JIT:
-        return m
-    key = specialised.bare(m)
-    if key not in _STAGE_LOOPS:
-        _STAGE_LOOPS[key] = _stage_loop(key)
-    return m[:composed.STAGES] + (_STAGE_LOOPS[key].address,) + m[composed.STAGES + 1:]
+    return specialised.with_compiled(m, composed.STAGES, _STAGE_LOOPS, _stage_loop)
 
 
 def _stage_loop(m: tuple):

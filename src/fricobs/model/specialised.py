@@ -40,12 +40,19 @@ def model(m: tuple) -> tuple:
     """The composed model ``m`` with its :data:`~fricobs.model.composed.FIELD` entry set to the address of
     the field compiled for its composition (compiled or loaded from the cache on first use). Without
     compilation (``NUMBA_DISABLE_JIT=1``) ``m`` itself: the integrators then call the generic field."""
+    return with_compiled(m, composed.FIELD, _COMPILED, _callback)
+
+
+def with_compiled(m: tuple, entry: int, compiled: dict, build) -> tuple:
+    """The composed model ``m`` with its entry ``entry`` set to the address of ``build(composition)``, a C
+    callback compiled once per composition and kept in ``compiled`` (alive: the address is its code's).
+    Other models, and every model without compilation (``NUMBA_DISABLE_JIT=1``), as they are."""
     if len(m) != composed.FAMILY or numba.config.DISABLE_JIT:
         return m
     key = bare(m)
-    if key not in _COMPILED:
-        _COMPILED[key] = _callback(key)
-    return m[:composed.FIELD] + (_COMPILED[key].address,) + m[composed.FIELD + 1:]
+    if key not in compiled:
+        compiled[key] = build(key)
+    return m[:entry] + (compiled[key].address,) + m[entry + 1:]
 
 
 def bare(m: tuple) -> tuple:
