@@ -191,3 +191,27 @@ simulation:
 # controller:
 #   ni: 0.5               # integral gain, Nm/(rad s); >= 0
 # <<<
+#
+# >>> arm alternative (several joints, every block per joint): the plant is a planar serial chain or a
+# URDF robot; the state is [x1.<joint> ..., x2.<joint> ..., xh.<joint> ...] (all positions, then all
+# velocities, then all estimates), x0 in that order. Examples: configs/arm/.
+# plant:
+#   kind: chain           # link (default: the thesis's link, J) | chain | urdf
+#   gravity: 9.81         # m/s^2, >= 0, along the plane's negative vertical axis (chain default 0)
+#   links:                # from the base: joint i turns link i; joint i+1 sits at link i's end
+#     - {name: shoulder, m: 0.5, l: 0.30, lc: 0.15, I: 0.004}   # kg, m, m (centre of mass), kg m^2
+#     - {name: elbow, m: 0.3, l: 0.25, lc: 0.12, I: 0.0015}
+# plant:                  # or a URDF robot, read with pinocchio (pip install 'fricobs[urdf]'):
+#   kind: urdf
+#   file: six-axis.urdf   # relative to this config file
+#   joints: [base_yaw, shoulder]   # the joints to actuate (default: every revolute, continuous, prismatic)
+#   locked: {elbow: 0.3}  # where the others are held (default 0)
+#   gravity: 9.81         # m/s^2 along -z of the base (default 9.81)
+# controller:
+#   q_ref: [0.5, -0.3]    # set point per joint (or one number for all; default 0): uc = -n1 (x1 - q_ref) - n2 xh
+#   gravity: true         # model-based gravity compensation: u adds g(x1) (default false)
+# observer:
+#   L: 80
+#   joints: {elbow: {L: 150}}   # per-joint values override the section's (friction:, controller:,
+#                               # observer:, compensation: alike; --set observer.joints.elbow.L=150)
+# <<<

@@ -940,7 +940,7 @@ def test_unknown_key_without_a_close_name_lists_the_known_ones():
     with pytest.raises(UserError) as info:
         config.loads(FIG413_YAML.replace("n2: 0.02", "n2: 0.02, zz: 1"), "cfg.yaml")
     assert info.value.lines == ["cfg.yaml:4: controller.zz: unknown key (check the spelling); known keys here: "
-                                "n1, n2, ni"]
+                                "n1, n2, ni, q_ref, gravity, joints"]
 
 
 def test_override_matches_set_and_validates():

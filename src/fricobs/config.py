@@ -16,6 +16,7 @@ from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from .errors import UserError
 from .names import MethodName
@@ -141,17 +142,87 @@ class _Section(BaseModel):
 
     @field_validator("*", mode="before")
     @classmethod
-    def _no_bool_numbers(cls, v):
-        # YAML 'true' must not silently become 1.0; no field of a config is a boolean
+    def _no_bool_numbers(cls, v, info):
+        # YAML 'true' must not silently become 1.0; the only boolean fields are declared bool
+        if cls.model_fields[info.field_name].annotation in (bool, bool | None):
+            if v is not None and not isinstance(v, bool):
+                raise ValueError(f"expected true or false, got {_describe(v)}")
+            return v
         if isinstance(v, bool) or (isinstance(v, list) and any(isinstance(x, bool) for x in v)):
             raise ValueError("expected a number, got a boolean")
         return v
 
 
-class Plant(_Section):
-    """Plant (2.3): the link's inertia."""
+class Link(_Section):
+    """One link of a planar serial chain (``plant.kind: chain``)."""
 
-    J: PosFloat = Field(description="total inertia of driveline and arm, kg m^2/rad")
+    name: str | None = Field(None, description="the name of the joint that turns this link (default j1, j2, ...)")
+    m: PosFloat = Field(description="mass, kg")
+    l: NonNegFloat = Field(description="length (joint to the next joint), m")
+    lc: float = Field(description="centre of mass along the link from its joint, m")
+    I: NonNegFloat = Field(description="inertia about the centre of mass (plane normal), kg m^2")
+
+
+PLANT_KINDS = ("link", "chain", "urdf")
+
+
+class Plant(_Section):
+    """Plant (2.3): the thesis's link (``J``), or an arm of several joints: a planar serial chain
+    (``kind: chain``, ``links``) or a robot read from a URDF file (``kind: urdf``, ``file``)."""
+
+    kind: Literal["link", "chain", "urdf"] | None = Field(None, description="link (default), chain or urdf")
+    J: PosFloat | None = Field(None, description="total inertia of driveline and arm, kg m^2/rad (kind: link)")
+    links: list[Link] | None = Field(None, description="the links of a planar chain, from the base (kind: chain)")
+    gravity: NonNegFloat | None = Field(None, description="gravity, m/s^2 (chain: default 0, the horizontal plane; "
+                                        "urdf: default 9.81 along -z of the base)")
+    file: str | None = Field(None, description="the URDF file, relative to the config file (kind: urdf)")
+    joints: list[str] | None = Field(None, description="the URDF joints to actuate, in order (default: every "
+                                     "revolute, continuous and prismatic joint in the file's order)")
+    locked: dict[str, float] | None = Field(None, description="positions the other URDF joints are held at "
+                                            "(rad or m; default 0)")
+
+    @property
+    def arm(self) -> bool:
+        """Whether the plant is an arm of several joints (``kind: chain`` or ``urdf``; one joint is possible)."""
+        return self.kind in ("chain", "urdf")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _link_needs_j(cls, data):
+        # the link's J keeps the messages of a required number
+        if isinstance(data, dict) and data.get("kind") in (None, "link"):
+            if "J" not in data:
+                raise PydanticCustomError("missing", "@J: required")
+            if data["J"] is None:
+                raise ValueError("@J: Input should be a valid number, got None")
+        return data
+
+    @model_validator(mode="after")
+    def _kind(self):
+        kind = self.kind or "link"
+        given = {k for k in ("J", "links", "gravity", "file", "joints", "locked") if getattr(self, k) is not None}
+        allowed = {"link": {"J"}, "chain": {"links", "gravity"}, "urdf": {"file", "joints", "locked", "gravity"}}[kind]
+        extra = sorted(given - allowed)
+        if extra:
+            raise ValueError(f"@{extra[0]}: {', '.join(extra)} do not apply to kind: {kind} (its keys: "
+                             f"{', '.join(sorted(allowed))})")
+        need = {"link": "J", "chain": "links", "urdf": "file"}[kind]
+        if need not in given:
+            what = {"J": "J (total inertia, kg m^2/rad)", "links": "links (a list of {name, m, l, lc, I})",
+                    "file": "file (a URDF file)"}[need]
+            raise ValueError(f"@{need}: kind: {kind} needs {what}")
+        if kind == "chain" and not self.links:
+            raise ValueError("@links: a chain needs at least one link")
+        if kind == "chain":
+            names = self.chain_names()
+            dup = sorted({n for n in names if names.count(n) > 1})
+            if dup:
+                raise ValueError(f"@links: joint names must differ; {', '.join(dup)} is given twice")
+        return self
+
+    def chain_names(self) -> list[str]:
+        """The joint names of a chain: each link's ``name``, else ``j1, j2, ...``."""
+        return [lk.name or f"j{i + 1}" for i, lk in enumerate(self.links or [])]
 
 
 def _sets_shape(data: dict, required: tuple[str, ...], asym_what: str, missing_what: str, expected: str) -> None:
@@ -211,6 +282,8 @@ class Friction(_Section):
     negative: FrictionSide | None = None
     sigma0: PosFloat | None = Field(None, description="LuGre bristle stiffness, Nm/rad (model: lugre)")
     sigma1: NonNegFloat | None = Field(None, description="LuGre bristle damping, Nms/rad (model: lugre; default 0)")
+    joints: dict[str, dict[str, Any]] | None = Field(
+        None, description="per-joint values of an arm: {<joint name>: {<key>: value}} overriding this section's keys")
 
     @property
     def law(self) -> str:
@@ -289,6 +362,13 @@ class Controller(_Section):
     n2: PosFloat = Field(description="derivative gain, Nms/rad")
     ni: NonNegFloat | None = Field(None, description="integral gain, Nm/(rad s): adds the state q (q' = x1, "
                                    "uc = -n1 x1 - n2 xh - ni q); not given: PD control, no q")
+    q_ref: float | list[float] | None = Field(
+        None, description="set point of an arm's joints, rad or m (uc = -n1 (x1 - q_ref) - n2 xh; default 0): one "
+        "number for every joint, or one per joint")
+    gravity: bool | None = Field(None, description="an arm's model-based gravity compensation: u adds the gravity "
+                                 "torque g(x1) of the plant's model (default false)")
+    joints: dict[str, dict[str, Any]] | None = Field(
+        None, description="per-joint values of an arm: {<joint name>: {<key>: value}} overriding this section's keys")
 
     @property
     def integral(self) -> bool:
@@ -306,6 +386,8 @@ class Observer(_Section):
     l1: PosFloat | None = Field(None, description="full-order observer's position gain, 1/s")
     l2: PosFloat | None = Field(None, description="full-order observer's velocity gain, 1/s^2")
     b: NonNegFloat | None = Field(None, description="observer's viscous coefficient, Nms/rad")
+    joints: dict[str, dict[str, Any]] | None = Field(
+        None, description="per-joint values of an arm: {<joint name>: {<key>: value}} overriding this section's keys")
 
     @model_validator(mode="after")
     def _gains(self):
@@ -397,6 +479,8 @@ class Compensation(_Section):
         "with eps)")
     eps: PosFloat | None = Field(None, description="atan steepness of the smooth compensation (3.1), s/rad "
                                  "(with law: smooth)")
+    joints: dict[str, dict[str, Any]] | None = Field(
+        None, description="per-joint values of an arm: {<joint name>: {<key>: value}} overriding this section's keys")
 
     def sides(self, pos: FrictionSide, neg: FrictionSide) -> tuple[FrictionSide, FrictionSide]:
         """The compensation's ``(positive, negative)`` sets as full friction sides: ``model``'s (an absent
@@ -486,13 +570,18 @@ class Config(_Section):
     actuator: Actuator | None = None
     # where the config came from (not a YAML key)
     _source: str = "<config>"
+    # an arm's joint names and each joint's sections (friction, controller, observer, compensation)
+    _joint_names: tuple = ()
+    _joint_sections: tuple = ()
 
     @model_validator(mode="after")
-    def _blocks(self):
+    def _blocks(self, info):
         """The initial state lists one number per state of the loop's blocks; combinations the engine cannot
         run are refused with the reason."""
         from .model.layout import THESIS_BLOCKS, blocks_of, for_config
 
+        source = (info.context or {}).get("source", "<config>") if info is not None else "<config>"
+        self._joint_names, self._joint_sections = _arm_sections(self, source)
         layout = for_config(self)
         x0 = self.simulation.x0
         if len(x0) != len(layout):
@@ -527,6 +616,25 @@ class Config(_Section):
                              "loop, sampling:, runs it with every block)")
         return self
 
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """An arm's joint names, in order (empty for the thesis's link)."""
+        return self._joint_names
+
+    def joint(self, i: int) -> Config:
+        """Joint ``i`` of an arm as a one-link config: its own friction, controller, observer and
+        compensation (the sections with the ``joints:`` entry for it applied), the arm's simulation settings;
+        ``plant.J`` is 1 (a placeholder: the arm's dynamics come from its mass matrix)."""
+        fr, ctl, obs, comp = self._joint_sections[i]
+        joint = Config.model_construct(plant=Plant.model_construct(J=1.0), friction=fr, controller=ctl, observer=obs,
+                                       compensation=comp, simulation=self.simulation, sampling=None, actuator=None)
+        joint._source = f"{self._source} (joint {self._joint_names[i]})"
+        return joint
+
+    def q_ref(self) -> list[float]:
+        """An arm's set point per joint (``controller.q_ref`` with the joints' entries; default 0)."""
+        return [float(ctl.q_ref or 0.0) for _, ctl, _, _ in self._joint_sections]
+
     def observer_b(self) -> float:
         """Observer's viscous coefficient: ``observer.b``, else the plant's (mean) ``b``."""
         if self.observer.b is not None:
@@ -550,6 +658,151 @@ class Config(_Section):
 
     def resolved(self) -> dict:
         return self.model_dump(mode="json", exclude_none=True)
+
+
+# ---------------------------------------------------------------- arms (plant.kind: chain | urdf)
+
+PER_JOINT = {
+    "friction": ("Fs", "Fc", "vs", "b", "beta", "positive", "negative", "eps", "eta"),
+    "controller": ("n1", "n2", "q_ref"),
+    "observer": ("L", "b"),
+    "compensation": ("r", "model"),
+}
+"""The keys of each section that a ``joints:`` entry may set for one joint of an arm (the others, such as
+``friction.model`` or ``controller.gravity``, are the arm's as a whole)."""
+_SYMMETRIC = ("Fs", "Fc", "vs", "b", "beta")
+
+
+def urdf_path(file: str, source: str) -> Path:
+    """A URDF ``file`` of a config from ``source``: relative to the config file's folder (the working
+    directory for a config without a file)."""
+    path = Path(file)
+    if path.is_absolute() or source in ("<config>", DEFAULT_SOURCE) or source.endswith("(packaged default)"):
+        return path
+    return Path(source).parent / path
+
+
+def _arm_refusals(cfg) -> None:
+    """The blocks an arm does not compose (yet), each refused with the reason."""
+    fr = cfg.friction
+    if fr.model == "lugre":
+        raise ValueError("@friction.model: an arm's joints have static friction (smooth, or nonsmooth with the "
+                         "switch treatment); LuGre friction is modelled for the one-link loop only")
+    if fr.law == "event":
+        raise ValueError("@friction.treatment: the event treatment's exact stick/slip mode machine is the one "
+                         "link's; an arm's joints use treatment: switch (each stuck joint held by the torque that "
+                         "keeps its acceleration zero given the others, within its static level) or model: smooth")
+    if cfg.observer.full:
+        raise ValueError("@observer.kind: an arm has the reduced observer of each joint (gain L); the full-order "
+                         "observer is modelled for the one-link loop only")
+    if cfg.controller.integral:
+        raise ValueError("@controller.ni: integral action is modelled for the one-link loop only")
+    if cfg.actuator is not None:
+        raise ValueError("@actuator: the actuator lag is modelled for the one-link loop only")
+    if cfg.sampling is not None:
+        raise ValueError("@sampling: a sampled-data controller for an arm is not available yet; simulate the arm "
+                         "in continuous time (remove sampling:)")
+
+
+def _arm_sections(cfg, source: str) -> tuple[tuple, tuple]:
+    """``(joint names, per-joint sections)`` of an arm (empty for the link); refuses a ``joints:`` entry
+    naming no joint or setting a key without per-joint meaning, and arm keys on the link."""
+    if not cfg.plant.arm:
+        given = [f"{sec}.joints" for sec in PER_JOINT if getattr(cfg, sec).joints is not None]
+        given += [f"controller.{k}" for k in ("q_ref", "gravity") if getattr(cfg.controller, k) is not None]
+        if given:
+            raise ValueError(f"@{given[0]}: {', '.join(given)} apply to an arm (plant.kind: chain or urdf); the "
+                             "thesis's link has one joint")
+        return (), ()
+    _arm_refusals(cfg)
+    names = tuple(cfg.plant.chain_names()) if cfg.plant.kind == "chain" else tuple(_urdf_names(cfg.plant, source))
+    q_ref = cfg.controller.q_ref
+    if isinstance(q_ref, list) and len(q_ref) != len(names):
+        raise ValueError(f"@controller.q_ref: expected one number for every joint or {numbers(len(names))} "
+                         f"[{', '.join(names)}], got {len(q_ref)}")
+    per_joint = []
+    for sec, keys in PER_JOINT.items():
+        section = getattr(cfg, sec)
+        entries = section.joints or {}
+        for name, entry in entries.items():
+            if name not in names:
+                raise ValueError(f"@{sec}.joints.{name}: no joint {name!r} in the arm (its joints: "
+                                 f"{', '.join(names)})")
+            if not isinstance(entry, dict):
+                raise ValueError(f"@{sec}.joints.{name}: expected a mapping of {sec} keys, got {_describe(entry)}")
+            bad = [k for k in entry if k not in keys]
+            if bad:
+                raise ValueError(f"@{sec}.joints.{name}.{bad[0]}: {bad[0]} has no per-joint meaning here (a joint "
+                                 f"may set {', '.join(keys)}; the others are the arm's as a whole)")
+        base = section.model_dump(exclude_none=True, exclude={"joints"})
+        rows = []
+        for i, name in enumerate(names):
+            merged = dict(base)
+            entry = dict(entries.get(name) or {})
+            if sec == "friction" and ("positive" in entry or "negative" in entry):
+                for k in _SYMMETRIC:
+                    merged.pop(k, None)
+            if sec == "friction" and any(k in entry for k in _SYMMETRIC) and "positive" in merged \
+                    and "positive" not in entry:
+                raise ValueError(f"@friction.joints.{name}: the arm's friction is asymmetric (positive:, negative:); "
+                                 "give this joint's positive: and negative: sets")
+            if sec == "controller" and isinstance(q_ref, list):
+                merged["q_ref"] = q_ref[i]
+            merged.update(entry)
+            if sec == "controller":
+                merged.pop("gravity", None)
+            if len(entry) == 0 and sec != "controller":
+                rows.append(section)
+                continue
+            model = type(section)
+            try:
+                rows.append(model.model_validate(merged))
+            except ValidationError as err:
+                first = err.errors()[0]
+                where = ".".join(str(x) for x in first["loc"] if not (isinstance(x, str) and "[" in x))
+                msg = first["msg"].removeprefix("Value error, ")
+                if msg.startswith("@"):
+                    key, _, msg = msg[1:].partition(": ")
+                    where = f"{where}.{key}" if where else key
+                raise ValueError(f"@{sec}.joints.{name}{'.' + where if where else ''}: {msg}") from None
+        per_joint.append(rows)
+    return names, tuple(zip(*per_joint, strict=True))
+
+
+_URDF_NAMES: dict = {}
+
+
+def _urdf_names(plant, source: str) -> list[str]:
+    """The joints a URDF arm actuates (``plant.joints``, checked against the file, else every revolute,
+    continuous and prismatic joint of the file), read with pinocchio (cached by file and modification time)."""
+    path = urdf_path(plant.file, source)
+    if not path.is_file():
+        raise ValueError(f"@plant.file: no URDF file {str(path)!r}")
+    try:
+        import pinocchio  # noqa: F401
+    except ImportError:
+        raise ValueError("@plant.file: plant.kind: urdf reads the robot with pinocchio, an optional extra: "
+                         "pip install 'fricobs[urdf]' (PyPI package pin)") from None
+    from .model import rigid
+
+    key = (str(path.resolve()), path.stat().st_mtime_ns)
+    if key not in _URDF_NAMES:
+        try:
+            _URDF_NAMES[key] = list(rigid.urdf_joint_names(path))
+        except Exception as exc:  # pinocchio's parser raises its own errors
+            raise ValueError(f"@plant.file: cannot read the URDF {str(path)!r}: {exc}") from None
+    movable = _URDF_NAMES[key]
+    chosen = list(plant.joints) if plant.joints is not None else [n for n in movable if n not in (plant.locked or {})]
+    unknown = [n for n in chosen + list(plant.locked or {}) if n not in movable]
+    if unknown:
+        raise ValueError(f"@plant.joints: no movable joint {unknown[0]!r} in {path.name} (its revolute, continuous "
+                         f"and prismatic joints: {', '.join(movable)})")
+    both = [n for n in chosen if n in (plant.locked or {})]
+    if both:
+        raise ValueError(f"@plant.locked: joint {both[0]!r} is both actuated (plant.joints) and locked")
+    if len(set(chosen)) != len(chosen) or not chosen:
+        raise ValueError("@plant.joints: expected at least one joint, each named once")
+    return chosen
 
 
 # ---------------------------------------------------------------- loading
@@ -803,7 +1056,7 @@ def load_with_sections(path: str | Path | None, overrides: list[str] | tuple = (
 def _validate(data: dict, source: str, lines: dict, overridden: set) -> Config:
     unknown = _unknown_keys(data)
     try:
-        cfg = Config.model_validate(data)
+        cfg = Config.model_validate(data, context={"source": source})
     except ValidationError as err:
         raise _format_errors(err, source, lines, overridden, unknown) from None
     if unknown:

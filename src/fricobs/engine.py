@@ -98,8 +98,9 @@ class Trajectory:
         return self.samples["x"][-1] if self.samples is not None else self.x[-1]
 
     @property
-    def final_error(self) -> float:
-        return float(self.e[-1])
+    def final_error(self) -> float | list[float]:
+        """``e`` at the end: a number, or (an arm) one per joint."""
+        return float(self.e[-1]) if np.ndim(self.e) == 1 else [float(v) for v in self.e[-1]]
 
     @property
     def transitions(self) -> int:
@@ -107,7 +108,7 @@ class Trajectory:
         its tail here, counted them as its rows passed)."""
         if "transitions" in self.extra:
             return int(self.extra["transitions"])
-        return int(np.count_nonzero(np.diff(self.mode.astype(np.int64))))
+        return int(np.count_nonzero(np.diff(self.mode.astype(np.int64), axis=0)))
 
     @property
     def solver(self) -> dict:
@@ -154,6 +155,8 @@ def choose_method(cfg) -> str:
     if method != "auto":
         return method
     explicit = "dop853" if cfg.simulation.rtol <= TIGHT_RTOL else "dopri5"
+    if cfg.plant.arm:  # every joint's atan layer is stiff as in the one-link loop; the switch model is not
+        return "radau5" if cfg.friction.model == "smooth" else explicit
     if cfg.friction.model == "lugre":  # also between samples
         return "radau5"  # the bristle state relaxes at sigma0 |x2| / g, up to 1e6 and more times faster than the link
     if cfg.sampling is not None:
@@ -205,7 +208,13 @@ def check(cfg) -> None:
     check_output_size(cfg)
     fr = cfg.friction
     sim = cfg.simulation
-    if fr.model == "nonsmooth" and fr.treatment == "switch" and sim.atol > 0.1 * fr.eta:
+    if fr.model == "nonsmooth" and cfg.plant.arm:
+        eta, name = min((cfg.joint(i).friction.eta, j) for i, j in enumerate(cfg.joint_names))
+        if sim.atol > 0.1 * eta:
+            raise UserError(f"{cfg.source}: simulation.atol: the switch model (4.50) needs tolerances well below the "
+                            f"band: atol = {sim.atol:g} is not <= eta/10 = {eta / 10:g} (joint {name}; thesis "
+                            "section 4.6: TOL << eta); loose tolerances make the band chatter")
+    elif fr.model == "nonsmooth" and fr.treatment == "switch" and sim.atol > 0.1 * fr.eta:
         raise UserError(
             f"{cfg.source}: simulation.atol: the switch model (4.50) needs tolerances well below the band: "
             f"atol = {sim.atol:g} is not <= eta/10 = {fr.eta / 10:g} (thesis section 4.6: TOL << eta); "
@@ -329,9 +338,9 @@ class _Stream:
         cols = self.convert(np.array(ts), ys, *more)  # t copied: the kernel's buffer is reused
         self.sink.write(cols)
         mode = cols["mode"].astype(np.int64)
-        self.transitions += int(np.count_nonzero(np.diff(mode)))
-        if self.last_mode is not None and mode[0] != self.last_mode:
-            self.transitions += 1
+        self.transitions += int(np.count_nonzero(np.diff(mode, axis=0)))
+        if self.last_mode is not None:
+            self.transitions += int(np.count_nonzero(mode[0] != self.last_mode))
         self.last_mode = mode[-1]
         sel = np.ones(len(ts), bool) if self.keep_from is None else cols["t"] >= self.keep_from
         if self.rows == 0:
@@ -379,6 +388,8 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     if sink is not None:
         detail = True
     method = choose_method(cfg)
+    if cfg.plant.arm:
+        return _simulate_arm(cfg, method, progress, detail, keep_from, sink)
     if cfg.sampling is not None:
         return _simulate_sampled(cfg, method, cfg.friction.law, progress, detail, keep_from, sink)
     if cfg.friction.law == "event":
@@ -543,6 +554,52 @@ def _finish(run: _Continuous, end: _End, rows, wall: float, stream: _Stream | No
         compile_s=run.compile_s, restarts=end.restarts,
         extra={"internal_coordinates": {v: k for k, v in system.COORDINATES.items()}[run.coords],
                "error_accuracy": sim.error_accuracy if run.coords == system.LOGERR else "n/a", **streamed})
+
+
+@dataclass
+class _ArmRun(_Continuous):
+    """A prepared run of an arm's loop (:mod:`fricobs.model.arm`): the chunk loop of the one-link loop with the
+    arm's kernel model and parameter array."""
+
+    arm: object = None
+
+    def columns(self, ts_rows, ys_rows) -> dict[str, np.ndarray]:
+        from .model import robot
+
+        n = self.arm.n
+        x, e, log10_e = robot.to_layout(ys_rows, n, self.coords)
+        if self.detail:
+            tq = robot.torques(ys_rows, self.arm)
+            x2 = x[:, n:2 * n]
+            mode = np.where(x2 > 0, modes.SLIP_POS, np.where(x2 < 0, modes.SLIP_NEG, modes.STICK)).astype(np.int8)
+            mode[tq["stuck"] > 0] = modes.STICK
+            tq = {k: tq[k] for k in kernels.TORQUES}
+        else:
+            tq = {k: np.full((len(ts_rows), n), np.nan) for k in kernels.TORQUES}
+            mode = np.zeros((len(ts_rows), n), np.int8)
+        return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": mode}
+
+
+def _simulate_arm(cfg, method: str, progress=None, detail: bool = True, keep_from: float | None = None,
+                  sink=None) -> Trajectory:
+    """An arm's loop (DESIGN.md section 9): the compiled integrators on :mod:`fricobs.model.arm`, in chunks of
+    :data:`CHUNK_SPAN` as the one-link loop; ``e``, the torques and the modes have one column per joint."""
+    from .model import robot
+
+    a = robot.build(cfg)
+    y0 = robot.to_kernel(cfg.simulation.x0, a.n, a.coords)
+    model = specialise(a.model, method)
+    kernel = integrator(method)
+    compile_s = _warm_up(kernel, a.pa, model, None, cfg.simulation.output_dt or None)
+    run = _ArmRun(cfg, method, cfg.friction.law, a.pa, a.pa, a.coords, kernel, model, y0,
+                  cfg.simulation.output_dt or None, False, None, None, compile_s, detail, arm=a)
+    keep_from = None if keep_from is None or keep_from <= 0.0 else float(keep_from)
+    stream = None
+    if sink is not None:
+        keep = None if keep_from is None else keep_from - 1e-6 * cfg.simulation.t_end
+        stream = _Stream(sink, keep, run.columns)
+    (end, rows), wall = run_timed(lambda: _run_chunks(run, keep_from, stream), run.prog, progress, threaded=detail)
+    return _finish(run, end, rows, wall, stream)
 
 
 def _trajectory(cfg, cols: dict, *, method: str, treatment: str, stats, status: int = C.DONE, wall_s: float,

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from . import engine
-from .analysis.steady_state import SteadyState, classify
+from .analysis.steady_state import SteadyState, classify, classify_arm
 
 
 @dataclass
@@ -54,6 +54,7 @@ class Experiment:
             "rtol": traj.rtol,
             "atol": traj.atol,
             "solver": traj.solver,
+            **({"joints": steady.joints} if getattr(steady, "joints", None) is not None else {}),
         }
 
 
@@ -76,5 +77,8 @@ def run(cfg, progress=None, tail: float | None = None, detail: bool = True, sink
     # with a sink they are written there and not kept
     keep_from = None if detail and sink is None else t_end - window
     traj = engine.simulate(cfg, progress=progress, detail=detail, keep_from=keep_from, sink=sink)
-    return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail, grid=bool(cfg.simulation.output_dt),
-                                             layout=traj.layout))
+    grid = bool(cfg.simulation.output_dt)
+    if cfg.plant.arm:
+        return Experiment(cfg, traj, classify_arm(traj.t, traj.x, traj.e, traj.layout, cfg.q_ref(), tail=tail,
+                                                  grid=grid))
+    return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail, grid=grid, layout=traj.layout))

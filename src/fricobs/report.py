@@ -185,7 +185,43 @@ def progress_bar(t_end: float, enabled: bool = True, delay: float = 1.0):
                 started.set()
 
 
+def arm_table(res: dict, cfg) -> None:
+    """``simulate``'s summary of an arm: a row per joint, then the run."""
+    names = cfg.joint_names
+    n = len(names)
+    title = (f"fricobs simulate: {cfg.name} (an arm of {n} joint{'s' if n > 1 else ''}, {cfg.plant.kind}; "
+             f"{cfg.friction.label}; r={fmt(cfg.compensation.r)})")
+    table = Table(title=title)
+    for col in ("joint", "x1 (set point)", "x2", "xh", "e", "verdict", "rest error", "period"):
+        table.add_column(col)
+    x = res["final_state"]
+    q_ref = cfg.q_ref()
+    for i, j in enumerate(names):
+        st = res["joints"][j]
+        table.add_row(escape(j), f"{x[i]:.6g} ({q_ref[i]:g})", f"{x[n + i]:.3g}", f"{x[2 * n + i]:.3g}",
+                      f"{res['final_error'][i]:.3g}", st["classification"],
+                      "-" if st["steady_state_error"] is None else f"{st['steady_state_error']:.4g}",
+                      "-" if st["period"] is None else f"{st['period']:.6g} s")
+    out.print(table)
+    rows = [
+        ("the arm", res["classification"] + ("" if res["period"] is None else f", period {res['period']:.6g} s")),
+        ("stick/slip transitions", str(res["transitions"])),
+        ("method", f"{res['method']} in {res['coordinates']} coordinates, rtol={res['rtol']:g}, atol={res['atol']:g}"),
+        ("steps (rejected)", f"{res['steps']} ({res['solver'].get('rejected_steps', 0)})"),
+        ("wall time", f"{res['wall_s'] * 1e3:.3g} ms (compile/cache load {res['compile_s']:.3g} s)"),
+        ("output", res["output"]),
+    ]
+    summary = Table(show_header=False)
+    summary.add_column("", style="bold")
+    summary.add_column("")
+    for k, v in rows:
+        summary.add_row(escape(k), escape(v))
+    out.print(summary)
+
+
 def simulation_table(res: dict, cfg) -> None:
+    if cfg.plant.arm:
+        return arm_table(res, cfg)
     fr = cfg.friction
     title = (f"fricobs simulate: {cfg.name} ({fr.label}; n1={fmt(cfg.controller.n1)}, n2={fmt(cfg.controller.n2)}, "
              f"L={fmt(cfg.observer.L)}, r={fmt(cfg.compensation.r)})")

@@ -65,11 +65,17 @@ def _nbytes(*arrays) -> int:
     return total
 
 
+def simulation_kind(cfg) -> str:
+    """The root attribute ``kind`` of a simulation's file: ``simulation``, or ``arm`` for an arm of several
+    joints (its trajectory columns have one column per joint)."""
+    return "arm" if cfg.plant.arm else "simulation"
+
+
 def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
     """Write one simulation: trajectory, solver counters and settings, summary."""
 
     def fill(f):
-        _root_attrs(f, cfg, command, "simulation")
+        _root_attrs(f, cfg, command, simulation_kind(cfg))
         g = f.create_group("trajectory")
         for name in TRAJECTORY_DATASETS:
             data = getattr(traj, name)
@@ -222,7 +228,7 @@ class SimulationWriter:
                 samples = list(traj.samples.values()) if traj.samples is not None and not streamed else []
                 ensure_room(self.tmp, _nbytes(*samples))
                 _trajectory_attrs(f["trajectory"], traj.layout)
-                _root_attrs(f, self.cfg, self.command, "simulation")
+                _root_attrs(f, self.cfg, self.command, simulation_kind(self.cfg))
                 _finish_simulation(f, traj, summary, samples_written=streamed)
                 f.close()
                 self._file = None

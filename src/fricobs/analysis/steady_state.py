@@ -124,3 +124,42 @@ def classify(t, x, e, tail: float | None = None, grid: bool = False, layout: Lay
     if T is not None:
         return SteadyState("periodic", steady_state_error=None, period=T, **common)
     return SteadyState("unresolved", steady_state_error=None, period=None, **common)
+
+
+@dataclass
+class ArmSteadyState(SteadyState):
+    """The steady state of an arm: each joint's (:func:`classify` on the joint's position error ``x1 - q_ref``,
+    velocity and estimate) and the arm's verdict. The arm is ``rest_origin`` if every joint rests at its set
+    point, ``rest_set`` if every joint rests and one is off it, ``periodic`` if a joint moves periodically and
+    no joint is unresolved, else ``unresolved``. Its numbers are those of the joint with the largest position
+    error over the tail (``x1_final``, ``xh_final``, ``e_final``, ``x1_max_abs``: that joint's position error and
+    estimate), ``steady_state_error`` the largest joint's at rest, ``period`` the period of the moving joint with
+    the largest amplitude."""
+
+    joints: dict | None = None
+
+
+def classify_arm(t, x, e, layout: Layout, q_ref, tail: float | None = None, grid: bool = False) -> ArmSteadyState:
+    """Classify the last ``tail`` seconds of an arm's run, joint by joint (:class:`ArmSteadyState`)."""
+    from ..model.layout import joints_of
+
+    joints = joints_of(layout)
+    per = {}
+    for i, j in enumerate(joints):
+        xj = LOOP_LAYOUT.stack(x1=layout.column(x, f"x1.{j}") - q_ref[i], x2=layout.column(x, f"x2.{j}"),
+                               xh=layout.column(x, f"xh.{j}"))
+        per[j] = classify(t, xj, np.asarray(e)[:, i], tail=tail, grid=grid)
+    kinds = [s.classification for s in per.values()]
+    if all(k.startswith("rest") for k in kinds):
+        kind = "rest_origin" if all(k == "rest_origin" for k in kinds) else "rest_set"
+    elif "unresolved" in kinds:
+        kind = "unresolved"
+    else:
+        kind = "periodic"
+    worst = max(per.values(), key=lambda s: s.x1_max_abs)
+    moving = [s for s in per.values() if s.classification == "periodic"]
+    period = max(moving, key=lambda s: s.x1_max_abs).period if kind == "periodic" else None
+    sse = max(s.steady_state_error for s in per.values()) if kind.startswith("rest") else None
+    return ArmSteadyState(kind, x1_final=worst.x1_final, xh_final=worst.xh_final, e_final=worst.e_final,
+                          x1_max_abs=worst.x1_max_abs, steady_state_error=sse, period=period, tail=worst.tail,
+                          joints={j: s.as_dict() for j, s in per.items()})

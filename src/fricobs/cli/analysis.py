@@ -46,7 +46,7 @@ def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = N
     """Equilibria of the non-smooth loop (5.8)-(5.10): every xh interval, x1 from (5.9); or a gain map."""
     from ..analysis import equilibria
 
-    conf = load_config(cfg, set_)
+    conf = load_config(cfg, set_, one_link="equilibrium-set")
     if map_:
         if len(map_) != 2:
             raise UserError("--map: give exactly two axes, e.g. "
@@ -89,7 +89,7 @@ def _figure(path, kind):
 @command
 def stability(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
     """Smooth model: Jacobian at the origin (5.2), eigenvalues, Routh test (5.3)-(5.5), Hopf value r_b (5.6)."""
-    conf = load_config(cfg, set_)
+    conf = load_config(cfg, set_, one_link="stability")
     from ..analysis.stability import smooth_loop
     from ..model.assemble import is_thesis_loop
 
@@ -150,7 +150,7 @@ def lyapunov_regions(
     from .. import results
     from ..analysis.lyapunov import regions
 
-    conf = load_config(cfg, set_)
+    conf = load_config(cfg, set_, one_link="lyapunov-regions")
     try:
         L_values = [float(x) for x in gains.split(",") if x.strip()]
     except ValueError:

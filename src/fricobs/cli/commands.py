@@ -50,7 +50,7 @@ def critical_gain(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt 
     """Critical observer gain L_c (3.13) per side and overall, and the config's L against it."""
     from ..analysis.critical_gain import critical_gain as compute
 
-    conf = load_config(cfg, set_)
+    conf = load_config(cfg, set_, one_link="critical-gain")
     res = compute(conf)
     if json_out:
         report.print_json(res.as_dict())
@@ -66,7 +66,7 @@ def simulate(
                                                    "(default results/<config name>.h5).")] = None,
     set_: SetOpt = None,
     json_out: JsonOpt = False,
-    plot_: Annotated[bool, typer.Option("--plot", help="Also write the states figure beside the result "
+    plot_: Annotated[bool, typer.Option("--plot", help="Also write the states figure (an arm: the joints figure) beside the result "
                                         "(same stem, .png).")] = False,
 ):
     """Simulate the closed loop; write HDF5 and print a summary."""
@@ -87,7 +87,8 @@ def simulate(
     if plot_:  # drawn from the written file (every row), not from the run's kept window
         from .. import plots
 
-        payload["figure"] = str(plots.plot(path, "states", path.with_suffix(".png")).output)
+        payload["figure"] = str(plots.plot(path, "joints" if conf.plant.arm else "states",
+                                           path.with_suffix(".png")).output)
     if json_out:
         report.print_json(payload)
     else:

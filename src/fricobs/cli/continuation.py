@@ -76,7 +76,7 @@ def continue_(
         raise UserError(f"--from {start!r}: expected one of {', '.join(driver.STARTS)}")
     if max_points < 3 or intervals < 8 or stride < 1:
         raise UserError("--max-points must be at least 3, --intervals at least 8, --orbit-stride at least 1")
-    conf = load_config(cfg, set_)
+    conf = load_config(cfg, set_, one_link="continue")
     out_path = check_output(output or Path("results") / f"{conf.name}-branch.h5", (".h5", ".hdf5"), inputs=(cfg,))
     if conf.friction.model == "nonsmooth":
         # figures 5.9, 5.10: the stable cycles for r > 1 by shooting (no smooth field to collocate)
@@ -117,7 +117,7 @@ def _fold_curve(cfg, set_, second, param, start, range_, steps, output, json_out
                         "and --from")
     if steps < 1:
         raise UserError("--fold-steps must be at least 1")
-    conf = load_config(cfg, set_)
+    conf = load_config(cfg, set_, one_link="continue --fold-curve")
     if not smooth_loop(conf):
         raise UserError(f"{conf.source}: friction.model: the fold curve needs a smooth loop: the smooth friction "
                         "model (3.1) (friction.model: smooth and eps), or LuGre with compensation.law: smooth")

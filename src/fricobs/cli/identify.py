@@ -171,7 +171,7 @@ def _virtual(cfg_path: Path, output: Optional[Path], sets, quick: bool, json_out
         raise UserError(f"-o {output}: with --virtual, expected a folder name (steady.csv and breakaway.csv go in it)")
     if output.exists() and not output.is_dir():
         raise UserError(f"-o {output}: is a file, expected a folder")
-    conf = load_config(cfg_path, sets)
+    conf = load_config(cfg_path, sets, one_link="identify --virtual")
     if conf.friction.model != "nonsmooth":
         raise UserError(f"{conf.source}: friction.model: the virtual experiments run the non-smooth friction model "
                         "(stick until the static level); expected model: nonsmooth")
@@ -222,7 +222,7 @@ def design(
     from ..analysis import design as dz
     from ..sweep import spec as spec_mod
 
-    conf = load_config(cfg, set_)
+    conf = load_config(cfg, set_, one_link="design")
     dz.check_drift(drift)
     if verify < 0:
         raise UserError(f"--verify {verify}: expected a number of friction levels >= 0")

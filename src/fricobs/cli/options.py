@@ -115,8 +115,19 @@ def install_signal_handlers() -> None:
     signal.signal(signal.SIGTERM, _terminate)
 
 
-def load_config(cfg: Optional[Path], sets: Optional[list[str]]):
-    return config_mod.load(cfg, sets or [])
+ARM_COMMANDS = ("validate", "simulate", "sweep", "plot", "report", "compare")
+"""The commands that take an arm (plant.kind: chain or urdf); the analyses of the one-link loop do not."""
+
+
+def load_config(cfg: Optional[Path], sets: Optional[list[str]], one_link: Optional[str] = None):
+    """Load and validate a config; ``one_link``: the name of a command that covers the one-link loop only, which
+    refuses an arm with one message (exit 2)."""
+    conf = config_mod.load(cfg, sets or [])
+    if one_link is not None and conf.plant.arm:
+        raise UserError(f"{conf.source}: plant.kind: {one_link} covers the one-link loop (plant.kind: link) only; "
+                        f"for an arm ({conf.plant.kind} of {len(conf.joint_names)} joints) use "
+                        f"{', '.join(ARM_COMMANDS)}")
+    return conf
 
 
 def _version(value: bool):

@@ -17,6 +17,8 @@ A model is a tuple of ints ``(family, a, b, 0, ...)`` whose *length is its famil
 * :data:`VAN_DER_POL` (:mod:`.testset`), a model from outside the thesis;
 * ``PLANT_LUGRE`` (:data:`PLANT_LUGRE_MODEL`): the plant with LuGre friction, ``[x1, x2, z]``, under a held
   torque (the sampled-data loop with ``friction.model: lugre``);
+* ``ARM`` (:mod:`.arm`): the loop of an arm of n joints, ``3 n`` states; its parameter record is a float
+  array (:func:`fricobs.model.arm.pack`), not the one-link tuple;
 * ``LOOP_COMPOSED`` (:mod:`.composed`): a loop of any other blocks, each block's rows written once,
   with the friction law and the blocks' state columns as entries (:func:`fricobs.model.composed.model`),
   and, last, the addresses of its field and stage loop compiled for its composition (0: none;
@@ -40,7 +42,7 @@ import numpy as np
 
 from .._jit import jit, kernel
 from ..params import E_ABSOLUTE, EVENT, SMOOTH, SWITCH
-from . import composed, loop, plant, testset
+from . import arm, composed, loop, plant, testset
 
 # families: the length of the model tuple (at least 3: family, a, b)
 LOOP_SMOOTH = 3
@@ -52,7 +54,8 @@ PLANT_SLIP = 8
 VAN_DER_POL_FAMILY = 9
 LOOP_COMPOSED = composed.FAMILY  # 14
 PLANT_LUGRE = 13
-FAMILY_NAMES = {PLANT_LUGRE: "plant (LuGre)",
+ARM = arm.FAMILY  # 15
+FAMILY_NAMES = {ARM: "arm (several joints)", PLANT_LUGRE: "plant (LuGre)",
                 LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
                 PLANT_SMOOTH: "plant (smooth)", PLANT_SWITCH: "plant (switch)", PLANT_SLIP: "plant (slip phase)",
                 VAN_DER_POL_FAMILY: "van der Pol", LOOP_COMPOSED: "loop (composed blocks)"}
@@ -104,6 +107,8 @@ def family(model: tuple) -> int:
 
 def nstates(model: tuple) -> int:
     """Number of states the kernels of ``model`` step (a composed loop: its layout's, an entry of the tuple)."""
+    if len(model) == ARM:
+        return 3 * int(model[arm.N])
     return int(model[composed.N]) if len(model) == LOOP_COMPOSED else NSTATES[len(model)]
 
 
@@ -146,6 +151,8 @@ def rhs(t, y, p, model, u, out):
         composed.field(t, y, p, model, out)
     elif len(model) == PLANT_LUGRE:
         plant.lugre_field(t, y, p, u, out)
+    elif len(model) == ARM:
+        arm.field(t, y, p, model, out)
     else:
         testset.van_der_pol(t, y, p, out)
 
@@ -169,6 +176,8 @@ def jacobian(t, y, p, model, u, out):
         composed.jacobian(t, y, p, model, out)
     elif len(model) == PLANT_LUGRE:
         plant.lugre_jacobian(t, y, p, u, out)
+    elif len(model) == ARM:
+        arm.jacobian(t, y, p, model, out)
     else:
         testset.van_der_pol_jacobian(t, y, p, out)
 

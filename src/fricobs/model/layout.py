@@ -184,6 +184,7 @@ BLOCK_STATES: dict[str, tuple[State, ...]] = {
     "controller.pid": (Q,),
     "actuator.lag": (UA,),
     "compensation.model": (),
+    "plant.arm": (),  # an arm's states are named per joint: :func:`arm`
 }
 """Each block family's states, declared once (the block modules read theirs from here, and so does
 :func:`for_config`, which a config's validation calls without loading the compiled blocks)."""
@@ -203,6 +204,8 @@ def blocks_of(cfg) -> tuple[str, ...]:
     section, ``compensation.model`` where the compensation has a friction model of its own (no state: the
     loop runs composed, since the fused kernels' friction differences assume the plant's model)."""
     fr, obs, ctl = getattr(cfg, "friction", None), getattr(cfg, "observer", None), getattr(cfg, "controller", None)
+    if getattr(cfg, "joint_names", ()):
+        return ("plant.arm",)
     return ("plant",
             "friction.lugre" if getattr(fr, "model", None) == "lugre" else "friction.static",
             "observer.full" if getattr(obs, "kind", "reduced") == "full" else "observer.reduced",
@@ -224,11 +227,47 @@ def thesis_loop_only(cfg, what: str) -> None:
 
 
 def for_config(cfg) -> Layout:
-    """The written state layout of ``cfg``'s loop: its blocks' states in order."""
+    """The written state layout of ``cfg``'s loop: its blocks' states in order (an arm: :func:`arm`)."""
+    names = getattr(cfg, "joint_names", ())
+    if names:
+        return arm(names)
     return compose(*(BLOCK_STATES[b] for b in blocks_of(cfg)))
+
+
+ARM_STATES = (X1, X2, XH)
+"""The states of an arm's joint, named ``<state>.<joint>`` (DESIGN.md section 9)."""
+
+
+def joint_state(state: State, joint: str, unit: str | None = None) -> State:
+    """``state`` of joint ``joint``: named ``x1.elbow``; ``unit``: for a prismatic joint (m, m/s)."""
+    label = state.label.replace("$", "")
+    return State(f"{state.name}.{joint}", unit or state.unit, state.role, f"${label}$ ({joint})",
+                 f"{state.description}, joint {joint}")
+
+
+def arm(joints: Sequence[str], units: Sequence[str] | None = None) -> Layout:
+    """The layout of an arm of ``joints`` (DESIGN.md section 9): every position, then every velocity, then
+    every estimate, each in joint order: ``[x1.j1, x1.j2, x2.j1, x2.j2, xh.j1, xh.j2]``. ``units``: per joint
+    ``rad`` (revolute, default) or ``m`` (prismatic)."""
+    units = units or ["rad"] * len(joints)
+    per = {"rad": ("rad", "rad/s", "rad/s"), "m": ("m", "m/s", "m/s")}
+    return Layout(joint_state(s, j, per[u][k]) for k, s in enumerate(ARM_STATES) for j, u in zip(joints, units,
+                                                                                                   strict=True))
+
+
+def joints_of(layout: Layout) -> tuple[str, ...]:
+    """The joint names of an arm's layout (empty for a one-link loop)."""
+    return tuple(n.split(".", 1)[1] for n in layout.names if n.startswith("x1."))
 
 
 def from_names(names: Iterable[str]) -> Layout:
     """The layout of a file's ``states`` attribute; a name no block declares becomes an internal state
-    without unit (the file still reads, by name)."""
-    return Layout(KNOWN.get(n, State(n, "", INTERNAL, n, n)) for n in names)
+    without unit (the file still reads, by name); an arm's ``x1.<joint>`` names are its joints' states."""
+    states = []
+    for n in names:
+        base, _, joint = n.partition(".")
+        if joint and base in KNOWN:
+            states.append(joint_state(KNOWN[base], joint))
+        else:
+            states.append(KNOWN.get(n, State(n, "", INTERNAL, n, n)))
+    return Layout(states)

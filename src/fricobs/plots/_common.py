@@ -23,7 +23,7 @@ from .._files import write_files
 from ..errors import UserError
 
 # result-file kinds (root attribute ``kind``) that have figures, in listing order
-FILES = ("simulation", "gain_map", "lyapunov_regions", "sweep", "branch", "fold_curve", "identification",
+FILES = ("simulation", "arm", "gain_map", "lyapunov_regions", "sweep", "branch", "fold_curve", "identification",
          "design")
 FORMATS = ("png", "pdf", "svg")
 DPI = 150
@@ -218,7 +218,7 @@ def _title(fig: Figure, data: dict, what: str, skip: tuple[str, ...] = (), extra
     line = f"{config_name(data)}: {what}"
     sub = parameter_text(cfg, skip)
     x0 = (cfg.get("simulation") or {}).get("x0")
-    if data["kind"] == "simulation" and x0 is not None:
+    if data["kind"] in ("simulation", "arm") and x0 is not None:
         sub += "; $x_b(0)$ = [" + ", ".join(_num(v) for v in x0) + "]"
     if extra:
         sub += "; " + extra

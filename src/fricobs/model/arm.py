@@ -1,0 +1,290 @@
+"""The closed loop of an arm of n joints (DESIGN.md section 9): every block of the thesis's loop per joint,
+coupled through the arm's rigid-body dynamics (:mod:`.rigid`).
+
+Vectors over the joints, ``diag()`` of the per-joint values::
+
+    M(x1) x2' = u - c(x1, x2) - g(x1) - B x2 - f(x2)        c: Coriolis and centrifugal torques
+    xh  = zh + L x1,   zh' = -L xh + M^-1 (u - fhat - c(x1, xh) - g(x1) - B_obs xh)
+    uc  = -N1 (x1 - q_ref) - N2 xh,   u = uc + fhat(xh) + gc(x1)
+    fhat_i = r_i fc_i (joint i's compensation rule),   gc = g with controller.gravity, else 0
+
+so ``xh' = L e + M^-1 (uc + gc - g - c(x1, xh) - B_obs xh)`` and the observer error ``e = x2 - xh`` obeys
+``e' = -L e + M^-1 (c(x1, xh) - c(x1, x2) + (B_obs - B) x2 - B_obs e + d)`` with ``d = fhat - f``. In error
+coordinates (``[x1, x2, e]``, the default) ``d`` is formed per joint without cancellation where the joint's
+velocity and estimate lie on one smooth branch of its friction law, as in the one-link loop (:mod:`.loop`), so
+``e = 0`` is exactly invariant for ``r = 1``: ``c(x1, xh) - c(x1, x2)`` is then a difference of equal numbers.
+
+Friction per joint: smooth (3.1), or the switch model (4.50). With several joints a joint in its stick band
+(``|x2_i| <= eta``) is held by the torque that keeps its acceleration zero given the others: with F the joints
+that move (slip, or released) and S the stuck ones, ``M_FF a_F = tau_F - B_F x2_F - f_F`` with
+``tau = u - c(x1, x2) - g(x1)``, and joint i in S needs ``h_i = tau_i - (M_SF a_F)_i``. If ``|h_i|`` is at most
+its static level in the direction of ``h_i`` the joint sticks with ``f_i = h_i``; else it is released with
+``f_i = Fs sgn(h_i)`` (the band's transition rule of (4.50)). The released joints join F and the holding torques
+are recomputed until every joint left in S is within its level (a joint released in one evaluation stays
+released in it, so this ends after at most n rounds). For one joint, ``h = u`` and this is (4.50) itself:
+``f = u`` if ``|u| <= Fs``, else ``Fs sgn(u)``; then ``J x2' = -b x2`` in the band.
+
+Parameters: one float array ``pa`` (:func:`pack`): ``[n, the joints' records (n x NPAR, :mod:`fricobs.params`),
+q_ref (n), the rigid-body description (:func:`fricobs.model.rigid.pack`)]``; the kernel model (:func:`model`) is
+a tuple of the family :data:`FAMILY` (its length) with the offsets and the run's choices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import jit, kernel
+from ..params import B_OBS, ETA, NPAR, SMOOTH, L, R
+from . import controller, plant, rigid
+from . import friction as fr
+
+FAMILY = 15  # = kernels.ARM: the length of an arm's model tuple
+ERROR = 0  # coordinates [x1, x2, e] (= loop.ERROR)
+ESTIMATE = 1  # [x1, x2, xh] (= loop.ESTIMATE)
+# entries of the model tuple
+COORDS, LAW, N, REC, QREF, DESC, GCOMP, EXACT = 1, 2, 3, 4, 5, 6, 7, 8
+
+
+def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool) -> tuple:
+    """The kernel model of an arm of ``n`` joints in ``coords`` with the friction law ``law`` (``p[MODEL]``'s code:
+    smooth or switch); ``exact``: the compensation is the plant's own friction model (the friction difference
+    may then be formed without cancellation)."""
+    rec = 1
+    qref = rec + n * NPAR
+    desc = qref + n
+    return (FAMILY, int(coords), int(law), int(n), rec, qref, desc, int(bool(gravity_compensation)),
+            int(bool(exact))) + (0,) * (FAMILY - 9)
+
+
+def pack(records: np.ndarray, q_ref, desc: np.ndarray) -> np.ndarray:
+    """The parameter array of an arm: the joints' records (an ``(n, NPAR)`` array), the set point and the
+    rigid-body description."""
+    records = np.asarray(records, dtype=float)
+    n = records.shape[0]
+    return np.concatenate([[float(n)], records.ravel(), np.asarray(q_ref, dtype=float).reshape(n), desc])
+
+
+@kernel
+def _record(pa, m, i):
+    """Joint ``i``'s parameter record (a view of ``pa``)."""
+    start = m[REC] + i * NPAR
+    return pa[start:start + NPAR]
+
+
+@kernel
+def _split(y, m, x1, x2, xh, e):
+    """Fill the joints' ``x1, x2, xh, e`` from a state in the model's coordinates."""
+    n = m[N]
+    for i in range(n):
+        x1[i] = y[i]
+        x2[i] = y[n + i]
+        if m[COORDS] == ERROR:
+            e[i] = y[2 * n + i]
+            xh[i] = x2[i] - e[i]
+        else:
+            xh[i] = y[2 * n + i]
+            e[i] = x2[i] - xh[i]
+
+
+@jit
+def solve_sub(M, idx, k, rhs, out, work):
+    """Solve ``M[idx, idx] out = rhs`` for the first ``k`` indices ``idx`` (Cholesky of the sub-matrix in
+    ``work``); ``rhs``, ``out`` indexed 0..k-1. Returns False if the sub-matrix is not positive definite."""
+    for a in range(k):
+        for b in range(a + 1):
+            s = M[idx[a], idx[b]]
+            for c in range(b):
+                s -= work[a, c] * work[b, c]
+            if a == b:
+                if s <= 0.0:
+                    return False
+                work[a, a] = np.sqrt(s)
+            else:
+                work[a, b] = s / work[b, b]
+    for a in range(k):
+        s = rhs[a]
+        for c in range(a):
+            s -= work[a, c] * out[c]
+        out[a] = s / work[a, a]
+    for a in range(k - 1, -1, -1):
+        s = out[a]
+        for c in range(a + 1, k):
+            s -= work[c, a] * out[c]
+        out[a] = s / work[a, a]
+    return True
+
+
+@jit
+def _stick(M, tau, x2, f, stuck, pa, m, idx_f, rhs, a_f, work):
+    """The switch model's friction of the joints in their stick band (see the module docstring): ``f`` holds the
+    slipping joints' friction on entry and every joint's on return; ``stuck[i]`` is set for the joints held.
+    ``tau = u - c(x1, x2) - g(x1)``; ``idx_f``, ``rhs``, ``a_f`` (n) and ``work`` (n x n): buffers."""
+    n = m[N]
+    for i in range(n):
+        stuck[i] = 1 if abs(x2[i]) <= _record(pa, m, i)[ETA] else 0
+    for _ in range(n + 1):
+        k = 0
+        for i in range(n):
+            if stuck[i] == 0:
+                idx_f[k] = i
+                rhs[k] = tau[i] - plant.viscous(x2[i], _record(pa, m, i)) * x2[i] - f[i]
+                k += 1
+        if k == n:
+            return
+        if k > 0:
+            solve_sub(M, idx_f, k, rhs, a_f, work)
+        released = False
+        for i in range(n):
+            if stuck[i] == 1:
+                h = tau[i]
+                for j in range(k):
+                    h -= M[i, idx_f[j]] * a_f[j]
+                level = fr.static_level(h, _record(pa, m, i))
+                if abs(h) <= level:
+                    f[i] = h
+                else:
+                    f[i] = level * fr.sgn(h)
+                    stuck[i] = 0
+                    released = True
+        if not released:
+            return
+
+
+NV = 18  # rows of the per-joint buffer of :func:`terms`
+
+
+@jit
+def buffers(pa, m):
+    """The work arrays of :func:`terms` for the model ``m``: ``(mats (2, n, n), v (NV, n), ints (2, n), rigid)``."""
+    n = m[N]
+    return (np.empty((2, n, n)), np.empty((NV, n)), np.empty((2, n), np.int64),
+            rigid.workspace(pa[m[DESC]:]))
+
+
+@jit
+def terms(y, pa, m, mats, v, ints, w, full):
+    """Everything the field and the torques need at ``y``, into the buffers of :func:`buffers`: ``mats[0]`` the
+    mass matrix ``M(x1)``; rows of ``v``: 0 ``c(x1, x2)``, 1 ``c(x1, xh)``, 2 ``g(x1)``, 3-6 ``x1, x2, xh, e``,
+    7 ``uc``, 8 the total torque ``u``, 9 the friction ``f``, 10 the compensation ``fc`` (unscaled), 11
+    ``d = r fc - f`` (cancellation-free where it applies), 12 the gravity compensation ``gc``; ``ints[0]``: 1 where
+    the switch model holds the joint. ``full`` False (the field of the smooth model): ``u``, ``f`` and ``fc`` are
+    left out where ``d`` does not need them."""
+    n = m[N]
+    law = m[LAW]
+    M = mats[0]
+    c2, ch, g, x1, x2, xh, e, uc, u, f, fc, d, gc = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], \
+        v[10], v[11], v[12]
+    stuck = ints[0]
+    _split(y, m, x1, x2, xh, e)
+    rigid.arm_terms_work(pa[m[DESC]:], x1, x2, xh, M, c2, ch, g, w)
+    qref = pa[m[QREF]:m[QREF] + n]
+    exact = m[COORDS] == ERROR and m[EXACT] == 1
+    fast = law == SMOOTH and exact and not full
+    for i in range(n):
+        p = _record(pa, m, i)
+        uc[i] = controller.pd(x1[i] - qref[i], xh[i], p)
+        gc[i] = g[i] if m[GCOMP] == 1 else 0.0
+        stuck[i] = 0
+        if fast:
+            r = p[R]
+            S, fv = fr.smooth_mean_slope_and_value(x2[i], e[i], p)
+            d[i] = -r * e[i] * S
+            if r != 1.0:
+                d[i] += (r - 1.0) * fv
+            continue
+        fc[i] = controller.compensation_law(uc[i], xh[i], p, law)
+        u[i] = uc[i] + p[R] * fc[i] + gc[i]
+        if law == SMOOTH:
+            f[i] = fr.smooth(x2[i], p)
+        elif abs(x2[i]) > p[ETA]:
+            f[i] = fr.slip(x2[i], p)
+        else:
+            f[i] = 0.0
+    if fast:
+        return
+    if law != SMOOTH:
+        tau = v[13]
+        for i in range(n):
+            tau[i] = u[i] - c2[i] - g[i]
+        _stick(M, tau, x2, f, stuck, pa, m, ints[1], v[14], v[15], mats[1])
+    for i in range(n):
+        p = _record(pa, m, i)
+        r = p[R]
+        d[i] = r * fc[i] - f[i]
+        if exact:
+            if law == SMOOTH:
+                S, fv = fr.smooth_mean_slope_and_value(x2[i], e[i], p)
+                d[i] = -r * e[i] * S
+                if r != 1.0:
+                    d[i] += (r - 1.0) * fv
+            elif abs(x2[i]) > p[ETA] and abs(xh[i]) > p[ETA] and fr.same_side(x2[i], xh[i]):
+                sg = fr.sgn(x2[i])
+                g_c, g_a, dg_de = fr.stribeck_pair(x2[i], e[i], p, fr.side(x2[i]))
+                d[i] = -r * e[i] * dg_de * sg + (r - 1.0) * g_c * sg
+
+
+@jit
+def field(t, y, pa, m, out):
+    """Write the arm loop's field at ``y`` (in the model's coordinates) into ``out``."""
+    n = m[N]
+    mats, v, ints, w = buffers(pa, m)
+    terms(y, pa, m, mats, v, ints, w, False)
+    M, Lf = mats[0], mats[1]
+    c2, ch, g, x2, xh, e, uc, d, gc, rhs = v[0], v[1], v[2], v[4], v[5], v[6], v[7], v[11], v[12], v[16]
+    rigid.cholesky(M, Lf)
+    for i in range(n):
+        p = _record(pa, m, i)
+        rhs[i] = uc[i] + gc[i] - g[i] - c2[i] - plant.viscous(x2[i], p) * x2[i] + d[i]
+        out[i] = x2[i]
+    rigid.cholesky_solve(Lf, rhs, out[n:2 * n])
+    for i in range(n):
+        p = _record(pa, m, i)
+        if m[COORDS] == ERROR:
+            bo = p[B_OBS]
+            rhs[i] = ch[i] - c2[i] + (bo - plant.viscous(x2[i], p)) * x2[i] - bo * e[i] + d[i]
+        else:
+            rhs[i] = uc[i] + gc[i] - g[i] - ch[i] - p[B_OBS] * xh[i]
+    rigid.cholesky_solve(Lf, rhs, out[2 * n:])
+    for i in range(n):
+        if m[COORDS] == ERROR:
+            out[2 * n + i] -= _record(pa, m, i)[L] * e[i]
+        else:
+            out[2 * n + i] += _record(pa, m, i)[L] * e[i]
+
+
+@jit
+def jacobian(t, y, pa, m, out):
+    """Central-difference Jacobian of :func:`field` (relative steps of 1e-7, at least 1e-12)."""
+    k = y.shape[0]
+    yp = y.copy()
+    fp = np.empty(k)
+    fm = np.empty(k)
+    for j in range(k):
+        h = 1e-7 * max(abs(y[j]), 1e-5)
+        yp[j] = y[j] + h
+        field(t, yp, pa, m, fp)
+        yp[j] = y[j] - h
+        field(t, yp, pa, m, fm)
+        yp[j] = y[j]
+        for i in range(k):
+            out[i, j] = (fp[i] - fm[i]) / (2.0 * h)
+
+
+NTORQUES = 6
+"""Per-joint columns of :func:`torques_along`: uc, u, friction, compensation, gravity compensation, stuck."""
+
+
+@jit
+def torques_along(ys, pa, m, out):
+    """Per row of ``ys`` and joint: ``(uc, u, f, fc, gc, stuck)`` into ``out`` (N x NTORQUES x n)."""
+    n = m[N]
+    mats, v, ints, w = buffers(pa, m)
+    for r in range(ys.shape[0]):
+        terms(ys[r], pa, m, mats, v, ints, w, True)
+        for i in range(n):
+            out[r, 0, i] = v[7, i]
+            out[r, 1, i] = v[8, i]
+            out[r, 2, i] = v[9, i]
+            out[r, 3, i] = v[10, i]
+            out[r, 4, i] = v[12, i]
+            out[r, 5, i] = float(ints[0, i])
