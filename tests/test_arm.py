@@ -249,7 +249,7 @@ def test_energy_of_the_unforced_arm_is_conserved():
     ("controller.q_ref=[1, 2, 3]", "controller.q_ref: expected one number for every joint or two numbers"),
     ("friction.treatment=event", None),
     ("controller.ni=0.1", "controller.ni: integral action is modelled for the one-link loop only"),
-    ("sampling.rate=1000", "sampling: a sampled-data controller for an arm is not available yet"),
+    ("sampling={rate: 1000, observer: zoh}", "sampling.observer: an arm's observer model is nonlinear"),
 ])
 def test_bad_arm_configs_are_refused_by_name(override, message):
     with pytest.raises(UserError) as err:
@@ -305,3 +305,81 @@ def test_simulate_writes_the_arm_file(tmp_path):
     for kind in ("joints", "joint-phase", "arm"):
         plots.plot(out, kind=kind, output=tmp_path / f"{kind}.png")
         assert (tmp_path / f"{kind}.png").stat().st_size > 10_000
+
+
+# ------------------------------------------------------------------ sampled-data arms
+
+
+@pytest.mark.parametrize("extra, tol", [
+    ({"friction.model": "smooth", "friction.eps": 1000.0, "friction.treatment": None, "friction.eta": None,
+      "sampling.noise": 1e-5, "sampling.delay": 1, "sampling.u_max": 0.8}, 1e-12),  # the same arithmetic
+    ({}, 1e-7),  # switch model: rounding flips band decisions (measured 4e-9 over 5000 samples)
+])
+def test_sampled_one_link_chain_is_the_euler_loop(extra, tol):
+    link, chain = one_link_chain("configs/default.yaml", **{"simulation.output_dt": None, "simulation.t_end": 5.0,
+                                                            "sampling.rate": 1000.0, **extra})
+    link = config.override(link, {"sampling.observer": "euler"})
+    a, b = engine.simulate(link), engine.simulate(chain)
+    assert chain.sampling.observer == "euler"  # the default for arms
+    assert a.samples["x"].shape == b.samples["x"].shape == (5001, 3)
+    assert np.max(np.abs(a.samples["x"] - b.samples["x"])) < tol
+    assert np.max(np.abs(a.samples["u"] - b.samples["u"].ravel())) < 100 * tol
+
+
+def test_sampled_arm_equals_a_scipy_loop_over_the_samples():
+    """The sample recursion written out in numpy with pinocchio, the arm between samples by scipy's DOP853."""
+    from scipy.integrate import solve_ivp
+
+    cfg = two_link(**{"sampling.rate": 200.0, "sampling.quantization": 1e-4, "simulation.t_end": 1.0,
+                      "simulation.output_dt": None, "simulation.rtol": 1e-11, "simulation.atol": 1e-13})
+    traj = engine.simulate(cfg)
+    plant = yaml.safe_load(cfg.to_yaml())["plant"]
+    pin, model = pinocchio_chain(plant["links"], plant["gravity"])
+    data = model.createData()
+    n, h = 2, 1.0 / 200.0
+    joints = [cfg.joint(i) for i in range(n)]
+    par = {k: np.array([getattr(getattr(j, s), k) for j in joints]) for s, k in
+           (("controller", "n1"), ("controller", "n2"), ("observer", "L"), ("compensation", "r"), ("friction", "b"))}
+    q_ref = np.array(cfg.q_ref())
+    fr = [j.friction for j in joints]
+
+    def f(v):
+        return np.array([2 / np.pi * (s.Fc + (s.Fs - s.Fc) * np.exp(-abs(x) / s.vs)) * np.arctan(s.eps * x)
+                         for s, x in zip(fr, v, strict=True)])
+
+    x = np.array(cfg.simulation.x0[:2 * n])
+    z = np.array(cfg.simulation.x0[2 * n:]) - par["L"] * (1e-4 * np.rint(x[:n] / 1e-4))
+    rows = []
+    for k in range(201):
+        y = 1e-4 * np.rint(x[:n] / 1e-4)
+        xh = z + par["L"] * y
+        g = pin.computeGeneralizedGravity(model, data, y).copy()
+        uc = -par["n1"] * (y - q_ref) - par["n2"] * xh
+        u = uc + par["r"] * f(xh) + g
+        rows.append(np.concatenate([x, xh]))
+        if k == 200:
+            break
+        def between(t, s, u=u):
+            return np.concatenate([s[n:], pin.aba(model, data, s[:n], s[n:], u - par["b"] * s[n:] - f(s[n:]))])
+
+        sol = solve_ivp(between, (0.0, h), x, method="DOP853", rtol=1e-12, atol=1e-14)
+        x = sol.y[:, -1]
+        z = z + h * (-par["L"] * xh + pin.aba(model, data, y, xh, uc + g - par["b"] * xh))
+    ref = np.array(rows)
+    assert np.max(np.abs(traj.samples["x"] - ref)) < 1e-8
+    assert np.ptp(ref[:, 0]) > 0.05
+
+
+def test_sampled_arm_writes_its_samples(tmp_path):
+    cfg = config.loads(SWITCH, "<switch>", ["sampling.rate=500", "simulation.t_end=2", "simulation.output_dt=",
+                                           "sampling.quantization=3.835e-5"])
+    run = experiment.run(cfg)
+    from fricobs import results
+
+    out = results.write_simulation(tmp_path / "s.h5", run.trajectory, cfg, run.summary, "test")
+    with h5py.File(out) as f:
+        assert f["samples/x"].shape == (1001, 6) and f["samples/u"].shape == (1001, 2)
+        assert json.loads(f["samples/x"].attrs["states"]) == list(run.trajectory.states)
+        assert np.allclose(f["samples/t"][:], np.arange(1001) / 500, rtol=0, atol=1e-15)
+    with pytest.raises(UserError, match="no exact zero-order-hold"):
+        config.loads(SWITCH, "<switch>", ["sampling.rate=500", "sampling.observer=zoh"])

@@ -699,9 +699,13 @@ def _arm_refusals(cfg) -> None:
         raise ValueError("@controller.ni: integral action is modelled for the one-link loop only")
     if cfg.actuator is not None:
         raise ValueError("@actuator: the actuator lag is modelled for the one-link loop only")
-    if cfg.sampling is not None:
-        raise ValueError("@sampling: a sampled-data controller for an arm is not available yet; simulate the arm "
-                         "in continuous time (remove sampling:)")
+    smp = cfg.sampling
+    if smp is not None and smp.observer == "zoh":
+        if "observer" in smp.model_fields_set:
+            raise ValueError("@sampling.observer: an arm's observer model is nonlinear (M, c and g depend on the "
+                             "position), so it has no exact zero-order-hold discretization: use observer: euler "
+                             "(the default for arms)")
+        smp.observer = "euler"
 
 
 def _arm_sections(cfg, source: str) -> tuple[tuple, tuple]:

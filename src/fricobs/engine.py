@@ -156,6 +156,8 @@ def choose_method(cfg) -> str:
         return method
     explicit = "dop853" if cfg.simulation.rtol <= TIGHT_RTOL else "dopri5"
     if cfg.plant.arm:  # every joint's atan layer is stiff as in the one-link loop; the switch model is not
+        if cfg.sampling is not None:
+            return "dopri5"  # between samples, as the one-link loop's
         return "radau5" if cfg.friction.model == "smooth" else explicit
     if cfg.friction.model == "lugre":  # also between samples
         return "radau5"  # the bristle state relaxes at sigma0 |x2| / g, up to 1e6 and more times faster than the link
@@ -389,6 +391,8 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         detail = True
     method = choose_method(cfg)
     if cfg.plant.arm:
+        if cfg.sampling is not None:
+            return _simulate_arm_sampled(cfg, method, progress, detail, sink)
         return _simulate_arm(cfg, method, progress, detail, keep_from, sink)
     if cfg.sampling is not None:
         return _simulate_sampled(cfg, method, cfg.friction.law, progress, detail, keep_from, sink)
@@ -600,6 +604,88 @@ def _simulate_arm(cfg, method: str, progress=None, detail: bool = True, keep_fro
         stream = _Stream(sink, keep, run.columns)
     (end, rows), wall = run_timed(lambda: _run_chunks(run, keep_from, stream), run.prog, progress, threaded=detail)
     return _finish(run, end, rows, wall, stream)
+
+
+def _simulate_arm_sampled(cfg, method: str, progress=None, detail: bool = True, sink=None) -> Trajectory:
+    """An arm under a digital controller (:mod:`fricobs.integrate.sampled_arm`): the samples and the dense rows
+    of the arm alone between them, in one call (the rows are kept in memory; the output limit applies). A
+    ``sink`` receives every row and sample when the run is done."""
+    from .integrate import sampled_arm
+    from .model import arm, robot
+
+    sim, smp = cfg.simulation, cfg.sampling
+    a = robot.build(cfg, arm.ESTIMATE, held=True)
+    n = a.n
+    h_s = 1.0 / smp.rate
+    n_samples = int(round(sim.t_end / h_s))
+    if n_samples < 1:
+        raise UserError(f"{cfg.source}: sampling.rate: {smp.rate:g} Hz gives no sample interval in "
+                        f"t_end = {sim.t_end:g} s (expected rate * t_end >= 1)")
+    noise = np.zeros((n_samples + 1, n))
+    if smp.noise > 0.0:  # drawn in order k = 0, 1, ..., joint by joint within a sample
+        noise = smp.noise * np.random.default_rng(smp.seed).standard_normal((n_samples + 1, n))
+    plant = arm.plant_model(a.model[arm.LAW], n)
+    x0 = np.asarray(sim.x0, dtype=float)
+    u_max = smp.u_max if smp.u_max is not None else np.inf
+    kernel_method = sampled_arm.RADAU5 if method == "radau5" else sampled_arm.DOPRI5
+    dt_out = sim.output_dt or 0.0
+    prog = np.zeros(1)
+
+    def call(x_start, k, max_steps):
+        x = x_start[:2 * n].copy()
+        samples = np.empty((k + 1, sampled_arm.NSAMPLE_COLS, n))
+        ts, ys = np.empty(256), np.empty((256, 2 * n))
+        ts[0], ys[0] = 0.0, x
+        stats = np.zeros(C.NSTATS, np.int64)
+        out = sampled_arm.run(x, x_start[2 * n:].copy(), k, h_s, a.pa, plant, a.model, kernel_method, sim.rtol,
+                              sim.atol, max_steps, dt_out, smp.quantization, noise, smp.delay, u_max, samples, ts,
+                              ys, 1, stats, prog, max_rows(cfg))
+        return out, samples, stats
+
+    compile_s = _compile_time(lambda: call(np.full(3 * n, 1e-3), 1, 10))
+    ((status, k, nout, ts, ys), samples, stats), wall = run_timed(lambda: call(x0, n_samples, sim.step_budget), prog,
+                                                                   progress, threaded=detail)
+    if status < 0:
+        raise RunError(f"{cfg.source}: sampled arm ({method}) failed at t = {k * h_s:.6g} s: "
+                       f"{C.STATUS_MESSAGES[status]}")
+    ts, ys = ts[:nout], ys[:nout]
+    S = sampled_arm
+    u_applied = samples[:, S.S_U, :].copy()
+    if smp.delay == 1:
+        u_applied = np.vstack([np.zeros((1, n)), u_applied[:-1]])
+    t_k = np.arange(n_samples + 1) * h_s
+    smp_x = np.hstack([samples[:, S.S_X1, :], samples[:, S.S_X2, :], samples[:, S.S_XH, :]])
+    samples_out = {"t": t_k, "x": smp_x, "y": samples[:, S.S_Y, :].copy(), "u": samples[:, S.S_U, :].copy(),
+                   "u_applied": u_applied, "uc": samples[:, S.S_UC, :].copy(),
+                   "compensation": samples[:, S.S_FC, :].copy()}
+    # each dense row is held by the sample of the interval [t_k, t_k+1) it ends or lies in
+    idx = np.clip(np.searchsorted(t_k, ts, side="left") - 1, 0, n_samples - 1)
+    xh = samples[idx, S.S_XH, :]
+    x = np.hstack([ys, xh])
+    e = ys[:, n:] - xh
+    u = u_applied[idx]
+    fric = np.empty((len(ts), n))
+    stuck = np.empty((len(ts), n))
+    arm.plant_friction_along(np.ascontiguousarray(ys), np.ascontiguousarray(u), a.pa, plant, fric, stuck)
+    x2 = ys[:, n:]
+    mode = np.where(x2 > 0, modes.SLIP_POS, np.where(x2 < 0, modes.SLIP_NEG, modes.STICK)).astype(np.int8)
+    mode[stuck > 0] = modes.STICK
+    with np.errstate(divide="ignore"):
+        log10_e = np.log10(np.abs(e))
+    cols = {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, "u": u, "uc": samples[idx, S.S_UC, :],
+            "friction": fric, "compensation": samples[idx, S.S_FC, :], "mode": mode}
+    streamed = {}
+    if sink is not None:
+        sink.write(cols)
+        if hasattr(sink, "write_samples"):
+            sink.write_samples(samples_out)
+        streamed = {"rows": len(ts), "transitions": int(np.count_nonzero(np.diff(mode.astype(np.int64), axis=0)))}
+    return _trajectory(cfg, cols, method=f"{method}+sampled", treatment=cfg.friction.law, stats=stats, wall_s=wall,
+                       compile_s=compile_s, coordinates="plant", samples=samples_out,
+                       more_stats={"samples": n_samples + 1},
+                       extra={"internal_coordinates": "the arm alone [x1, x2] between samples, the controller at "
+                              "the samples", "error_accuracy": "n/a", "sampling": smp.model_dump(mode="json"),
+                              **streamed})
 
 
 def _trajectory(cfg, cols: dict, *, method: str, treatment: str, stats, status: int = C.DONE, wall_s: float,

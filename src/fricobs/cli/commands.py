@@ -66,8 +66,8 @@ def simulate(
                                                    "(default results/<config name>.h5).")] = None,
     set_: SetOpt = None,
     json_out: JsonOpt = False,
-    plot_: Annotated[bool, typer.Option("--plot", help="Also write the states figure (an arm: the joints figure) beside the result "
-                                        "(same stem, .png).")] = False,
+    plot_: Annotated[bool, typer.Option("--plot", help="Also write the states figure (an arm: the joints figure) "
+                                        "beside the result (same stem, .png).")] = False,
 ):
     """Simulate the closed loop; write HDF5 and print a summary."""
     from .. import experiment, results

@@ -39,10 +39,11 @@ from . import controller, plant, rigid
 from . import friction as fr
 
 FAMILY = 15  # = kernels.ARM: the length of an arm's model tuple
+PLANT_FAMILY = 16  # = kernels.ARM_PLANT: the arm alone under held torques (the sampled-data loop)
 ERROR = 0  # coordinates [x1, x2, e] (= loop.ERROR)
 ESTIMATE = 1  # [x1, x2, xh] (= loop.ESTIMATE)
 # entries of the model tuple
-COORDS, LAW, N, REC, QREF, DESC, GCOMP, EXACT = 1, 2, 3, 4, 5, 6, 7, 8
+COORDS, LAW, N, REC, QREF, DESC, GCOMP, EXACT, UHELD = 1, 2, 3, 4, 5, 6, 7, 8, 9
 
 
 def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool) -> tuple:
@@ -56,12 +57,25 @@ def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool
             int(bool(exact))) + (0,) * (FAMILY - 9)
 
 
-def pack(records: np.ndarray, q_ref, desc: np.ndarray) -> np.ndarray:
+def plant_model(law: int, n: int) -> tuple:
+    """The kernel model of an arm of ``n`` joints alone under the torques held in its parameter array
+    (:func:`pack` with ``held=True``: the entries after the description), friction law ``law``."""
+    m = model(ESTIMATE, law, n, False, False)
+    return m[:UHELD] + (m[DESC] + rigid.HEADER + rigid.RECORD * n,) + (0,) * (PLANT_FAMILY - UHELD - 1)
+
+
+def pack(records: np.ndarray, q_ref, desc: np.ndarray, held: bool = False) -> np.ndarray:
     """The parameter array of an arm: the joints' records (an ``(n, NPAR)`` array), the set point and the
-    rigid-body description."""
+    rigid-body description; ``held``: then room for the torques held on the plant between samples (written by
+    the sampled-data loop, read by :func:`plant_field`)."""
     records = np.asarray(records, dtype=float)
     n = records.shape[0]
-    return np.concatenate([[float(n)], records.ravel(), np.asarray(q_ref, dtype=float).reshape(n), desc])
+    parts = [[float(n)], records.ravel(), np.asarray(q_ref, dtype=float).reshape(n), desc]
+    if held:
+        if desc.shape[0] != rigid.HEADER + rigid.RECORD * n:
+            raise ValueError("the rigid-body description of an arm of n joints has HEADER + RECORD n entries")
+        parts.append(np.zeros(n))
+    return np.concatenate(parts)
 
 
 @kernel
@@ -69,6 +83,12 @@ def _record(pa, m, i):
     """Joint ``i``'s parameter record (a view of ``pa``)."""
     start = m[REC] + i * NPAR
     return pa[start:start + NPAR]
+
+
+@kernel
+def record_of(pa, m, i):
+    """Joint ``i``'s parameter record (a view of ``pa``), for the sampled-data loop."""
+    return _record(pa, m, i)
 
 
 @kernel
@@ -268,6 +288,87 @@ def jacobian(t, y, pa, m, out):
         yp[j] = y[j]
         for i in range(k):
             out[i, j] = (fp[i] - fm[i]) / (2.0 * h)
+
+
+@jit
+def plant_terms(y, pa, m, mats, v, ints, w):
+    """The arm alone (``y = [x1, x2]``) under the held torques ``u = pa[m[UHELD]:]``: into the buffers of
+    :func:`buffers`: ``mats[0]`` ``M(x1)``, ``v`` rows 0 ``c(x1, x2)``, 2 ``g(x1)``, 8 ``u``, 9 the friction (the
+    switch model's stuck joints held as in :func:`terms`), ``ints[0]`` the stuck joints."""
+    n = m[N]
+    law = m[LAW]
+    M = mats[0]
+    c2, ch, g, x1, x2, u, f = v[0], v[1], v[2], v[3], v[4], v[8], v[9]
+    for i in range(n):
+        x1[i] = y[i]
+        x2[i] = y[n + i]
+        u[i] = pa[m[UHELD] + i]
+    rigid.arm_terms_work(pa[m[DESC]:], x1, x2, x2, M, c2, ch, g, w)
+    for i in range(n):
+        p = _record(pa, m, i)
+        ints[0, i] = 0
+        if law == SMOOTH:
+            f[i] = fr.smooth(x2[i], p)
+        elif abs(x2[i]) > p[ETA]:
+            f[i] = fr.slip(x2[i], p)
+        else:
+            f[i] = 0.0
+    if law != SMOOTH:
+        tau = v[13]
+        for i in range(n):
+            tau[i] = u[i] - c2[i] - g[i]
+        _stick(M, tau, x2, f, ints[0], pa, m, ints[1], v[14], v[15], mats[1])
+
+
+@jit
+def plant_field(t, y, pa, m, out):
+    """The arm alone under held torques: ``[x1, x2]' = [x2, M^-1 (u - c(x1, x2) - g(x1) - B x2 - f(x2))]``."""
+    n = m[N]
+    mats, v, ints, w = buffers(pa, m)
+    plant_terms(y, pa, m, mats, v, ints, w)
+    M, Lf = mats[0], mats[1]
+    c2, g, x2, u, f, rhs = v[0], v[2], v[4], v[8], v[9], v[16]
+    rigid.cholesky(M, Lf)
+    for i in range(n):
+        rhs[i] = u[i] - c2[i] - g[i] - plant.viscous(x2[i], _record(pa, m, i)) * x2[i] - f[i]
+        out[i] = x2[i]
+    rigid.cholesky_solve(Lf, rhs, out[n:2 * n])
+
+
+@jit
+def plant_jacobian(t, y, pa, m, out):
+    """Central-difference Jacobian of :func:`plant_field` (steps as :func:`jacobian`)."""
+    k = y.shape[0]
+    yp = y.copy()
+    fp = np.empty(k)
+    fm = np.empty(k)
+    for j in range(k):
+        h = 1e-7 * max(abs(y[j]), 1e-5)
+        yp[j] = y[j] + h
+        plant_field(t, yp, pa, m, fp)
+        yp[j] = y[j] - h
+        plant_field(t, yp, pa, m, fm)
+        yp[j] = y[j]
+        for i in range(k):
+            out[i, j] = (fp[i] - fm[i]) / (2.0 * h)
+
+
+@jit
+def plant_friction_along(ys, us, pa, m, out, stuck):
+    """Per dense row of the arm alone (``ys``: ``[x1, x2]``) with the torques ``us`` held there: every joint's
+    friction into ``out`` and 1.0 where the switch model holds it into ``stuck`` (N x n each)."""
+    n = m[N]
+    mats, v, ints, w = buffers(pa, m)
+    saved = pa[m[UHELD]:m[UHELD] + n].copy()
+    for r in range(ys.shape[0]):
+        for i in range(n):
+            pa[m[UHELD] + i] = us[r, i]
+        plant_terms(ys[r], pa, m, mats, v, ints, w)
+        for i in range(n):
+            out[r, i] = v[9, i]
+            stuck[r, i] = float(ints[0, i])
+    for i in range(n):
+        pa[m[UHELD] + i] = saved[i]
 
 
 NTORQUES = 6

@@ -18,7 +18,8 @@ A model is a tuple of ints ``(family, a, b, 0, ...)`` whose *length is its famil
 * ``PLANT_LUGRE`` (:data:`PLANT_LUGRE_MODEL`): the plant with LuGre friction, ``[x1, x2, z]``, under a held
   torque (the sampled-data loop with ``friction.model: lugre``);
 * ``ARM`` (:mod:`.arm`): the loop of an arm of n joints, ``3 n`` states; its parameter record is a float
-  array (:func:`fricobs.model.arm.pack`), not the one-link tuple;
+  array (:func:`fricobs.model.arm.pack`), not the one-link tuple; ``ARM_PLANT``: the arm alone, ``2 n``
+  states, under the torques held in that array (the sampled-data loop);
 * ``LOOP_COMPOSED`` (:mod:`.composed`): a loop of any other blocks, each block's rows written once,
   with the friction law and the blocks' state columns as entries (:func:`fricobs.model.composed.model`),
   and, last, the addresses of its field and stage loop compiled for its composition (0: none;
@@ -55,7 +56,8 @@ VAN_DER_POL_FAMILY = 9
 LOOP_COMPOSED = composed.FAMILY  # 14
 PLANT_LUGRE = 13
 ARM = arm.FAMILY  # 15
-FAMILY_NAMES = {ARM: "arm (several joints)", PLANT_LUGRE: "plant (LuGre)",
+ARM_PLANT = arm.PLANT_FAMILY  # 16
+FAMILY_NAMES = {ARM: "arm (several joints)", ARM_PLANT: "arm alone (held torques)", PLANT_LUGRE: "plant (LuGre)",
                 LOOP_SMOOTH: "loop (smooth)", LOOP_SWITCH: "loop (switch)", LOOP_SLIP: "loop (slip phase)",
                 PLANT_SMOOTH: "plant (smooth)", PLANT_SWITCH: "plant (switch)", PLANT_SLIP: "plant (slip phase)",
                 VAN_DER_POL_FAMILY: "van der Pol", LOOP_COMPOSED: "loop (composed blocks)"}
@@ -109,6 +111,8 @@ def nstates(model: tuple) -> int:
     """Number of states the kernels of ``model`` step (a composed loop: its layout's, an entry of the tuple)."""
     if len(model) == ARM:
         return 3 * int(model[arm.N])
+    if len(model) == ARM_PLANT:
+        return 2 * int(model[arm.N])
     return int(model[composed.N]) if len(model) == LOOP_COMPOSED else NSTATES[len(model)]
 
 
@@ -153,6 +157,8 @@ def rhs(t, y, p, model, u, out):
         plant.lugre_field(t, y, p, u, out)
     elif len(model) == ARM:
         arm.field(t, y, p, model, out)
+    elif len(model) == ARM_PLANT:
+        arm.plant_field(t, y, p, model, out)
     else:
         testset.van_der_pol(t, y, p, out)
 
@@ -178,6 +184,8 @@ def jacobian(t, y, p, model, u, out):
         plant.lugre_jacobian(t, y, p, u, out)
     elif len(model) == ARM:
         arm.jacobian(t, y, p, model, out)
+    elif len(model) == ARM_PLANT:
+        arm.plant_jacobian(t, y, p, model, out)
     else:
         testset.van_der_pol_jacobian(t, y, p, out)
 
