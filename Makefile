@@ -45,6 +45,7 @@ bench: $(VENV)/.installed-dev
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/sampled.py --output bench/RESULTS-sampled.md
 	$(BIN)/python bench/further.py --output bench/RESULTS-further.md
+	$(BIN)/python bench/arm.py --output bench/RESULTS-arm.md
 	$(BIN)/python bench/continuation.py --output bench/RESULTS-continuation.md
 	$(BIN)/python bench/sweep.py --output bench/RESULTS-sweep.md
 	$(BIN)/python bench/cold_start.py --output bench/RESULTS-cold-start.md

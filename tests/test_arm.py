@@ -58,7 +58,7 @@ def one_link_chain(path, **overrides):
     ("configs/default.yaml", {}),  # switch model, figure 4.13
     ("configs/thesis/fig3.3.yaml", {"compensation.r": 0.99}),  # smooth model (r != 1: error coordinates on both)
 ])
-@pytest.mark.parametrize("method", ["dop853", "radau5"])
+@pytest.mark.parametrize("method", ["dop853", pytest.param("radau5", marks=pytest.mark.slow)])  # (compile time)
 def test_one_link_chain_is_the_thesis_link(path, overrides, method):
     link, chain = one_link_chain(path, **overrides, **{"simulation.method": method, "simulation.rtol": 1e-12,
                                                       "simulation.atol": 1e-14})
@@ -135,7 +135,7 @@ def test_two_link_arm_equals_a_scipy_script_of_section_9():
 
 def test_zero_observer_error_stays_exactly_zero():
     cfg = two_link(**{"compensation.r": 1.0, "simulation.x0": [1.0, 0.4, 0.2, -0.1, 0.2, -0.1],
-                      "simulation.output_dt": None})
+                      "simulation.output_dt": 0.01})
     traj = engine.simulate(cfg)
     assert traj.extra["internal_coordinates"] == "error"
     assert np.all(traj.e == 0.0)
@@ -310,6 +310,7 @@ def test_simulate_writes_the_arm_file(tmp_path):
 # ------------------------------------------------------------------ sampled-data arms
 
 
+@pytest.mark.slow  # compiles the one-link sampled loop and the arm's (a minute cold); make test-slow runs it
 @pytest.mark.parametrize("extra, tol", [
     ({"friction.model": "smooth", "friction.eps": 1000.0, "friction.treatment": None, "friction.eta": None,
       "sampling.noise": 1e-5, "sampling.delay": 1, "sampling.u_max": 0.8}, 1e-12),  # the same arithmetic

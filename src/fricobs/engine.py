@@ -614,7 +614,7 @@ def _simulate_arm_sampled(cfg, method: str, progress=None, detail: bool = True, 
     from .model import arm, robot
 
     sim, smp = cfg.simulation, cfg.sampling
-    a = robot.build(cfg, arm.ESTIMATE, held=True)
+    a = robot.build(cfg, arm.ESTIMATE)
     n = a.n
     h_s = 1.0 / smp.rate
     n_samples = int(round(sim.t_end / h_s))

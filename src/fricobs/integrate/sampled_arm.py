@@ -45,9 +45,9 @@ def run(x, xh0, n_samples, h_s, pa, plant, loop, method, rtol, atol, max_steps, 
     """Run the sampled loop of an arm over ``n_samples`` intervals of ``h_s`` seconds.
 
     ``x``: the arm's state ``[x1 (n), x2 (n)]`` at the start, updated in place; ``xh0``: the estimates at
-    ``t_0``; ``pa``: the parameter array with room for the held torques (:func:`fricobs.model.arm.pack`,
-    ``held=True``); ``plant``: :func:`fricobs.model.arm.plant_model`; ``loop``: the loop's model (its law, its
-    gravity compensation); ``noise``: ``(n_samples + 1, n)``; ``samples``: ``(n_samples + 1, NSAMPLE_COLS, n)``.
+    ``t_0``; ``pa``: the parameter array (:func:`fricobs.model.arm.pack`; the held torques are written into
+    it); ``plant``: :func:`fricobs.model.arm.plant_model`; ``loop``: the loop's model (its law, its gravity
+    compensation); ``noise``: ``(n_samples + 1, n)``; ``samples``: ``(n_samples + 1, NSAMPLE_COLS, n)``.
     Returns ``(status, k, nout, ts, ys)`` with ``k`` the last sample written.
     """
     n = plant[arm.N]

@@ -43,7 +43,13 @@ PLANT_FAMILY = 16  # = kernels.ARM_PLANT: the arm alone under held torques (the 
 ERROR = 0  # coordinates [x1, x2, e] (= loop.ERROR)
 ESTIMATE = 1  # [x1, x2, xh] (= loop.ESTIMATE)
 # entries of the model tuple
-COORDS, LAW, N, REC, QREF, DESC, GCOMP, EXACT, UHELD = 1, 2, 3, 4, 5, 6, 7, 8, 9
+COORDS, LAW, N, REC, QREF, DESC, GCOMP, EXACT, UHELD, SCRATCH = 1, 2, 3, 4, 5, 6, 7, 8, 9, 10
+NV = 18  # rows of the per-joint buffer of :func:`terms`
+
+
+def scratch_size(n: int) -> int:
+    """Floats of the work space at the end of an arm's parameter array (:func:`buffers`)."""
+    return 2 * n * n + NV * n + 2 * n + n * rigid.WORK
 
 
 def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool) -> tuple:
@@ -53,28 +59,30 @@ def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool
     rec = 1
     qref = rec + n * NPAR
     desc = qref + n
+    scratch = desc + rigid.HEADER + rigid.RECORD * n
     return (FAMILY, int(coords), int(law), int(n), rec, qref, desc, int(bool(gravity_compensation)),
-            int(bool(exact))) + (0,) * (FAMILY - 9)
+            int(bool(exact)), scratch + scratch_size(n), scratch) + (0,) * (FAMILY - 11)
 
 
 def plant_model(law: int, n: int) -> tuple:
     """The kernel model of an arm of ``n`` joints alone under the torques held in its parameter array
     (:func:`pack` with ``held=True``: the entries after the description), friction law ``law``."""
     m = model(ESTIMATE, law, n, False, False)
-    return m[:UHELD] + (m[DESC] + rigid.HEADER + rigid.RECORD * n,) + (0,) * (PLANT_FAMILY - UHELD - 1)
+    return m + (0,) * (PLANT_FAMILY - FAMILY)
 
 
-def pack(records: np.ndarray, q_ref, desc: np.ndarray, held: bool = False) -> np.ndarray:
-    """The parameter array of an arm: the joints' records (an ``(n, NPAR)`` array), the set point and the
-    rigid-body description; ``held``: then room for the torques held on the plant between samples (written by
-    the sampled-data loop, read by :func:`plant_field`)."""
+def pack(records: np.ndarray, q_ref, desc: np.ndarray) -> np.ndarray:
+    """The parameter array of an arm: the joints' records (an ``(n, NPAR)`` array), the set point, the
+    rigid-body description, then a work space for the kernels (:func:`buffers`: a field evaluation allocates
+    nothing; an allocation cost more than the rigid-body terms) and the torques held on the plant between samples
+    (written by the sampled-data loop, read by :func:`plant_field`). One array per run: the kernels write
+    into it."""
     records = np.asarray(records, dtype=float)
     n = records.shape[0]
-    parts = [[float(n)], records.ravel(), np.asarray(q_ref, dtype=float).reshape(n), desc]
-    if held:
-        if desc.shape[0] != rigid.HEADER + rigid.RECORD * n:
-            raise ValueError("the rigid-body description of an arm of n joints has HEADER + RECORD n entries")
-        parts.append(np.zeros(n))
+    if desc.shape[0] != rigid.HEADER + rigid.RECORD * n:
+        raise ValueError("the rigid-body description of an arm of n joints has HEADER + RECORD n entries")
+    parts = [[float(n)], records.ravel(), np.asarray(q_ref, dtype=float).reshape(n), desc, np.zeros(scratch_size(n)),
+             np.zeros(n)]
     return np.concatenate(parts)
 
 
@@ -108,11 +116,12 @@ def _split(y, m, x1, x2, xh, e):
 
 @jit
 def solve_sub(M, idx, k, rhs, out, work):
-    """Solve ``M[idx, idx] out = rhs`` for the first ``k`` indices ``idx`` (Cholesky of the sub-matrix in
-    ``work``); ``rhs``, ``out`` indexed 0..k-1. Returns False if the sub-matrix is not positive definite."""
+    """Solve ``M[idx, idx] out = rhs`` for the first ``k`` indices ``idx`` (whole numbers, stored as floats;
+    Cholesky of the sub-matrix in ``work``); ``rhs``, ``out`` indexed 0..k-1. Returns False if the sub-matrix is
+    not positive definite."""
     for a in range(k):
         for b in range(a + 1):
-            s = M[idx[a], idx[b]]
+            s = M[int(idx[a]), int(idx[b])]
             for c in range(b):
                 s -= work[a, c] * work[b, c]
             if a == b:
@@ -141,11 +150,11 @@ def _stick(M, tau, x2, f, stuck, pa, m, idx_f, rhs, a_f, work):
     ``tau = u - c(x1, x2) - g(x1)``; ``idx_f``, ``rhs``, ``a_f`` (n) and ``work`` (n x n): buffers."""
     n = m[N]
     for i in range(n):
-        stuck[i] = 1 if abs(x2[i]) <= _record(pa, m, i)[ETA] else 0
+        stuck[i] = 1.0 if abs(x2[i]) <= _record(pa, m, i)[ETA] else 0.0
     for _ in range(n + 1):
         k = 0
         for i in range(n):
-            if stuck[i] == 0:
+            if stuck[i] == 0.0:
                 idx_f[k] = i
                 rhs[k] = tau[i] - plant.viscous(x2[i], _record(pa, m, i)) * x2[i] - f[i]
                 k += 1
@@ -155,30 +164,34 @@ def _stick(M, tau, x2, f, stuck, pa, m, idx_f, rhs, a_f, work):
             solve_sub(M, idx_f, k, rhs, a_f, work)
         released = False
         for i in range(n):
-            if stuck[i] == 1:
+            if stuck[i] == 1.0:
                 h = tau[i]
                 for j in range(k):
-                    h -= M[i, idx_f[j]] * a_f[j]
+                    h -= M[i, int(idx_f[j])] * a_f[j]
                 level = fr.static_level(h, _record(pa, m, i))
                 if abs(h) <= level:
                     f[i] = h
                 else:
                     f[i] = level * fr.sgn(h)
-                    stuck[i] = 0
+                    stuck[i] = 0.0
                     released = True
         if not released:
             return
 
 
-NV = 18  # rows of the per-joint buffer of :func:`terms`
-
-
-@jit
+@kernel
 def buffers(pa, m):
-    """The work arrays of :func:`terms` for the model ``m``: ``(mats (2, n, n), v (NV, n), ints (2, n), rigid)``."""
+    """The work arrays of :func:`terms` for the model ``m``, views of the work space in ``pa``: ``(mats (2, n, n),
+    v (NV, n), ints (2, n): joint indices and flags as floats, rigid (n, rigid.WORK))``."""
     n = m[N]
-    return (np.empty((2, n, n)), np.empty((NV, n)), np.empty((2, n), np.int64),
-            rigid.workspace(pa[m[DESC]:]))
+    s = m[SCRATCH]
+    mats = pa[s:s + 2 * n * n].reshape((2, n, n))
+    s += 2 * n * n
+    v = pa[s:s + NV * n].reshape((NV, n))
+    s += NV * n
+    ints = pa[s:s + 2 * n].reshape((2, n))
+    s += 2 * n
+    return mats, v, ints, pa[s:s + n * rigid.WORK].reshape((n, rigid.WORK))
 
 
 @jit
@@ -204,7 +217,7 @@ def terms(y, pa, m, mats, v, ints, w, full):
         p = _record(pa, m, i)
         uc[i] = controller.pd(x1[i] - qref[i], xh[i], p)
         gc[i] = g[i] if m[GCOMP] == 1 else 0.0
-        stuck[i] = 0
+        stuck[i] = 0.0
         if fast:
             r = p[R]
             S, fv = fr.smooth_mean_slope_and_value(x2[i], e[i], p)
@@ -306,7 +319,7 @@ def plant_terms(y, pa, m, mats, v, ints, w):
     rigid.arm_terms_work(pa[m[DESC]:], x1, x2, x2, M, c2, ch, g, w)
     for i in range(n):
         p = _record(pa, m, i)
-        ints[0, i] = 0
+        ints[0, i] = 0.0
         if law == SMOOTH:
             f[i] = fr.smooth(x2[i], p)
         elif abs(x2[i]) > p[ETA]:
@@ -366,7 +379,7 @@ def plant_friction_along(ys, us, pa, m, out, stuck):
         plant_terms(ys[r], pa, m, mats, v, ints, w)
         for i in range(n):
             out[r, i] = v[9, i]
-            stuck[r, i] = float(ints[0, i])
+            stuck[r, i] = ints[0, i]
     for i in range(n):
         pa[m[UHELD] + i] = saved[i]
 
@@ -388,4 +401,4 @@ def torques_along(ys, pa, m, out):
             out[r, 2, i] = v[9, i]
             out[r, 3, i] = v[10, i]
             out[r, 4, i] = v[12, i]
-            out[r, 5, i] = float(ints[0, i])
+            out[r, 5, i] = ints[0, i]

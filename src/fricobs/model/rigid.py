@@ -106,6 +106,7 @@ _A = 44  # spatial acceleration (6)
 _F = 50  # spatial force (6)
 _T = 56  # scratch (9)
 _WORK = 65
+WORK = _WORK  # columns of a work array (:func:`workspace`), for callers that carve it from their own memory
 _KINEMATICS = 18
 
 

@@ -60,15 +60,14 @@ class Arm:
         return self.records.shape[0]
 
 
-def build(cfg, coords: int | None = None, held: bool = False) -> Arm:
-    """The arm loop of ``cfg`` in ``coords`` (default: :func:`coordinates`); ``held``: its parameter array with
-    room for the torques held between samples (the sampled-data loop, :func:`fricobs.model.arm.plant_model`)."""
+def build(cfg, coords: int | None = None) -> Arm:
+    """The arm loop of ``cfg`` in ``coords`` (default: :func:`coordinates`)."""
     coords = coordinates(cfg) if coords is None else coords
     ch = chain(cfg)
     recs = records(cfg)
     law = recs[0, P.MODEL]
     exact = cfg.compensation.model is None and all(comp.model is None for *_, comp in cfg._joint_sections)
-    pa = arm.pack(recs, cfg.q_ref(), rigid.pack(ch), held=held)
+    pa = arm.pack(recs, cfg.q_ref(), rigid.pack(ch))
     return Arm(ch, recs, pa, arm.model(coords, int(law), ch.n, bool(cfg.controller.gravity), exact), coords)
 
 
