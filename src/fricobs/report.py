@@ -185,6 +185,23 @@ def progress_bar(t_end: float, enabled: bool = True, delay: float = 1.0):
                 started.set()
 
 
+def arm_gain_table(res, cfg) -> None:
+    """``critical-gain`` of an arm: per joint the config's L, the naive bound and d; then the common bound."""
+    table = Table(title=f"Critical observer gain of an arm: {cfg.name} ({res.model}; {res.positions} positions)")
+    for col in ("joint", "L [1/s]", "naive L_c (3.13), min M_ii [1/s]", "d [Nms/rad]", "at the worst position"):
+        table.add_column(col, justify="right")
+    for j in cfg.joint_names:
+        table.add_row(escape(j), fmt(res.L_joints[j]), f"{res.L_c_naive[j]:.4g}", f"{res.d[j]:.4g}",
+                      f"{res.worst_position[j]:.3g}")
+    out.print(table)
+    out.print(f"L_c = {res.L_c:.6g} 1/s (a common gain above it: the observer error decays near rest at every "
+              f"position); the config's smallest L = {fmt(res.L)}, margin {res.margin:+.4g} 1/s")
+    out.print(f"naive rule (3.13) per joint: {'met' if res.meets_naive else 'not met'}; the sufficient condition "
+              f"sym(M L) - D > 0 with the config's gains: smallest eigenvalue {res.weakest_eigenvalue:.4g}")
+    colour = "green" if res.observer_error_stable else "yellow"
+    out.print(f"[{colour}]{escape(res.verdict)}[/]")
+
+
 def arm_table(res: dict, cfg) -> None:
     """``simulate``'s summary of an arm: a row per joint, then the run."""
     names = cfg.joint_names

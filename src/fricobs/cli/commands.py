@@ -47,10 +47,20 @@ def validate(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = Fal
 @app.command("critical-gain")
 @command
 def critical_gain(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
-    """Critical observer gain L_c (3.13) per side and overall, and the config's L against it."""
+    """Critical observer gain L_c (3.13) per side and overall, and the config's L against it (an arm: the bound
+    for several joints over its positions, docs/arms.md)."""
+    conf = load_config(cfg, set_)
+    if conf.plant.arm:
+        from ..analysis.arm_gain import critical_gain as compute_arm
+
+        res = compute_arm(conf)
+        if json_out:
+            report.print_json(res.as_dict())
+        else:
+            report.arm_gain_table(res, conf)
+        return
     from ..analysis.critical_gain import critical_gain as compute
 
-    conf = load_config(cfg, set_, one_link="critical-gain")
     res = compute(conf)
     if json_out:
         report.print_json(res.as_dict())

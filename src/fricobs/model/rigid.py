@@ -137,10 +137,16 @@ class Chain:
     com: np.ndarray
     inertia: np.ndarray
     gravity: np.ndarray
+    lower: np.ndarray | None = None  # (n,) position limits (rad or m; -inf: none), from a URDF's <limit>
+    upper: np.ndarray | None = None
 
     def __post_init__(self):
         self.names = tuple(str(name) for name in self.names)
         n = len(self.names)
+        self.lower = np.full(n, -np.inf) if self.lower is None else np.asarray(self.lower, dtype=np.float64)
+        self.upper = np.full(n, np.inf) if self.upper is None else np.asarray(self.upper, dtype=np.float64)
+        if self.lower.shape != (n,) or self.upper.shape != (n,) or np.any(self.lower > self.upper):
+            raise ValueError(f"lower and upper must be ({n},) position limits with lower <= upper")
         if n == 0:
             raise ValueError("a chain needs at least one joint")
         if len(set(self.names)) != n:
@@ -763,8 +769,15 @@ def from_pinocchio(model, joints: Sequence[str] | None = None, locked: Mapping[s
     mass, com, inertia = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3, 3))
     for k in range(n):
         mass[k], com[k], inertia[k] = _merge(parts[k])
+    lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
+    for j, k in order.items():  # the URDF's <limit> (pinocchio: a huge number where there is none)
+        jm = model.joints[j]
+        if jm.nq == 1:
+            lo, hi = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
+            if abs(lo) < 1e10 and abs(hi) < 1e10 and lo <= hi:
+                lower[k], upper[k] = lo, hi
     return Chain(names=tuple(joints), parent=parent, kind=kind, axis=axis, rot=rot, trans=trans, mass=mass,
-                 com=com, inertia=inertia, gravity=np.array([0.0, 0.0, -float(gravity)]))
+                 com=com, inertia=inertia, gravity=np.array([0.0, 0.0, -float(gravity)]), lower=lower, upper=upper)
 
 
 def _pinocchio(what: str):
