@@ -75,7 +75,7 @@ CASES = {
     },
     "six-axis": {
         "config": "configs/arm/six-axis.yaml", "scipy": "Radau", "reference": "dop853", "check_dt": 0.5,
-        "quick_t_end": 1.0,
+        "quick_t_end": 1.0, "t_end": 5.0,  # of the config's 20 s (the peer as written takes minutes a run)
     },
 }
 REF_RTOL, REF_ATOL = 1e-13, 1e-15
@@ -425,6 +425,8 @@ def bench_case(key: str, quick: bool, repeats_fr: int, repeats_sp: int) -> dict:
 
     case = CASES[key]
     over = {"simulation.output_dt": case["check_dt"]}
+    if "t_end" in case:
+        over["simulation.t_end"] = case["t_end"]
     if quick:
         over["simulation.t_end"] = case["quick_t_end"]
     cfg = load(case["config"], over)

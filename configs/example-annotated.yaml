@@ -3,7 +3,7 @@
 # One YAML file describes one closed-loop experiment: the one-link robot (2.3) with dry friction,
 # the reduced-order velocity observer (2.8), the PD controller (2.12) and model-based friction
 # compensation scaled by r (5.1)/(5.7). Numbers in parentheses are equation numbers of the thesis
-# (../shared/thesis.txt). States are x_b = [x1, x2, xh]: position (rad), true velocity (rad/s) and
+# (the thesis is not part of the repository). States are x_b = [x1, x2, xh]: position (rad), true velocity (rad/s) and
 # estimated velocity xh (x-hat-2 in the thesis, rad/s).
 #
 # This file, as written, is the case of thesis figure 4.13 (same physics as configs/default.yaml):

@@ -158,11 +158,12 @@ def _hurwitz(coeffs) -> bool:
     return bool(all(r[0] > 0.0 for r in rows[: n + 1]))
 
 
-def loop_stability(cfg, r_max: float = 5.0, grid: int = 501) -> LoopStability:
+def loop_stability(cfg, r_max: float = 5.0, grid: int = 501, jacobian=None) -> LoopStability:
     """Eigenvalues of the composed smooth loop's origin and its Hopf value of ``r``, found numerically: the
     largest real part of the eigenvalues is scanned over ``r`` in ``[0, r_max]`` and its first sign change
     refined by Brent's method; the Routh-Hurwitz test of the characteristic polynomial, bisected, gives
-    the same root a second way."""
+    the same root a second way. ``jacobian(cfg, r)``: the Jacobian at the equilibrium (default
+    :func:`loop_jacobian`; an arm's: :func:`fricobs.analysis.arm_stability.jacobian`)."""
     from ..errors import UserError
     from ..model.layout import for_config
 
@@ -170,16 +171,17 @@ def loop_stability(cfg, r_max: float = 5.0, grid: int = 501) -> LoopStability:
         raise UserError(f"{cfg.source}: stability linearises a smooth loop only (friction.model: smooth, or lugre "
                         "with compensation.law: smooth); this loop's friction or compensation is discontinuous "
                         "at zero velocity")
+    loop_jacobian_ = loop_jacobian if jacobian is None else jacobian
     r = cfg.compensation.r
-    jac = loop_jacobian(cfg, r)
+    jac = loop_jacobian_(cfg, r)
     eig = np.linalg.eigvals(jac)
     eig = eig[np.lexsort((eig.imag, eig.real))]
 
     def top(s):
-        return float(np.max(np.linalg.eigvals(loop_jacobian(cfg, s)).real))
+        return float(np.max(np.linalg.eigvals(loop_jacobian_(cfg, s)).real))
 
     def hurwitz(s):
-        return _hurwitz(np.poly(loop_jacobian(cfg, s)))
+        return _hurwitz(np.poly(loop_jacobian_(cfg, s)))
 
     rs = np.linspace(0.0, r_max, grid)
     tops = [top(s) for s in rs]
@@ -187,7 +189,7 @@ def loop_stability(cfg, r_max: float = 5.0, grid: int = 501) -> LoopStability:
     for a, b, ta, tb in zip(rs[:-1], rs[1:], tops[:-1], tops[1:], strict=True):
         if ta < 0.0 <= tb:
             r_b = float(brentq(top, a, b, xtol=1e-14, rtol=1e-15))
-            e_b = np.linalg.eigvals(loop_jacobian(cfg, r_b))
+            e_b = np.linalg.eigvals(loop_jacobian_(cfg, r_b))
             k = int(np.argmax(e_b.real + 0.0 * e_b.imag))
             omega = float(abs(e_b[k].imag))
             rest = np.delete(e_b, [k, int(np.argmin(np.abs(e_b - np.conj(e_b[k]))))]) if omega > 0 else \

@@ -89,9 +89,19 @@ def _figure(path, kind):
 @command
 def stability(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
     """Smooth model: Jacobian at the origin (5.2), eigenvalues, Routh test (5.3)-(5.5), Hopf value r_b (5.6)."""
-    conf = load_config(cfg, set_, one_link="stability")
+    conf = load_config(cfg, set_)
     from ..analysis.stability import smooth_loop
     from ..model.assemble import is_thesis_loop
+
+    if conf.plant.arm:
+        from ..analysis.arm_stability import stability as arm_stability
+
+        res = arm_stability(conf)
+        if json_out:
+            report.print_json({"linearizable": True, **res.as_dict()})
+        else:
+            report.loop_stability_table(res, conf)
+        return
 
     if not is_thesis_loop(conf) and not smooth_loop(conf):
         payload = {"linearizable": False, "message": "the loop's friction or compensation is discontinuous at zero "

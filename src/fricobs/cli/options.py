@@ -115,7 +115,7 @@ def install_signal_handlers() -> None:
     signal.signal(signal.SIGTERM, _terminate)
 
 
-ARM_COMMANDS = ("validate", "critical-gain", "simulate", "sweep", "plot", "report", "compare")
+ARM_COMMANDS = ("validate", "critical-gain", "stability", "simulate", "sweep", "plot", "report", "compare")
 """The commands that take an arm (plant.kind: chain or urdf); the analyses of the one-link loop do not."""
 
 
