@@ -384,3 +384,13 @@ def test_sampled_arm_writes_its_samples(tmp_path):
         assert np.allclose(f["samples/t"][:], np.arange(1001) / 500, rtol=0, atol=1e-15)
     with pytest.raises(UserError, match="no exact zero-order-hold"):
         config.loads(SWITCH, "<switch>", ["sampling.rate=500", "sampling.observer=zoh"])
+
+
+def test_output_size_counts_every_joint():
+    cfg = two_link(**{"simulation.output_dt": 1e-5, "simulation.max_output_mb": 50.0})
+    size = (3.0 / 1e-5 + 2.0) * (8 * (1 + 9 * 2) + 2) / 1e6  # rows of t, x (6), 6 per-joint columns (2), mode
+    with pytest.raises(UserError, match=rf"about {size:.4g} MB"):
+        engine.check_output_size(config.override(cfg, {"simulation.max_output_mb": 10.0}))
+    row, _ = engine.bytes_per_row(cfg)
+    assert row == 8 * (1 + 9 * 2) + 2
+    assert engine.bytes_per_row(config.load("configs/default.yaml")) == (engine.BYTES_PER_ROW, engine.BYTES_PER_SAMPLE)

@@ -170,6 +170,16 @@ def choose_method(cfg) -> str:
 
 DEFAULT_MAX_OUTPUT_MB = 1024.0
 BYTES_PER_ROW = 8 * 10 + 1  # t, x (3), e, log10|e|, u, uc, friction, compensation; mode
+
+
+def bytes_per_row(cfg) -> tuple[int, int]:
+    """``(dense row, sample row)`` bytes of a run: the one-link loop's :data:`BYTES_PER_ROW` and
+    :data:`BYTES_PER_SAMPLE`; an arm of n joints has n times the columns (x 3n; e, log10|e|, u, uc, friction,
+    compensation, mode n each; samples: x 3n, y, u, u_applied, uc, compensation n each)."""
+    n = len(getattr(cfg, "joint_names", ()) or ())
+    if not n:
+        return BYTES_PER_ROW, BYTES_PER_SAMPLE
+    return 8 * (1 + 9 * n) + n, 8 * (1 + 8 * n)
 BYTES_PER_SAMPLE = 8 * 8  # t, x (3), y, u, u_applied, uc, compensation (less x's overlap)
 
 
@@ -186,14 +196,16 @@ def max_rows(cfg) -> int:
     """Dense output rows a run may keep (``simulation.max_output_mb``), checked while it runs."""
     limit = (cfg.simulation.max_output_mb or DEFAULT_MAX_OUTPUT_MB) * 1e6
     _, samples = output_rows(cfg)
-    return int(max(limit - samples * BYTES_PER_SAMPLE, 0.0) / BYTES_PER_ROW) + 2
+    row, sample = bytes_per_row(cfg)
+    return int(max(limit - samples * sample, 0.0) / row) + 2
 
 
 def check_output_size(cfg) -> None:
     """Refuse, before the run, an output larger than ``simulation.max_output_mb`` (exit 2)."""
     limit = cfg.simulation.max_output_mb or DEFAULT_MAX_OUTPUT_MB
     dense, samples = output_rows(cfg)
-    size = ((dense or 0) * BYTES_PER_ROW + samples * BYTES_PER_SAMPLE) / 1e6
+    row, sample = bytes_per_row(cfg)
+    size = ((dense or 0) * row + samples * sample) / 1e6
     if size > limit:
         what = []
         if dense:

@@ -107,9 +107,11 @@ def planar_points(links: list[dict], q: np.ndarray) -> np.ndarray:
     return np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)])
 
 
-@kind("arm", "the planar chain drawn in its plane at a few instants (plant.kind: chain)", files=("arm",))
+@kind("arm", "the planar chain drawn in its plane at eight instants of its motion (plant.kind: chain)",
+      files=("arm",))
 def plot_arm_plane(data: dict) -> Figure:
-    """The chain's links at eight instants from the start (light) to the end (dark), with the set point."""
+    """The chain's links at eight instants from the start (light) to the end (dark), spaced by the path travelled
+    in joint space, with the set point."""
     tr, layout, joints = _arm(data)
     plant = config_of(data).get("plant") or {}
     if plant.get("kind") != "chain":
@@ -120,7 +122,10 @@ def plot_arm_plane(data: dict) -> Figure:
     q = np.column_stack([layout.column(tr["x"], f"x1.{j}") for j in joints])
     fig = _new_figure(7.0, 6.5)
     ax = fig.subplots()
-    instants = np.unique(np.searchsorted(t, np.linspace(t[0], t[-1], 8)).clip(0, len(t) - 1))
+    # eight instants at equal steps of the path travelled in joint space (display only): the motion, not the rest
+    travel = np.concatenate([[0.0], np.cumsum(np.sqrt(np.sum(np.diff(q, axis=0) ** 2, axis=1)))])
+    marks = np.linspace(0.0, travel[-1], 8) if travel[-1] > 0 else np.zeros(1)
+    instants = np.unique(np.concatenate([np.searchsorted(travel, marks).clip(0, len(t) - 1), [len(t) - 1]]))
     for k, row in enumerate(instants):
         pts = planar_points(links, q[row])
         shade = 0.8 - 0.7 * k / max(len(instants) - 1, 1)
