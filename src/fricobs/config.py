@@ -180,6 +180,7 @@ class Plant(_Section):
                                      "revolute, continuous and prismatic joint in the file's order)")
     locked: dict[str, float] | None = Field(None, description="positions the other URDF joints are held at "
                                             "(rad or m; default 0)")
+    _units: dict = {}  # a URDF's joints: rad or m (read with the file)
 
     @property
     def arm(self) -> bool:
@@ -573,6 +574,7 @@ class Config(_Section):
     # an arm's joint names and each joint's sections (friction, controller, observer, compensation)
     _joint_names: tuple = ()
     _joint_sections: tuple = ()
+    _joint_units: tuple = ()  # rad (revolute) or m (prismatic) per joint
 
     @model_validator(mode="after")
     def _blocks(self, info):
@@ -620,6 +622,11 @@ class Config(_Section):
     def joint_names(self) -> tuple[str, ...]:
         """An arm's joint names, in order (empty for the thesis's link)."""
         return self._joint_names
+
+    @property
+    def joint_units(self) -> tuple[str, ...]:
+        """An arm's position unit per joint: ``rad`` (revolute) or ``m`` (prismatic)."""
+        return self._joint_units
 
     def joint(self, i: int) -> Config:
         """Joint ``i`` of an arm as a one-link config: its own friction, controller, observer and
@@ -720,6 +727,7 @@ def _arm_sections(cfg, source: str) -> tuple[tuple, tuple]:
         return (), ()
     _arm_refusals(cfg)
     names = tuple(cfg.plant.chain_names()) if cfg.plant.kind == "chain" else tuple(_urdf_names(cfg.plant, source))
+    cfg._joint_units = tuple(getattr(cfg.plant, "_units", {}).get(n, "rad") for n in names)
     q_ref = cfg.controller.q_ref
     if isinstance(q_ref, list) and len(q_ref) != len(names):
         raise ValueError(f"@controller.q_ref: expected one number for every joint or {numbers(len(names))} "
@@ -792,10 +800,13 @@ def _urdf_names(plant, source: str) -> list[str]:
     key = (str(path.resolve()), path.stat().st_mtime_ns)
     if key not in _URDF_NAMES:
         try:
-            _URDF_NAMES[key] = list(rigid.urdf_joint_names(path))
+            every = rigid.from_urdf(path)
         except Exception as exc:  # pinocchio's parser raises its own errors
             raise ValueError(f"@plant.file: cannot read the URDF {str(path)!r}: {exc}") from None
-    movable = _URDF_NAMES[key]
+        _URDF_NAMES[key] = (list(every.names), {n: ("m" if k == rigid.PRISMATIC else "rad")
+                                                 for n, k in zip(every.names, every.kind, strict=True)})
+    movable, units = _URDF_NAMES[key]
+    plant._units = units
     chosen = list(plant.joints) if plant.joints is not None else [n for n in movable if n not in (plant.locked or {})]
     unknown = [n for n in chosen + list(plant.locked or {}) if n not in movable]
     if unknown:

@@ -410,12 +410,17 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
         return _simulate_sampled(cfg, method, cfg.friction.law, progress, detail, keep_from, sink)
     if cfg.friction.law == "event":
         return _simulate_event(cfg, progress, detail, keep_from, sink)
-    run = _prepare(cfg, method, detail)
+    return _run_continuous(_prepare(cfg, method, detail), progress, detail, keep_from, sink)
+
+
+def _run_continuous(run, progress, detail: bool, keep_from: float | None, sink) -> Trajectory:
+    """A prepared continuous run (:class:`_Continuous`, an arm's :class:`_ArmRun`) in chunks, its rows kept or
+    streamed to ``sink`` as :func:`simulate` describes."""
     keep_from = None if keep_from is None or keep_from <= 0.0 else float(keep_from)
     stream = None
     if sink is not None:
         # a margin against the rounding of t (classify's window starts at t[-1] - tail)
-        keep = None if keep_from is None else keep_from - 1e-6 * cfg.simulation.t_end
+        keep = None if keep_from is None else keep_from - 1e-6 * run.cfg.simulation.t_end
         stream = _Stream(sink, keep, run.columns)
     (end, rows), wall = run_timed(lambda: _run_chunks(run, keep_from, stream), run.prog, progress, threaded=detail)
     return _finish(run, end, rows, wall, stream)
@@ -609,13 +614,7 @@ def _simulate_arm(cfg, method: str, progress=None, detail: bool = True, keep_fro
     compile_s = _warm_up(kernel, a.pa, model, None, cfg.simulation.output_dt or None)
     run = _ArmRun(cfg, method, cfg.friction.law, a.pa, a.pa, a.coords, kernel, model, y0,
                   cfg.simulation.output_dt or None, False, None, None, compile_s, detail, arm=a)
-    keep_from = None if keep_from is None or keep_from <= 0.0 else float(keep_from)
-    stream = None
-    if sink is not None:
-        keep = None if keep_from is None else keep_from - 1e-6 * cfg.simulation.t_end
-        stream = _Stream(sink, keep, run.columns)
-    (end, rows), wall = run_timed(lambda: _run_chunks(run, keep_from, stream), run.prog, progress, threaded=detail)
-    return _finish(run, end, rows, wall, stream)
+    return _run_continuous(run, progress, detail, keep_from, sink)
 
 
 def _simulate_arm_sampled(cfg, method: str, progress=None, detail: bool = True, sink=None) -> Trajectory:

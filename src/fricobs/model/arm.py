@@ -116,30 +116,16 @@ def _split(y, m, x1, x2, xh, e):
 
 @jit
 def solve_sub(M, idx, k, rhs, out, work):
-    """Solve ``M[idx, idx] out = rhs`` for the first ``k`` indices ``idx`` (whole numbers, stored as floats;
-    Cholesky of the sub-matrix in ``work``); ``rhs``, ``out`` indexed 0..k-1. Returns False if the sub-matrix is
-    not positive definite."""
+    """Solve ``M[idx, idx] out = rhs`` for the first ``k`` indices ``idx`` (whole numbers, stored as floats):
+    the sub-matrix copied into ``work`` and factored there (:func:`fricobs.model.rigid.cholesky`); ``rhs``, ``out``
+    indexed 0..k-1. Returns False if the sub-matrix is not positive definite."""
+    S = work[:k, :k]
     for a in range(k):
         for b in range(a + 1):
-            s = M[int(idx[a]), int(idx[b])]
-            for c in range(b):
-                s -= work[a, c] * work[b, c]
-            if a == b:
-                if s <= 0.0:
-                    return False
-                work[a, a] = np.sqrt(s)
-            else:
-                work[a, b] = s / work[b, b]
-    for a in range(k):
-        s = rhs[a]
-        for c in range(a):
-            s -= work[a, c] * out[c]
-        out[a] = s / work[a, a]
-    for a in range(k - 1, -1, -1):
-        s = out[a]
-        for c in range(a + 1, k):
-            s -= work[c, a] * out[c]
-        out[a] = s / work[a, a]
+            S[a, b] = M[int(idx[a]), int(idx[b])]
+    if not rigid.cholesky(S, S):
+        return False
+    rigid.cholesky_solve(S, rhs[:k], out[:k])
     return True
 
 
@@ -286,24 +272,6 @@ def field(t, y, pa, m, out):
 
 
 @jit
-def jacobian(t, y, pa, m, out):
-    """Central-difference Jacobian of :func:`field` (relative steps of 1e-7, at least 1e-12)."""
-    k = y.shape[0]
-    yp = y.copy()
-    fp = np.empty(k)
-    fm = np.empty(k)
-    for j in range(k):
-        h = 1e-7 * max(abs(y[j]), 1e-5)
-        yp[j] = y[j] + h
-        field(t, yp, pa, m, fp)
-        yp[j] = y[j] - h
-        field(t, yp, pa, m, fm)
-        yp[j] = y[j]
-        for i in range(k):
-            out[i, j] = (fp[i] - fm[i]) / (2.0 * h)
-
-
-@jit
 def plant_terms(y, pa, m, mats, v, ints, w):
     """The arm alone (``y = [x1, x2]``) under the held torques ``u = pa[m[UHELD]:]``: into the buffers of
     :func:`buffers`: ``mats[0]`` ``M(x1)``, ``v`` rows 0 ``c(x1, x2)``, 2 ``g(x1)``, 8 ``u``, 9 the friction (the
@@ -348,9 +316,19 @@ def plant_field(t, y, pa, m, out):
     rigid.cholesky_solve(Lf, rhs, out[n:2 * n])
 
 
+@kernel
+def _either_field(t, y, pa, m, out):
+    """:func:`field` or, for the arm alone (:data:`PLANT_FAMILY`), :func:`plant_field` (a constant choice)."""
+    if len(m) == PLANT_FAMILY:
+        plant_field(t, y, pa, m, out)
+    else:
+        field(t, y, pa, m, out)
+
+
 @jit
-def plant_jacobian(t, y, pa, m, out):
-    """Central-difference Jacobian of :func:`plant_field` (steps as :func:`jacobian`)."""
+def jacobian(t, y, pa, m, out):
+    """Central-difference Jacobian of :func:`field` or :func:`plant_field` (by the model's family; relative
+    steps of 1e-7, at least 1e-12)."""
     k = y.shape[0]
     yp = y.copy()
     fp = np.empty(k)
@@ -358,9 +336,9 @@ def plant_jacobian(t, y, pa, m, out):
     for j in range(k):
         h = 1e-7 * max(abs(y[j]), 1e-5)
         yp[j] = y[j] + h
-        plant_field(t, yp, pa, m, fp)
+        _either_field(t, yp, pa, m, fp)
         yp[j] = y[j] - h
-        plant_field(t, yp, pa, m, fm)
+        _either_field(t, yp, pa, m, fm)
         yp[j] = y[j]
         for i in range(k):
             out[i, j] = (fp[i] - fm[i]) / (2.0 * h)

@@ -185,7 +185,7 @@ def jacobian(t, y, p, model, u, out):
     elif len(model) == ARM:
         arm.jacobian(t, y, p, model, out)
     elif len(model) == ARM_PLANT:
-        arm.plant_jacobian(t, y, p, model, out)
+        arm.jacobian(t, y, p, model, out)
     else:
         testset.van_der_pol_jacobian(t, y, p, out)
 

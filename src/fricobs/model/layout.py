@@ -230,7 +230,7 @@ def for_config(cfg) -> Layout:
     """The written state layout of ``cfg``'s loop: its blocks' states in order (an arm: :func:`arm`)."""
     names = getattr(cfg, "joint_names", ())
     if names:
-        return arm(names)
+        return arm(names, getattr(cfg, "joint_units", None) or None)
     return compose(*(BLOCK_STATES[b] for b in blocks_of(cfg)))
 
 
