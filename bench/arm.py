@@ -661,7 +661,8 @@ def summary(results: list[dict], cost: list[dict], one: dict) -> str:
     met = all(x is not None and x >= 100.0 for _, x in ratios)
     parts.append("At that equal accuracy fricobs integrates " + " and ".join(
         f"{x:.0f}x ({k})" if x is not None else f"- ({k})" for k, x in ratios) + " faster than the plain script "
-        "with the same algorithm: the goal of 100x is " + ("met." if met else "not met."))
+        "with the same algorithm: the goal of 100x is " + ("met." if met else "not met in every case: " + ", ".join(
+            f"{k} {'met' if x is not None and x >= 100.0 else 'not met'}" for k, x in ratios) + "."))
     sw = [r["switch"]["us"] for r in cost]
     ratio_aba = [r["switch"]["us"] / r["aba_us"] for r in cost]
     peer = [r["peer_us"] / r["switch"]["us"] for r in cost]
@@ -690,18 +691,29 @@ def summary(results: list[dict], cost: list[dict], one: dict) -> str:
         f"right-hand side ({one['us']:.2g} us).")
     xh = {r["key"]: [x for x in r["rows"] if x.get("peer") == "xh"] for r in results}
     est = {r["key"]: next(x for x in r["rows"] if x["side"] == "fricobs, coordinates: estimate") for r in results}
-    parts.append("The loop as written, with xh as a state, is no usable peer for these two configs: " + "; ".join(
-        f"{r['key']}: {min(x['err'][0] for x in xh[r['key']] if math.isfinite(x['err'][0])):.2g} at best over "
-        f"rtol {xh[r['key']][0]['rtol']:g} to {xh[r['key']][-1]['rtol']:g}, the growth rate of e at q_ref "
-        f"{r['stability']['growth']:+.0f}/s, fricobs itself moving by {r['sensitivity'][0]:.2g} when xh(0) is "
-        f"shifted by {SHIFT:g}" for r in results) + ". With r = 1 and e(0) = 0 the exact solution keeps "
-        "e = x2 - xh = 0, but that invariant set is unstable where the joints creep on the Stribeck curve's "
-        "falling part, so rounding-level differences of x2 and xh grow to the errors of the table whatever the "
-        "tolerance; fricobs integrates e itself and keeps it exactly 0 (in [x1, x2, xh], `coordinates: estimate`, "
-        "its error is " + " and ".join(f"{est[k]['err'][0]:.2g} with {est[k]['method']} ({k})" for k in est)
-        + ": dop853 updates x2 and xh alike and keeps them equal, radau5's Newton iterations do not). fricobs's "
-        "answer is the exact-arithmetic one of a loop that amplifies any perturbation of the observer; the "
-        "as-written peer also takes many more steps chasing the growing e.")
+    def as_written(r):
+        best = min(x["err"][0] for x in xh[r["key"]] if math.isfinite(x["err"][0]))
+        return (f"{r['key']}: {best:.2g} at best over rtol {xh[r['key']][0]['rtol']:g} to "
+                f"{xh[r['key']][-1]['rtol']:g}, the growth rate of e at q_ref {r['stability']['growth']:+.0f}/s, "
+                f"fricobs itself moving by {r['sensitivity'][0]:.2g} when xh(0) is shifted by {SHIFT:g}")
+
+    unstable = [r for r in results if r["stability"]["growth"] > 0.0]
+    if unstable:
+        parts.append("The loop as written, with xh as a state, is no usable peer for " + ", ".join(
+            r["key"] for r in unstable) + ": " + "; ".join(as_written(r) for r in unstable) + ". With r = 1 and "
+            "e(0) = 0 the exact solution keeps e = x2 - xh = 0, but that invariant set is unstable where the joints "
+            "creep on the Stribeck curve's falling part, so rounding-level differences of x2 and xh grow to the "
+            "errors of the table whatever the tolerance; fricobs integrates e itself and keeps it exactly 0 (in "
+            "[x1, x2, xh], `coordinates: estimate`, its error is " + " and ".join(
+                f"{est[k]['err'][0]:.2g} with {est[k]['method']} ({k})" for k in est) + ").")
+    stable = [r for r in results if r["stability"]["growth"] <= 0.0]
+    if stable:
+        parts.append("The loop as written, with xh as a state, is a usable peer for " + ", ".join(
+            r["key"] for r in stable) + ": " + "; ".join(as_written(r) for r in stable) + ". Their observer gains "
+            "are above the arm's bound (fricobs critical-gain), so e = 0 is stable near rest and rounding-level "
+            "differences of x2 and xh decay; with gains below it (the configs of an earlier run) the same script "
+            "lost e = 0 to rounding and could not reach fricobs's accuracy at any tolerance, while fricobs, "
+            "integrating e itself, keeps e = 0 exactly.")
     c = [(r["key"], r["commands"]) for r in results]
     parts.append("For the whole command fricobs's start-up (imports, compile-cache load, HDF5 output) dominates: "
                  + " and ".join(f"{k} {x['fricobs']:.2g} s against the observer-error script's {x['e']:.2g} s "
