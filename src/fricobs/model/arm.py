@@ -180,6 +180,40 @@ def buffers(pa, m):
     return mats, v, ints, pa[s:s + n * rigid.WORK].reshape((n, rigid.WORK))
 
 
+@kernel
+def _smooth_difference(x2, e, p):
+    """``d = r f(xh) - f(x2)`` of smooth friction (3.1) at ``xh = x2 - e``, formed without cancellation
+    (``-r e S + (r - 1) f(x2)``, ``S`` the mean slope), as in the one-link loop."""
+    r = p[R]
+    S, fv = fr.smooth_mean_slope_and_value(x2, e, p)
+    d = -r * e * S
+    if r != 1.0:
+        d += (r - 1.0) * fv
+    return d
+
+
+@jit
+def _friction(M, x2, u, c2, g, pa, m, mats, v, ints):
+    """Every joint's friction into ``v[9]`` under the torques ``u`` (smooth (3.1), or the switch model with the
+    stuck joints held, :func:`_stick`, on ``tau = u - c(x1, x2) - g(x1)``); ``ints[0]``: the stuck joints."""
+    n = m[N]
+    f = v[9]
+    for i in range(n):
+        p = _record(pa, m, i)
+        ints[0, i] = 0.0
+        if m[LAW] == SMOOTH:
+            f[i] = fr.smooth(x2[i], p)
+        elif abs(x2[i]) > p[ETA]:
+            f[i] = fr.slip(x2[i], p)
+        else:
+            f[i] = 0.0
+    if m[LAW] != SMOOTH:
+        tau = v[13]
+        for i in range(n):
+            tau[i] = u[i] - c2[i] - g[i]
+        _stick(M, tau, x2, f, ints[0], pa, m, ints[1], v[14], v[15], mats[1])
+
+
 @jit
 def terms(y, pa, m, mats, v, ints, w, full):
     """Everything the field and the torques need at ``y``, into the buffers of :func:`buffers`: ``mats[0]`` the
@@ -205,37 +239,20 @@ def terms(y, pa, m, mats, v, ints, w, full):
         gc[i] = g[i] if m[GCOMP] == 1 else 0.0
         stuck[i] = 0.0
         if fast:
-            r = p[R]
-            S, fv = fr.smooth_mean_slope_and_value(x2[i], e[i], p)
-            d[i] = -r * e[i] * S
-            if r != 1.0:
-                d[i] += (r - 1.0) * fv
+            d[i] = _smooth_difference(x2[i], e[i], p)
             continue
         fc[i] = controller.compensation_law(uc[i], xh[i], p, law)
         u[i] = uc[i] + p[R] * fc[i] + gc[i]
-        if law == SMOOTH:
-            f[i] = fr.smooth(x2[i], p)
-        elif abs(x2[i]) > p[ETA]:
-            f[i] = fr.slip(x2[i], p)
-        else:
-            f[i] = 0.0
     if fast:
         return
-    if law != SMOOTH:
-        tau = v[13]
-        for i in range(n):
-            tau[i] = u[i] - c2[i] - g[i]
-        _stick(M, tau, x2, f, stuck, pa, m, ints[1], v[14], v[15], mats[1])
+    _friction(M, x2, u, c2, g, pa, m, mats, v, ints)
     for i in range(n):
         p = _record(pa, m, i)
         r = p[R]
         d[i] = r * fc[i] - f[i]
         if exact:
             if law == SMOOTH:
-                S, fv = fr.smooth_mean_slope_and_value(x2[i], e[i], p)
-                d[i] = -r * e[i] * S
-                if r != 1.0:
-                    d[i] += (r - 1.0) * fv
+                d[i] = _smooth_difference(x2[i], e[i], p)
             elif abs(x2[i]) > p[ETA] and abs(xh[i]) > p[ETA] and fr.same_side(x2[i], xh[i]):
                 sg = fr.sgn(x2[i])
                 g_c, g_a, dg_de = fr.stribeck_pair(x2[i], e[i], p, fr.side(x2[i]))
@@ -277,28 +294,14 @@ def plant_terms(y, pa, m, mats, v, ints, w):
     :func:`buffers`: ``mats[0]`` ``M(x1)``, ``v`` rows 0 ``c(x1, x2)``, 2 ``g(x1)``, 8 ``u``, 9 the friction (the
     switch model's stuck joints held as in :func:`terms`), ``ints[0]`` the stuck joints."""
     n = m[N]
-    law = m[LAW]
     M = mats[0]
-    c2, ch, g, x1, x2, u, f = v[0], v[1], v[2], v[3], v[4], v[8], v[9]
+    c2, ch, g, x1, x2, u = v[0], v[1], v[2], v[3], v[4], v[8]
     for i in range(n):
         x1[i] = y[i]
         x2[i] = y[n + i]
         u[i] = pa[m[UHELD] + i]
     rigid.arm_terms_work(pa[m[DESC]:], x1, x2, x2, M, c2, ch, g, w)
-    for i in range(n):
-        p = _record(pa, m, i)
-        ints[0, i] = 0.0
-        if law == SMOOTH:
-            f[i] = fr.smooth(x2[i], p)
-        elif abs(x2[i]) > p[ETA]:
-            f[i] = fr.slip(x2[i], p)
-        else:
-            f[i] = 0.0
-    if law != SMOOTH:
-        tau = v[13]
-        for i in range(n):
-            tau[i] = u[i] - c2[i] - g[i]
-        _stick(M, tau, x2, f, ints[0], pa, m, ints[1], v[14], v[15], mats[1])
+    _friction(M, x2, u, c2, g, pa, m, mats, v, ints)
 
 
 @jit
