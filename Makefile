@@ -88,6 +88,12 @@ further: $(VENV)/.installed
 	@start=$$(date +%s); $(BIN)/python -m fricobs.studies.further --out results/further \
 	&& echo "make further: $$(( $$(date +%s) - start )) s"
 
+## adaptive: drifting friction and adaptive compensation as four questions, results/adaptive/REPORT.md (docs/adaptive.md)
+.PHONY: adaptive
+adaptive: $(VENV)/.installed
+	@start=$$(date +%s); $(BIN)/python -m fricobs.studies.adaptive --out results/adaptive \
+	&& echo "make adaptive: $$(( $$(date +%s) - start )) s"
+
 ## ci-sweeps: the sweeps of configs/ci/ as CI gates (docs/ci.md): each checks its sweep.expect rules (exit 4 when
 ## one is violated) and is compared with its committed baseline CSV (exit 4 when they differ); JUnit XML reports
 ## in results/ci/

@@ -149,7 +149,7 @@ def _breakdown_child(out_dir: Path) -> None:
          lambda: engine._warm_up(kernel, pk, model, None, None if not cfg.simulation.output_dt else 0.0))
     ys = np.tile(y0, (4, 1))
     step("first call of fricobs.engine.torques_along (kernels.trajectory_torques)",
-         lambda: engine.torques_along(ys, pk, model, np.zeros(4, np.int64)))
+         lambda: engine.torques_along(np.zeros(4), ys, pk, model, np.zeros(4, np.int64)))
     run = step("experiment.run(default config), first call (anything else compiled on the way, and the run)",
                lambda: experiment.run(cfg))
     step("experiment.run(default config), second call (the run alone)", lambda: experiment.run(cfg))

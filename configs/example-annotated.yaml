@@ -56,6 +56,12 @@ friction:
   # Asymmetric friction instead replaces Fs, Fc, vs, b, beta by two complete sets, `positive:` (for
   # v > 0) and `negative:` (for v < 0), each with the keys Fs, Fc, vs, b and optional beta; give both
   # sets and none of the symmetric keys. See the commented-out asymmetric alternative below.
+  #
+  # drift (optional; absent: the levels never change): the plant's levels drift in time while the
+  # compensation keeps its own (docs/adaptive.md). shape: warmup (default, s = 1 - exp(-t/tau)) or sine
+  # (s = sin(2 pi t/tau)); tau (s, > 0): time constant or period; factors Fs, Fc, b (default 1 each): each
+  # level is p0 (1 + (k - 1) s(t)). Validation refuses a drift that makes Fs < Fc at some time. For example:
+  # drift: {shape: warmup, tau: 30, Fs: 0.8, Fc: 0.8}
 
 controller:
   # PD control on measured position and estimated velocity (2.12): uc = -n1 x1 - n2 xh.
@@ -87,6 +93,12 @@ compensation:
   # model's curve while the plant keeps its own; the loop runs on the composed blocks, same states.
   # Not with treatment: event (unless sampling: is given). For example:
   # model: {Fs: 0.5, Fc: 0.36, vs: 0.0753}
+  # adapt (optional; absent: fixed levels): adaptive compensation, factors theta.Fs, theta.Fc on the
+  # compensation's levels estimated on line by a gradient law from y, xh and uc (docs/adaptive.md); adds
+  # the states eh, theta.Fs, theta.Fc after the controller's. {} takes the defaults: gain (1/(Nm rad);
+  # default from the rule of docs/adaptive.md), gain_Fs, gain_Fc, bandwidth (1/s, default 5 L), lower
+  # (0.5), upper (1), dead_zone (rad/s, 0), leakage (1/s, 0). For example:
+  # adapt: {}
 
 simulation:
   # t_end: end time of the simulation, s; > 0 and finite. Optional, default 20.

@@ -104,4 +104,4 @@ def test_compiled_addresses_are_only_on_composed_models():
     cfg = _config("full-order, switch")
     run = engine._prepare(cfg, "radau5", False)
     assert run.model[composed.FIELD] != 0 and run.model[composed.STAGES] == 0  # radau5 has no stage loop
-    assert specialised.bare(run.model)[composed.FIELD:] == (0, 0)
+    assert specialised.bare(run.model)[composed.FIELD:] == (0,) * (composed.FAMILY - composed.FIELD)

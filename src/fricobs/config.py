@@ -9,11 +9,13 @@ line where there is one, the dotted field path and what was expected.
 from __future__ import annotations
 
 import difflib
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 from pydantic_core import PydanticCustomError
@@ -266,6 +268,50 @@ class FrictionSide(_Section):
         return (self.Fs, self.Fc, self.vs, self.b, self.beta)
 
 
+class Drift(_Section):
+    """A drift of the plant's friction levels in time (``friction.drift``; the compensation keeps its own
+    levels): ``p(t) = p0 (1 + (k - 1) s(t))`` for ``Fs``, ``Fc`` and ``b`` of every set, with ``s = 1 -
+    exp(-t / tau)`` (``warmup``) or ``s = sin(2 pi t / tau)`` (``sine``)."""
+
+    shape: Literal["warmup", "sine"] = Field("warmup", description="warmup (default: 1 - exp(-t/tau)) or sine "
+                                             "(sin(2 pi t/tau))")
+    tau: PosFloat = Field(description="time constant (warmup) or period (sine), s")
+    Fs: PosFloat = Field(1.0, description="factor k on the static level Fs, -")
+    Fc: PosFloat = Field(1.0, description="factor k on the Coulomb level Fc, -")
+    b: NonNegFloat = Field(1.0, description="factor k on the viscous coefficient b, -")
+
+    def as_tuple(self) -> tuple[str, float, float, float, float]:
+        return (self.shape, self.tau, self.Fs, self.Fc, self.b)
+
+    def s_at(self, t):
+        t = np.asarray(t, dtype=float)
+        return -np.expm1(-t / self.tau) if self.shape == "warmup" else np.sin(2 * np.pi * t / self.tau)
+
+
+def _named_sides(fr) -> list[tuple[str, FrictionSide]]:
+    """The plant's sets with the name a message gives them: one symmetric set, or ``positive``/``negative``."""
+    pos, neg = fr.sides()
+    return [("", pos)] if fr.symmetric else [(" (positive set)", pos), (" (negative set)", neg)]
+
+
+def check_drift(drift: Drift, sides, t_end: float, where: str = "friction.drift") -> None:
+    """Refuse a drift that makes a level negative or ``Fs < Fc`` of a set at some time of the run, naming
+    when (the first such time on a fine grid of the run, and the set)."""
+    t = np.linspace(0.0, t_end, 20001)
+    s = drift.s_at(t)
+    for name, side in sides:
+        fs = side.Fs * (1 + (drift.Fs - 1) * s)
+        fc = side.Fc * (1 + (drift.Fc - 1) * s)
+        b = side.b * (1 + (drift.b - 1) * s)
+        for what, bad in (("Fs <= 0", fs <= 0), ("Fc <= 0", fc <= 0), ("b < 0", b < -1e-15),
+                          ("Fs < Fc", fs < fc * (1 - 1e-12))):
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise ValueError(f"@{where}: the drift makes {what}{name} from t = {t[i]:.6g} s on (Fs = "
+                                 f"{fs[i]:.6g}, Fc = {fc[i]:.6g} Nm there); friction keeps Fs >= Fc > 0 at every "
+                                 "time")
+
+
 class Friction(_Section):
     """Friction model: ``smooth`` (3.1), ``nonsmooth`` (4.1) with a treatment, or ``lugre`` (dynamic, DESIGN.md
     section 8: the bristle state ``z`` with the Stribeck curve (2.2) as its steady state)."""
@@ -283,6 +329,8 @@ class Friction(_Section):
     negative: FrictionSide | None = None
     sigma0: PosFloat | None = Field(None, description="LuGre bristle stiffness, Nm/rad (model: lugre)")
     sigma1: NonNegFloat | None = Field(None, description="LuGre bristle damping, Nms/rad (model: lugre; default 0)")
+    drift: Drift | None = Field(None, description="the plant's levels drift in time (shape, tau, factors Fs, Fc, b); "
+                                "the compensation keeps its own")
     joints: dict[str, dict[str, Any]] | None = Field(
         None, description="per-joint values of an arm: {<joint name>: {<key>: value}} overriding this section's keys")
 
@@ -466,6 +514,77 @@ class CompensationModel(_Section):
         return s, s
 
 
+ADAPT_RATE = 25.0
+"""The default adaptation gain makes the factors' rate 1/ADAPT_RATE of the observer error's (docs/adaptive.md)."""
+ADAPT_BANDWIDTH = 5.0
+"""Default bandwidth of the adaptation's position filter, in units of the observer gain L (continuous loops)."""
+DEAD_ZONE_SIGMAS = 4.0
+"""A sampled loop's default dead zone, in standard deviations of the measurement noise the filtered error sees."""
+
+
+def adapt_gain(J: float, L: float, b_obs: float, Fs: float, r: float) -> float:
+    """The default adaptation gain, 1/(Nm rad): the gain at which the factors' own rate, ``gain r^2 Fs^2 /
+    (J L + b)`` (the law with the error at its quasi-static value ``r theta~ phi / (J L + b)``, ``phi ~ Fs``),
+    is 1/:data:`ADAPT_RATE` of the observer error's rate ``L + b/J``: the adaptation slow against the error
+    it reads, as the averaging behind the law assumes. ``r = 0`` (no compensation): the gain of ``r = 1``."""
+    r = r if r > 0.0 else 1.0
+    return (J * L + b_obs) * (L + b_obs / J) / (ADAPT_RATE * r * r * Fs * Fs)
+
+
+class Adapt(_Section):
+    """Adaptive compensation (``compensation.adapt``): factors ``theta.Fs``, ``theta.Fc`` on the compensation's
+    levels estimated on line by the gradient law of docs/adaptive.md, from ``y``, ``xh`` and ``uc`` only."""
+
+    gain: NonNegFloat | None = Field(None, description="adaptation gain of both factors, 1/(Nm rad) (default: the "
+                                     "rule of docs/adaptive.md, about 20 for figure 4.13's loop; 0 with no leakage: "
+                                     "no adaptation)")
+    gain_Fs: NonNegFloat | None = Field(None, description="the gain of theta.Fs alone (default: gain)")
+    gain_Fc: NonNegFloat | None = Field(None, description="the gain of theta.Fc alone (default: gain)")
+    bandwidth: PosFloat | None = Field(None, description="bandwidth of the position filter whose innovation "
+                                       f"estimates the observer error, 1/s (default {ADAPT_BANDWIDTH:g} L; a sampled "
+                                       "loop: L)")
+    lower: NonNegFloat = Field(0.5, description="lower bound of the factors, - (default 0.5)")
+    upper: PosFloat = Field(1.0, description="upper bound of the factors, - (default 1: never above the "
+                            "configured levels)")
+    dead_zone: NonNegFloat | None = Field(None, description="dead zone on the filtered error, rad/s (default 0; a "
+                                          "sampled loop: 4 standard deviations of its measurement noise in eh)")
+    leakage: NonNegFloat = Field(0.0, description="leakage of the factors towards 1, 1/s (default 0)")
+
+    @model_validator(mode="after")
+    def _bounds(self):
+        if self.lower > self.upper:
+            raise ValueError(f"@lower: lower ({self.lower:g}) above upper ({self.upper:g})")
+        return self
+
+    def gains(self, default: float | None = None) -> tuple[float, float]:
+        """``(gain of theta.Fs, gain of theta.Fc)``; ``default``: the gain where ``gain`` is not given."""
+        gain = self.gain if self.gain is not None else default
+        return (gain if self.gain_Fs is None else self.gain_Fs, gain if self.gain_Fc is None else self.gain_Fc)
+
+    @property
+    def inert(self) -> bool:
+        """Zero gains and no leakage: the factors never move (the loop is the fixed compensation's)."""
+        return self.gains(1.0) == (0.0, 0.0) and self.leakage == 0.0
+
+    def as_tuple(self, L: float, default_gain: float, sampling=None) -> tuple[float, ...]:
+        """The record's entries; ``sampling``: a digital loop's section (its defaults: :meth:`defaults`)."""
+        gs, gc = self.gains(default_gain)
+        a, dead = self.defaults(L, sampling)
+        return (gs, gc, a, self.lower, self.upper, dead, self.leakage)
+
+    def defaults(self, L: float, sampling=None) -> tuple[float, float]:
+        """``(bandwidth, dead_zone)`` with their defaults: the continuous loop ``5 L`` and no dead zone; a digital
+        loop (``sampling``) ``L`` and four standard deviations of the filtered error's measurement noise,
+        ``4 a sqrt(noise^2 + quantization^2 / 12)`` (docs/adaptive.md: the noise question)."""
+        digital = sampling is not None
+        a = self.bandwidth if self.bandwidth is not None else (L if digital else ADAPT_BANDWIDTH * L)
+        if self.dead_zone is not None:
+            return a, self.dead_zone
+        if not digital:
+            return a, 0.0
+        return a, DEAD_ZONE_SIGMAS * a * math.sqrt(sampling.noise ** 2 + sampling.quantization ** 2 / 12.0)
+
+
 class Compensation(_Section):
     """Model-based friction compensation scaled by ``r`` (5.1)/(5.7). The thesis's loop compensates with
     its own friction model; ``model:`` gives the compensation a friction model of its own (a plant whose
@@ -480,6 +599,8 @@ class Compensation(_Section):
         "with eps)")
     eps: PosFloat | None = Field(None, description="atan steepness of the smooth compensation (3.1), s/rad "
                                  "(with law: smooth)")
+    adapt: Adapt | None = Field(None, description="adaptive compensation: factors theta.Fs, theta.Fc on the "
+                                "compensation's levels estimated on line ({} for the defaults)")
     joints: dict[str, dict[str, Any]] | None = Field(
         None, description="per-joint values of an arm: {<joint name>: {<key>: value}} overriding this section's keys")
 
@@ -580,15 +701,17 @@ class Config(_Section):
     def _blocks(self, info):
         """The initial state lists one number per state of the loop's blocks; combinations the engine cannot
         run are refused with the reason."""
-        from .model.layout import THESIS_BLOCKS, blocks_of, for_config
+        from .model.layout import BLOCK_STATES, THESIS_BLOCKS, blocks_of, for_config
 
         source = (info.context or {}).get("source", "<config>") if info is not None else "<config>"
         self._joint_names, self._joint_sections = _arm_sections(self, source)
         layout = for_config(self)
         x0 = self.simulation.x0
+        n_adapt = len(BLOCK_STATES["compensation.adapt"]) if self.compensation.adapt is not None else 0
         if len(x0) != len(layout):
-            if "x0" not in self.simulation.model_fields_set and len(x0) < len(layout):
-                self.simulation.x0 = list(x0) + [0.0] * (len(layout) - len(x0))
+            given = "x0" in self.simulation.model_fields_set
+            if (not given and len(x0) < len(layout)) or (given and len(x0) == len(layout) - n_adapt):
+                self.simulation.x0 = list(x0) + [s.initial for s in layout.states[len(x0):]]
             else:
                 names = ", ".join(layout.names)
                 raise ValueError(f"@simulation.x0: expected {numbers(len(layout))} [{names}], got {len(x0)} "
@@ -609,6 +732,8 @@ class Config(_Section):
                              "treatment: switch or model: smooth (a sampled-data loop, sampling:, runs it with the "
                              "event treatment)")
         extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
+        if self.friction.drift is not None:
+            check_drift(self.friction.drift, _named_sides(self.friction), self.simulation.t_end)
         if "actuator.lag" in extra and self.sampling is not None:
             raise ValueError("@sampling: the sampled-data loop holds the controller's torque on the plant; it does "
                              "not compose the actuator lag (actuator.tau) yet")
@@ -706,6 +831,10 @@ def _arm_refusals(cfg) -> None:
         raise ValueError("@controller.ni: integral action is modelled for the one-link loop only")
     if cfg.actuator is not None:
         raise ValueError("@actuator: the actuator lag is modelled for the one-link loop only")
+    if fr.drift is not None:
+        raise ValueError("@friction.drift: drifting friction is modelled for the one-link loop only (yet)")
+    if cfg.compensation.adapt is not None:
+        raise ValueError("@compensation.adapt: adaptive compensation is modelled for the one-link loop only (yet)")
     smp = cfg.sampling
     if smp is not None and smp.observer == "zoh":
         if "observer" in smp.model_fields_set:

@@ -17,11 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import config as config_mod
 from . import modes
 from . import params as P
 from .errors import RunError, UserError
 from .integrate import common as C
 from .model import assemble, kernels, specialised
+from .model import layout as layout_mod
 from .model import loop as system
 from .model import plant as plant_block
 from .model.layout import Layout
@@ -307,12 +309,14 @@ def _modes_continuous(x, u, p, treatment, layout: Layout = system.LAYOUT) -> np.
     return mode
 
 
-def torques_along(ys, p, model, modes) -> dict[str, np.ndarray]:
+def torques_along(ts, ys, p, model, modes) -> dict[str, np.ndarray]:
     """The torques (:data:`fricobs.model.kernels.TORQUES`: ``uc``, ``u``, ``friction``, ``compensation``) of
-    every output row of the loop ``model``, computed in one compiled call; ``modes``: the event treatment's
-    kernel modes (its model: any slip phase, the rows carry their own), else unused."""
+    every output row of the loop ``model`` at the (global) times ``ts``, computed in one compiled call;
+    ``modes``: the event treatment's kernel modes (its model: any slip phase, the rows carry their own), else
+    unused."""
     out = np.empty((ys.shape[0], len(kernels.TORQUES)))
-    kernels.trajectory_torques(np.ascontiguousarray(ys), p, model, np.asarray(modes, np.int64), out)
+    kernels.trajectory_torques(np.ascontiguousarray(ts, dtype=float), np.ascontiguousarray(ys), p, model,
+                               np.asarray(modes, np.int64), out)
     return dict(zip(kernels.TORQUES, out.T, strict=True))
 
 
@@ -401,6 +405,9 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     check(cfg)
     if sink is not None:
         detail = True
+    fixed = _fixed_compensation(cfg)
+    if fixed is not None:
+        return _with_held_states(cfg, fixed, progress, detail, keep_from, sink)
     method = choose_method(cfg)
     if cfg.plant.arm:
         if cfg.sampling is not None:
@@ -411,6 +418,49 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     if cfg.friction.law == "event":
         return _simulate_event(cfg, progress, detail, keep_from, sink)
     return _run_continuous(_prepare(cfg, method, detail), progress, detail, keep_from, sink)
+
+
+def _fixed_compensation(cfg):
+    """An adaptive compensation that cannot move (zero gains, no leakage, factors starting at 1): the config
+    without it (the fixed compensation's loop, whose bits the run then has), else None."""
+    adapt = cfg.compensation.adapt
+    if adapt is None or not adapt.inert:
+        return None
+    layout = system.layout(cfg)
+    n = len(layout_mod.BLOCK_STATES["compensation.adapt"])
+    x0 = list(cfg.simulation.x0)
+    theta = [min(max(v, adapt.lower), adapt.upper) for v in x0[-n + 1:]]
+    if theta != [1.0] * (n - 1):
+        return None
+    return config_mod.override(cfg, {"compensation.adapt": None, "simulation.x0": x0[:len(layout) - n]})
+
+
+class _Widened:
+    """A sink of the fixed compensation's rows that writes them with the adaptation's held states appended."""
+
+    def __init__(self, sink, held):
+        self.sink, self.held = sink, np.asarray(held, dtype=float)
+        if hasattr(sink, "write_samples"):
+            self.write_samples = sink.write_samples
+
+    def write(self, cols) -> None:
+        self.sink.write(_widen(cols, self.held))
+
+
+def _widen(cols: dict, held) -> dict:
+    x = cols["x"]
+    return {**cols, "x": np.hstack([x, np.broadcast_to(held, (x.shape[0], len(held)))])}
+
+
+def _with_held_states(cfg, fixed, progress, detail, keep_from, sink) -> Trajectory:
+    """The run of an adaptive compensation that cannot move: the fixed compensation's (the same bits), its
+    states ``eh``, ``theta.*`` held at their starts."""
+    n = len(layout_mod.BLOCK_STATES["compensation.adapt"])
+    held = np.asarray(cfg.simulation.x0[-n:], dtype=float)
+    traj = simulate(fixed, progress, detail, keep_from, _Widened(sink, held) if sink is not None else None)
+    traj.x = _widen({"x": traj.x}, held)["x"]
+    traj.layout = system.layout(cfg)
+    return traj
 
 
 def _run_continuous(run, progress, detail: bool, keep_from: float | None, sink) -> Trajectory:
@@ -451,7 +501,7 @@ class _Continuous:
     def columns(self, ts_rows, ys_rows) -> dict[str, np.ndarray]:
         """The Trajectory's per-row columns of kernel rows (without detail: no torques, modes 0)."""
         n_rows = len(ts_rows)
-        tq = torques_along(ys_rows, self.pk, self.model, np.zeros(n_rows, np.int64)) if self.detail \
+        tq = torques_along(ts_rows, ys_rows, self.pk, self.model, np.zeros(n_rows, np.int64)) if self.detail \
             else no_torques(n_rows)
         x, e, log10_e = assemble.rows_to_layout(self.cfg, ys_rows, self.coords, self.p)
         mode = _modes_continuous(x, tq["u"], self.p, self.law, system.layout(self.cfg)) if self.detail \
@@ -515,7 +565,8 @@ def _run_chunks(run: _Continuous, keep_from: float | None, stream: _Stream | Non
         # are not kept (with a sink every row is written: its rows are streamed, not stored)
         skip = not (stream is not None or keep_from is None or t_stop > keep_from)
         dt_call = NO_OUTPUT if skip and run.dt_out is not None else run.dt_out
-        out = run.kernel(y, t - origin, t_stop - origin, h, run.pk, run.model, 0.0, sim.rtol, sim.atol, budget,
+        pk = run.pk if origin == 0.0 else P.at_origin(run.pk, origin)  # (read by a drifting friction only)
+        out = run.kernel(y, t - origin, t_stop - origin, h, pk, run.model, 0.0, sim.rtol, sim.atol, budget,
                          dt_call, -origin, ev_kinds, ev_signs, ts, ys, nout, run.stats, run.prog, origin)
         status, y, h, nout, ts, ys = out.status, out.y, out.h, out.nout, out.ts, out.ys
         if skip:
@@ -754,7 +805,7 @@ def _simulate_event(cfg, progress=None, detail: bool = True, keep_from: float | 
     model = kernels.loop_model(coords, p[P.MODEL], 1)  # the torques of a row follow its own mode
 
     def columns(ts, ys, ks) -> dict[str, np.ndarray]:
-        tq = torques_along(ys, p, model, ks) if detail else no_torques(len(ts))
+        tq = torques_along(ts, ys, p, model, ks) if detail else no_torques(len(ts))
         x, e, log10_e = system.to_layout(ys, coords, p)
         return {"t": ts, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": modes.recorded(ks)}
 
@@ -895,6 +946,9 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         w0 = np.array([layout.column(sim.x0, "xh1"), xh0]) if full else np.zeros(1)
         q0 = float(layout.column(sim.x0, "q")) if "q" in layout else 0.0
         blocks = (w0, q0, bool(full), sampled.observer_matrices(p, h_s, full, smp.observer == "zoh"))
+    adapt = None  # the fixed compensation; an adaptive one starts from the config's eh, theta.Fs, theta.Fc:
+    if cfg.compensation.adapt is not None:
+        adapt = np.array([layout.column(sim.x0, name) for name in ("eh", "theta.Fs", "theta.Fc")])
     u_max = smp.u_max if smp.u_max is not None else np.inf
     zoh = smp.observer == "zoh"
     dt_out = sim.output_dt or 0.0
@@ -906,7 +960,9 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     def table(srows, u_applied, k_lo: int) -> dict[str, np.ndarray]:
         """The samples ``k_lo, k_lo + 1, ...`` of the kernel's rows ``srows`` as the samples group has them."""
         cols = {"x1": srows[:, sampled.S_X1], "x2": srows[:, sampled.S_X2], "xh": srows[:, sampled.S_XH],
-                "z": srows[:, sampled.S_Z], "xh1": srows[:, sampled.S_XH1], "q": srows[:, sampled.S_Q]}
+                "z": srows[:, sampled.S_Z], "xh1": srows[:, sampled.S_XH1], "q": srows[:, sampled.S_Q],
+                "eh": srows[:, sampled.S_EH], "theta.Fs": srows[:, sampled.S_THS],
+                "theta.Fc": srows[:, sampled.S_THC]}
         return {"t": np.arange(k_lo, k_lo + len(srows)) * h_s,  # the kernel's t_k = k h
                 "x": layout.stack(**{name: cols[name] for name in layout.names}),
                 "y": srows[:, sampled.S_Y].copy(), "u": srows[:, sampled.S_U].copy(),
@@ -921,11 +977,12 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         xh = layout.column(hx, "xh")
         u = held["u_applied"][idx]
         fric = np.empty(len(ts))
-        sampled.plant_friction(np.ascontiguousarray(ys), ks, u, p, fric)
+        sampled.plant_friction(np.ascontiguousarray(ts, dtype=float), np.ascontiguousarray(ys), ks, u, p, fric)
         if layout == system.LAYOUT:
             x = system.with_held_estimate(ys, xh)
         else:
-            held_x = {name: layout.column(hx, name) for name in ("xh", "xh1", "q") if name in layout}
+            held_x = {name: layout.column(hx, name) for name in ("xh", "xh1", "q", "eh", "theta.Fs", "theta.Fc")
+                      if name in layout}
             x = layout.stack(**{nm: plant_layout.column(ys, nm) for nm in plant_layout.names}, **held_x)
         e = system.observer_error(x, layout)
         if treatment == "event":
@@ -957,7 +1014,7 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
             status, k, nout, ts, ys, ks = sampled.run(
                 x, xh0, n_samples, h_s, p, plant, kernel_method, sim.rtol, sim.atol, max_steps, dt_out, zoh,
                 smp.quantization, noise_k, smp.delay, u_max, srows, ts, ys, ks, nout, stats, prog,
-                row_limit - stream.rows, blocks, carry, k0 + k_chunk, chunk_rows)
+                row_limit - stream.rows, blocks, carry, k0 + k_chunk, chunk_rows, adapt)
             if status not in (sampled.PAUSED, C.DONE):
                 return status, k, stats
             rows = srows[:k - k0 + 1]

@@ -48,12 +48,30 @@ NI = 26  # integral gain, Nm/(rad s) (controller.ni)
 # (its B is kept for the record's symmetry; no compensation rule reads it)
 CPOS = 27
 CNEG = 32
-NPAR = 37
+# drifting friction (friction.drift): the plant's levels p0 (1 + (k - 1) s(t)), s the shape (no effect with 0)
+T_ORIGIN = 37  # global time of the integrator's local t = 0 (set by the engine per chunk), s
+DRIFT = 38  # shape: 0 none, 1 warmup (s = 1 - exp(-t / tau)), 2 sine (s = sin(2 pi t / tau))
+DRIFT_TAU = 39  # time constant (warmup) or period (sine), s
+DRIFT_FS = 40  # factor k on both sides' Fs, -
+DRIFT_FC = 41  # factor k on both sides' Fc, -
+DRIFT_B = 42  # factor k on both sides' b, -
+# adaptive compensation (compensation.adapt): factors theta on the compensation's Fs and Fc
+GAMMA_S = 43  # adaptation gain of theta.Fs, 1/(Nm rad)
+GAMMA_C = 44  # adaptation gain of theta.Fc, 1/(Nm rad)
+ADAPT_LP = 45  # bandwidth of the adaptation's position filter (its innovation estimates e), 1/s
+THETA_LO = 46  # lower bound of both factors, -
+THETA_HI = 47  # upper bound of both factors, -
+ADAPT_DEAD = 48  # dead zone on the innovation, rad/s
+ADAPT_LEAK = 49  # leakage towards the factors' nominal value 1, 1/s
+NPAR = 50
 
 SMOOTH = 0
 SWITCH = 1
 EVENT = 2
 LUGRE = 3  # the plant's dynamic friction (composed loops only; p[MODEL] then holds the compensation's law)
+
+DRIFT_SHAPES = {"warmup": 1, "sine": 2}
+"""Codes of ``p[DRIFT]`` (0: no drift)."""
 
 MODEL_CODES = {"smooth": SMOOTH, "switch": SWITCH, "event": EVENT}
 """Codes of ``p[MODEL]``: the friction law of the thesis's loop, which is also its compensation's law
@@ -85,6 +103,8 @@ def make(
     ni: float = 0.0,
     comp_positive: tuple[float, float, float, float, float] | None = None,
     comp_negative: tuple[float, float, float, float, float] | None = None,
+    drift: tuple[str, float, float, float, float] | None = None,
+    adapt: tuple[float, float, float, float, float, float, float] | None = None,
 ) -> np.ndarray:
     """Build a parameter record from plain numbers.
 
@@ -92,7 +112,9 @@ def make(
     defaults to ``positive`` (symmetric friction) and ``b_obs`` to the mean of
     the two sides' ``b``. ``comp_positive`` and ``comp_negative`` are the
     compensation's sets (``compensation.model``): ``comp_negative`` defaults to
-    ``comp_positive``, and both to the plant's sets.
+    ``comp_positive``, and both to the plant's sets. ``drift``: ``(shape, tau, k_Fs, k_Fc, k_b)`` of the
+    plant's friction (``friction.drift``); ``adapt``: ``(gain_Fs, gain_Fc, bandwidth, lower, upper,
+    dead_zone, leakage)`` of the adaptive compensation (``compensation.adapt``).
     """
     negative = positive if negative is None else negative
     if comp_positive is None:
@@ -112,12 +134,37 @@ def make(
     p[SIGMA0], p[SIGMA1] = sigma0, sigma1
     p[L1], p[L2] = l1, l2
     p[NI] = ni
+    if drift is not None:
+        shape, tau, k_fs, k_fc, k_b = drift
+        p[DRIFT], p[DRIFT_TAU] = DRIFT_SHAPES[shape], tau
+        p[DRIFT_FS], p[DRIFT_FC], p[DRIFT_B] = k_fs, k_fc, k_b
+    if adapt is not None:
+        p[GAMMA_S], p[GAMMA_C], p[ADAPT_LP], p[THETA_LO], p[THETA_HI], p[ADAPT_DEAD], p[ADAPT_LEAK] = adapt
     return p
+
+
+def at_origin(pk: tuple, origin: float) -> tuple:
+    """The kernels' record ``pk`` with :data:`T_ORIGIN` set to ``origin`` (the global time of an integrator
+    call's local t = 0: a drifting friction reads the global time)."""
+    return pk[:T_ORIGIN] + (float(origin),) + pk[T_ORIGIN + 1:]
 
 
 def frozen(p: np.ndarray) -> tuple:
     """The record as the tuple the compiled kernels take."""
     return tuple(float(v) for v in p)
+
+
+def _adapt(cfg, cpos, cneg) -> tuple | None:
+    """The adaptation's entries of a config (None without ``compensation.adapt``); its default gain by
+    :func:`fricobs.config.adapt_gain` from the loop's J, L, observer b, the compensation's mean Fs and r."""
+    adapt = cfg.compensation.adapt
+    if adapt is None:
+        return None
+    from .config import adapt_gain
+
+    L = cfg.observer.L or 0.0
+    gain = adapt_gain(cfg.plant.J, L, cfg.observer_b(), 0.5 * (cpos.Fs + cneg.Fs), cfg.compensation.r)
+    return adapt.as_tuple(L, gain, cfg.sampling)
 
 
 def from_config(cfg) -> np.ndarray:
@@ -151,4 +198,6 @@ def from_config(cfg) -> np.ndarray:
         ni=ctl.ni or 0.0,
         comp_positive=cpos.as_tuple(),
         comp_negative=cneg.as_tuple(),
+        drift=fr.drift.as_tuple() if fr.drift is not None else None,
+        adapt=_adapt(cfg, cpos, cneg),
     )

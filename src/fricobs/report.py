@@ -104,21 +104,38 @@ def critical_gain_table(res, cfg) -> None:
 
 
 class _LazyBar:
-    """A rich progress bar on stderr that appears on its first :meth:`start` and is stopped at the end."""
+    """A rich progress bar on stderr that appears on its first :meth:`start` and is stopped at the end.
+
+    :meth:`start` (from the run's worker or a timer thread) and :meth:`close` (the main thread, also while a
+    signal ends the command) hold one lock, and a closed bar never starts: a run still reporting from its
+    worker after the command was interrupted cannot start a bar the main thread is stopping."""
 
     def __init__(self):
         self.bar = None
         self.task = None
+        self.closed = False
+        self._lock = threading.Lock()
 
     def start(self, *columns, **task) -> None:
         from rich.progress import Progress
 
-        self.bar = Progress(*columns, console=err.console, transient=True)
-        self.bar.start()
-        self.task = self.bar.add_task("", **task)
+        with self._lock:
+            if self.closed or self.bar is not None:
+                return
+            bar = Progress(*columns, console=err.console, transient=True)
+            bar.start()
+            self.task = bar.add_task("", **task)
+            self.bar = bar
 
     def update(self, **values) -> None:
-        self.bar.update(self.task, **values)
+        if self.bar is not None:
+            self.bar.update(self.task, **values)
+
+    def close(self) -> None:
+        with self._lock:
+            self.closed = True
+            if self.bar is not None:
+                self.bar.stop()
 
 
 @contextlib.contextmanager
@@ -131,8 +148,7 @@ def _lazy_bar(enabled: bool, make_update):
     try:
         yield make_update(holder)
     finally:
-        if holder.bar is not None:
-            holder.bar.stop()
+        holder.close()
 
 
 COMPILING = "compiling the kernels (first run only)"

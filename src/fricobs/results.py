@@ -81,7 +81,7 @@ def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
             data = getattr(traj, name)
             g.create_dataset(name, data=data, compression="gzip", compression_opts=4, shuffle=True)
         _trajectory_attrs(g, traj.layout)
-        _finish_simulation(f, traj, summary)
+        _finish_simulation(f, traj, summary, cfg=cfg)
 
     samples = list(traj.samples.values()) if traj.samples is not None else []
     return atomic_write(path, fill, _nbytes(*(getattr(traj, n) for n in TRAJECTORY_DATASETS), *samples))
@@ -109,9 +109,39 @@ def layout_of(group: dict) -> state_layout.Layout:
     return group.get("layout") or state_layout.from_names(["x1", "x2", "xh"])
 
 
-def _finish_simulation(f, traj, summary: dict, samples_written: bool = False) -> None:
-    """Groups ``solver``, ``summary`` and (a sampled run) ``samples``; ``samples_written``: its datasets are
-    in the file already (streamed), only the attributes are added."""
+LEVELS_CHUNK = 1 << 20
+"""Rows of ``trajectory/t`` read at a time where the drifting levels are written."""
+
+
+def _write_levels(f, cfg) -> None:
+    """Group ``friction_levels`` of a drifting friction (``friction.drift``): the plant's levels ``Fs+``,
+    ``Fc+``, ``b+``, ``Fs-``, ``Fc-``, ``b-`` at every row of the trajectory (computed from its ``t`` block by
+    block, so a streamed run is not read into memory at once)."""
+    if cfg is None or getattr(cfg.friction, "drift", None) is None:
+        return
+    from . import params
+    from .model import adaptive
+
+    p = params.from_config(cfg)
+    t = f["trajectory"]["t"]
+    g = f.create_group("friction_levels")
+    g.attrs["description"] = "the plant's friction levels at the trajectory's times (friction.drift)"
+    names = tuple(adaptive.levels(np.zeros(1), p))
+    out = {n: g.create_dataset(n, shape=t.shape, dtype=float, compression="gzip", compression_opts=4, shuffle=True)
+           for n in names}
+    for n in names:
+        out[n].attrs["units"] = "Nms/rad" if n.startswith("b") else "Nm"
+    for lo in range(0, t.shape[0], LEVELS_CHUNK):
+        block = adaptive.levels(t[lo:lo + LEVELS_CHUNK], p)
+        for n in names:
+            out[n][lo:lo + len(block[n])] = block[n]
+
+
+def _finish_simulation(f, traj, summary: dict, samples_written: bool = False, cfg=None) -> None:
+    """Groups ``solver``, ``summary``, (a sampled run) ``samples`` and (a drifting friction)
+    ``friction_levels``; ``samples_written``: the samples' datasets are in the file already (streamed), only
+    the attributes are added."""
+    _write_levels(f, cfg)
     _set_attrs(f.create_group("solver"), traj.solver)
     _set_attrs(f.create_group("summary"), summary)
     if samples_written:
@@ -229,7 +259,7 @@ class SimulationWriter:
                 ensure_room(self.tmp, _nbytes(*samples))
                 _trajectory_attrs(f["trajectory"], traj.layout)
                 _root_attrs(f, self.cfg, self.command, simulation_kind(self.cfg))
-                _finish_simulation(f, traj, summary, samples_written=streamed)
+                _finish_simulation(f, traj, summary, samples_written=streamed, cfg=self.cfg)
                 f.close()
                 self._file = None
         self._done = True

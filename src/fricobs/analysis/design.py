@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import config
 from ..errors import UserError
 from ..model.layout import thesis_loop_only
 from . import critical_gain as cg
@@ -161,6 +162,18 @@ def check_axes(axes: list[tuple[str, list]]) -> None:
         raise UserError(f"--axis: the grid has {n} points, more than {MAX_POINTS}; use fewer values per axis")
 
 
+def adaptive_alternative(cfg, L: float, D: float) -> dict:
+    """The adaptive alternative to a safe ``r`` at the observer gain ``L`` (docs/adaptive.md): ``r = 1`` with
+    ``compensation.adapt`` bounded to ``[1 - D, 1]`` (the factors can follow the friction down to the drift
+    box's low end and never raise the compensation above the configured levels, so a rise of the friction
+    leaves it under-compensated, never over) and the default gain of the loop at ``L``."""
+    pos, neg = cfg.friction.sides()
+    cpos, cneg = cfg.compensation.sides(pos, neg)
+    gain = config.adapt_gain(cfg.plant.J, L, cfg.observer_b(), 0.5 * (cpos.Fs + cneg.Fs), 1.0)
+    return {"r": 1.0, "gain": gain, "lower": max(0.0, 1.0 - D), "upper": 1.0,
+            "yaml": f"compensation: {{r: 1.0, adapt: {{gain: {gain:.4g}, lower: {max(0.0, 1.0 - D):g}, upper: 1}}}}"}
+
+
 def design(cfg, D: float, axes: list[tuple[str, list]] | None = None) -> Design:
     """Worst cases over the drift box at every grid point, and the recommendation (see the module notes)."""
     thesis_loop_only(cfg, "the robust design (3.13), (5.8)-(5.10)")
@@ -192,7 +205,8 @@ def design(cfg, D: float, axes: list[tuple[str, list]] | None = None) -> Design:
         rec = {"L": point["observer.L"], "n1": point["controller.n1"], "n2": point["controller.n2"],
                "r": point["compensation.r"], "error_bound": float(err[i]), "error_bound_nominal": float(err_nominal[i]),
                "L_margin": point["observer.L"] - Lc, "r_margin": r_safe - point["compensation.r"],
-               "L_c_worst": Lc, "r_safe": r_safe, "index": [int(x) for x in i]}
+               "L_c_worst": Lc, "r_safe": r_safe, "index": [int(x) for x in i],
+               "adapt": adaptive_alternative(cfg, point["observer.L"], D)}
         edges = [k for j, (k, v) in enumerate(ordered) if len(v) > 1 and i[j] in (0, len(v) - 1)
                  and k != "compensation.r"]
         if edges:

@@ -316,6 +316,10 @@ def _design_table(res, payload) -> None:
                             ("L - L_c (worst) [1/s]", rec["L_margin"]), ("r_safe - r [-]", rec["r_margin"])):
             table.add_row(report.escape(name), fmt(value, 5))
         report.out.print(table)
+        ad = rec["adapt"]
+        report.out.print(f"adaptive alternative to r = {fmt(rec['r'], 5)}: {ad['yaml']} (docs/adaptive.md: the factors "
+                         f"follow the friction down to {ad['lower']:g} of the configured levels, never above them)",
+                         markup=False, soft_wrap=True)
     for note in res.notes:
         report.err.print(f"note: {note}", markup=False, soft_wrap=True)
     ver = payload.get("verification")

@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import params as P
 from .._jit import jit, kernel
-from ..model import controller, observer, plant
+from ..model import adaptive, controller, observer, plant
 from ..model import friction as fr
 from ..model.kernels import PLANT_SLIP, X2, plant_slip_model
 from ..modes import KERNEL_CONTINUOUS, KERNEL_STICK
@@ -49,7 +49,10 @@ S_FC = 6  # compensation fc_k, Nm
 S_Z = 7  # LuGre bristle state z(t_k) (plant [x1, x2, z]), rad
 S_XH1 = 8  # full-order observer's position estimate xh1_k, rad
 S_Q = 9  # integral state q_k, rad s
-NSAMPLE_COLS = 10
+S_EH = 10  # the adaptation's filtered observer error eh_k = a (y_k - ya_k), rad/s
+S_THS = 11  # the adaptation's factor theta.Fs at t_k, -
+S_THC = 12  # the adaptation's factor theta.Fc at t_k, -
+NSAMPLE_COLS = 13
 
 DOPRI5 = 0
 RADAU5 = 1
@@ -157,6 +160,14 @@ def _put(ts, ys, ks, nout, t, x1, x2, kmode):
 
 
 @kernel
+def _static_level_at(u, t, p):
+    """The static level in the direction of ``u`` at the global time ``t`` (a drifting friction's then)."""
+    if p[P.DRIFT] != 0.0:
+        return fr.static_level(u, adaptive.drifted(t - p[P.T_ORIGIN], p))
+    return fr.static_level(u, p)
+
+
+@kernel
 def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out, t_k, ts, ys, ks, nout, stats,
               prog, ev_kinds, ev_signs, work, coef, g_work):
     """Integrate the plant over ``[t_k, t_k + span)`` with ``u`` held; ``x`` updated in place.
@@ -169,13 +180,14 @@ def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out,
     """
     if not slip:
         n0 = nout
+        pk = adaptive.at_time(p, t_k)  # (read by a drifting friction only)
         if method == RADAU5:
             status, tl, y, h, nout, ts, ys, k_ev = radau5.integrate_in(
-                x, 0.0, span, h, p, model, u, rtol, atol, budget, dt_out, -t_k,
+                x, 0.0, span, h, pk, model, u, rtol, atol, budget, dt_out, -t_k,
                 None, None, ts, ys, nout, stats, prog, t_k)
         else:
             status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate_in(
-                x, 0.0, span, h, p, model, u, rtol, atol, budget, dt_out, -t_k,
+                x, 0.0, span, h, pk, model, u, rtol, atol, budget, dt_out, -t_k,
                 None, None, ts, ys, nout, stats, prog, t_k, work, coef, g_work)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n0, nout):
@@ -189,7 +201,7 @@ def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out,
     steps0 = stats[C.STEPS]
     while tau < span:
         if x[1] == 0.0:
-            if abs(u) <= fr.static_level(u, p):
+            if abs(u) <= _static_level_at(u, t_k + tau, p):
                 # stuck until the next sample: x1 frozen, x2 = 0
                 if dt_out > 0.0:
                     kk = math.floor((t_k + tau) / dt_out) + 1.0
@@ -210,7 +222,8 @@ def _interval(x, span, h, u, p, model, slip, method, rtol, atol, budget, dt_out,
             return C.TOO_MANY_STEPS, h, nout, ts, ys, ks
         n0 = nout
         status, tl, y, h, nout, ts, ys, k_ev = dopri5.integrate_in(
-            x, 0.0, span - tau, h, p, side, u, rtol, atol, remaining, dt_out, -(t_k + tau),
+            x, 0.0, span - tau, h, adaptive.at_time(p, t_k + tau), side, u, rtol, atol, remaining, dt_out,
+            -(t_k + tau),
             ev_kinds, ev_signs, ts, ys, nout, stats, prog, t_k + tau, work, coef, g_work)
         ks = C.grow(ks, ts.shape[0])
         for i in range(n0, nout):
@@ -242,12 +255,14 @@ C_Q = 2  # integral state q_k
 C_UPREV = 3  # u_{k-1} (delay 1)
 C_H = 4  # the step size the next interval starts with
 C_W = 5  # the observer state w_k of a loop with further blocks (1 or 2 entries)
-NCARRY = 7
+C_A = 7  # the adaptation's state at sample k: ya_k, theta_s, theta_c (3 entries)
+NCARRY = 10
 
 
 @jit
 def run(x, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out, zoh, q, noise, delay, u_max,
-        samples, ts, ys, ks, nout, stats, prog, max_rows, blocks=None, carry=None, k_stop=-1, chunk_rows=0):
+        samples, ts, ys, ks, nout, stats, prog, max_rows, blocks=None, carry=None, k_stop=-1, chunk_rows=0,
+        adapt=None):
     """Run the sampled loop over ``n_samples`` intervals of length ``h_s`` (s), in chunks of samples.
 
     ``model``: the plant between samples, ``plant_model(p[MODEL])`` for the smooth and switch
@@ -268,6 +283,10 @@ def run(x, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out,
     sample's state. A chunked run computes every sample, step and row as one call does.
     ``samples``: ``(rows, NSAMPLE_COLS)``, row ``k - k_start`` for sample ``k``; it must hold the chunk's
     samples (``n_samples + 1`` rows for one call).
+    ``adapt``: an adaptive compensation's start ``[eh_0, theta_s, theta_c]`` (None: the fixed compensation,
+    compiled without this code): the compensation at each sample uses the factors, which
+    :func:`fricobs.model.adaptive.digital_step` updates after it, with the position filter ``ya`` (started
+    at ``y_0 - eh_0 / a``).
     Returns ``(status, k, nout, ts, ys, ks)``: ``k`` is the last sample written.
     """
     ev_kinds = np.array([X2], dtype=np.int64)
@@ -287,7 +306,12 @@ def run(x, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out,
         w, qi, full, disc = blocks[0].copy(), blocks[1], blocks[2], blocks[3]
         if not full:
             w[0] = xh0 - p[P.L] * y0
+    if adapt is not None:
+        ya, th_s, th_c = y0 - adapt[0] / p[P.ADAPT_LP], adapt[1], adapt[2]
+        law = P.SMOOTH if p[P.MODEL] == P.SMOOTH else P.EVENT  # the digital rule: (4.2) itself, no band
     if k_start > 0:  # resume where the previous chunk paused
+        if adapt is not None:
+            ya, th_s, th_c = carry[C_A], carry[C_A + 1], carry[C_A + 2]
         z = carry[C_Z]
         u_prev = carry[C_UPREV]
         h = carry[C_H]
@@ -305,6 +329,12 @@ def run(x, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out,
             xh, uc, fc, u = control_blocks(y, w, qi, p, full)
             samples[j, S_XH1] = w[0] if full else 0.0
             samples[j, S_Q] = qi
+        if adapt is not None:  # the compensation with the factors estimated so far
+            fc = adaptive.compensation(uc, xh, th_s, th_c, p, law)
+            u = uc + p[P.R] * fc
+            samples[j, S_EH] = p[P.ADAPT_LP] * (y - ya)
+            samples[j, S_THS] = th_s
+            samples[j, S_THC] = th_c
         if x.shape[0] > 2:
             samples[j, S_Z] = x[2]
         if u > u_max:
@@ -331,6 +361,8 @@ def run(x, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out,
                 carry[C_Q] = qi
                 for i in range(w.shape[0]):
                     carry[C_W + i] = w[i]
+            if adapt is not None:
+                carry[C_A], carry[C_A + 1], carry[C_A + 2] = ya, th_s, th_c
             return PAUSED, k, nout, ts, ys, ks
         u_applied = u if delay == 0 else u_prev
         u_prev = u
@@ -350,23 +382,35 @@ def run(x, xh0, n_samples, h_s, p, model, method, rtol, atol, max_steps, dt_out,
         else:
             observer_update_blocks(w, y, qi, disc)
             qi = qi + h_s * y  # q_{k+1} = q_k + h y_k
+        if adapt is not None:
+            ya, th_s, th_c = adaptive.digital_step(y, xh, uc, ya, th_s, th_c, h_s, p, law)
     return C.DONE, n_samples, nout, ts, ys, ks
 
 
 @jit
-def plant_friction(ys, modes, us, p, out):
-    """Friction along the dense plant output: balancing ``u`` in stick, the slip
+def plant_friction(ts, ys, modes, us, p, out):
+    """Friction along the dense plant output at the (global) times ``ts``: balancing ``u`` in stick, the slip
     branch in slip, LuGre's ``sigma0 z + sigma1 z'`` for a plant ``[x1, x2, z]``, else the smooth or
-    switch law at ``(x2, u)``, Nm."""
-    for i in range(ys.shape[0]):
-        x2 = ys[i, 1]
-        u = us[i]
-        if ys.shape[1] == 3:
-            out[i] = fr.lugre(x2, ys[i, 2], p)[1]
-        elif modes[i] == KERNEL_STICK:
-            out[i] = u
-        elif modes[i] == ROW_SLIP_POS or modes[i] == ROW_SLIP_NEG:
-            s = 1.0 if modes[i] == ROW_SLIP_POS else -1.0
-            out[i] = s * fr.stribeck_branch(x2, p, P.POS if s > 0.0 else P.NEG, s)
-        else:
-            out[i] = plant.friction(x2, u, p, p[P.MODEL])
+    switch law at ``(x2, u)``, Nm (a drifting friction's levels at each row's time)."""
+    if p[P.DRIFT] != 0.0:
+        for i in range(ys.shape[0]):
+            _row_friction(ys[i], modes[i], us[i], adaptive.drifted(ts[i], p), out, i)
+    else:
+        for i in range(ys.shape[0]):
+            _row_friction(ys[i], modes[i], us[i], p, out, i)
+
+
+@kernel
+def _row_friction(row, mode, u, p, out, i):
+    """``out[i]``: the friction of one dense row (:func:`plant_friction`) with the record ``p``."""
+    x2 = row[1]
+    if row.shape[0] == 3:
+        out[i] = fr.lugre(x2, row[2], p)[1]
+    elif mode == KERNEL_STICK:
+        out[i] = u
+    elif mode == ROW_SLIP_POS or mode == ROW_SLIP_NEG:
+        s = 1.0 if mode == ROW_SLIP_POS else -1.0
+        out[i] = s * fr.stribeck_branch(x2, p, P.POS if s > 0.0 else P.NEG, s)
+    else:
+        out[i] = plant.friction(x2, u, p, p[P.MODEL])
+

@@ -69,8 +69,18 @@ def start(cfg, coords: int, p) -> np.ndarray:
 
 
 def rows_to_layout(cfg, ys, coords: int, p):
-    """``(x, e, log10|e|)`` of kernel rows: ``x`` in ``cfg``'s layout, ``e`` as integrated."""
-    return loop.to_layout(ys, coords, p, for_config(cfg))
+    """``(x, e, log10|e|)`` of kernel rows: ``x`` in ``cfg``'s layout, ``e`` as integrated. An adaptive
+    compensation's factors are written as the compensation uses them, inside their bounds (the integrated
+    factor stops at a bound with the step that reaches it, so it may lie beyond by that step's last
+    increment, a few 1e-9 at most at the default tolerances)."""
+    layout = for_config(cfg)
+    x, e, log10_e = loop.to_layout(ys, coords, p, layout)
+    adapt = cfg.compensation.adapt
+    if adapt is not None:
+        for name in ("theta.Fs", "theta.Fc"):
+            i = layout.index(name)
+            np.clip(x[:, i], adapt.lower, adapt.upper, out=x[:, i])
+    return x, e, log10_e
 
 
 def zero_error_restart_sign(cfg, coords: int, p) -> float:

@@ -25,19 +25,20 @@ import numpy as np
 
 from .._jit import jit, kernel
 from ..params import LUGRE, J, R
-from . import actuator, controller, observer, plant
+from . import actuator, adaptive, controller, observer, plant
 from . import friction as fr
 from .layout import Layout
 
-FAMILY = 14  # = kernels.LOOP_COMPOSED: the length of a composed model tuple
+FAMILY = 17  # = kernels.LOOP_COMPOSED: the length of a composed model tuple
 NONE = -1  # column of a block that is absent
-# entries of the model tuple
-LAW, COMP, X1, X2, Z, XH1, XH, Q, UA, N, FIELD, STAGES = 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13
+# entries of the model tuple (EH: the adaptation's first column, its factors after it; DRIFTING: 1 with a drift)
+LAW, COMP, X1, X2, Z, XH1, XH, Q, UA, EH, DRIFTING, N, FIELD, STAGES = 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
 
 
 def model(cfg, layout: Layout, law, comp=None) -> tuple:
     """The composed kernel model of a layout: ``(FAMILY, coords, law, comp, i_x1, i_x2, i_z, i_xh1, i_xh,
-    i_q, i_ua, n, 0, 0)``. The last two entries: the addresses of the field and of an integrator's stage
+    i_q, i_ua, i_eh, drifting, n, 0, 0, 0)`` (the last entry pads the tuple to its family's length). The two
+    entries before it: the addresses of the field and of an integrator's stage
     loop compiled for this composition (:mod:`fricobs.model.specialised`; 0: none). ``law``: the plant's
     friction law (the record's ``p[MODEL]`` code, or :data:`fricobs.params.LUGRE`); ``comp``: the
     compensation's (default: ``law``, the thesis's rule that the loop compensates with its own model)."""
@@ -52,8 +53,9 @@ def model(cfg, layout: Layout, law, comp=None) -> tuple:
         return layout.index(name) if name in layout else NONE
 
     comp = law if comp is None else comp
+    drifting = int(getattr(getattr(cfg, "friction", None), "drift", None) is not None)
     return (FAMILY, ESTIMATE, int(law), int(comp), col("x1"), col("x2"), col("z"), col("xh1"), col("xh"),
-            col("q"), col("ua"), len(layout), 0, 0)
+            col("q"), col("ua"), col("eh"), drifting, len(layout), 0, 0, 0)
 
 
 def of_config(cfg, layout: Layout, record_law) -> tuple:
@@ -66,25 +68,52 @@ def of_config(cfg, layout: Layout, record_law) -> tuple:
 
 @kernel
 def _controller(y, p, m):
-    """``(uc, fc, u)`` of the loop at ``y``: the PD (or PID) torque, the compensation and ``uc + r fc``."""
+    """``(uc, fc, u)`` of the loop at ``y``: the PD (or PID) torque, the compensation (with the adaptation's
+    factors where it has them) and ``uc + r fc``."""
     x1, xh = y[m[X1]], y[m[XH]]
     uc = controller.pd(x1, xh, p) if m[Q] == NONE else controller.pid(x1, xh, y[m[Q]], p)
-    fc = controller.compensation_law(uc, xh, p, m[COMP])
+    if m[EH] == NONE:
+        fc = controller.compensation_law(uc, xh, p, m[COMP])
+    else:
+        fc = adaptive.compensation(uc, xh, y[m[EH] + 1], y[m[EH] + 2], p, m[COMP])
     return uc, fc, uc + p[R] * fc
 
 
 @kernel
-def torques(y, p, m):
-    """``(uc, u_plant, f, fc, u)``: PD torque, the torque the plant feels, its friction (LuGre: ``sigma0 z +
-    sigma1 z'``), the compensation and the controller's total torque ``uc + r fc``, Nm."""
-    uc, fc, u = _controller(y, p, m)
-    u_plant = y[m[UA]] if m[UA] != NONE else u
+def _friction(y, pf, m, u_plant):
+    """The plant's friction (LuGre: ``sigma0 z + sigma1 z'``) under ``u_plant`` with the plant's record
+    ``pf`` (a drifting friction's at the time), Nm."""
     x2 = y[m[X2]]
     if m[LAW] == LUGRE:
-        f = fr.lugre(x2, y[m[Z]], p)[1]
+        return fr.lugre(x2, y[m[Z]], pf)[1]
+    return plant.friction(x2, u_plant, pf, m[LAW])
+
+
+@kernel
+def torques(t, y, p, m):
+    """``(uc, u_plant, f, fc, u)`` at local time ``t``: PD torque, the torque the plant feels, its friction,
+    the compensation and the controller's total torque ``uc + r fc``, Nm."""
+    uc, fc, u = _controller(y, p, m)
+    u_plant = y[m[UA]] if m[UA] != NONE else u
+    if m[DRIFTING] != 0:
+        f = _friction(y, adaptive.drifted(t, p), m, u_plant)
     else:
-        f = plant.friction(x2, u_plant, p, m[LAW])
+        f = _friction(y, p, m, u_plant)
     return uc, u_plant, f, fc, u
+
+
+@kernel
+def _plant_rows(t, y, pf, m, u_plant, out):
+    """The plant's rows ``[x1, x2]'`` (and LuGre's ``z'``) with the plant's record ``pf``."""
+    i = m[X1]
+    if m[LAW] == LUGRE:
+        x2 = y[m[X2]]
+        dz, f = fr.lugre(x2, y[m[Z]], pf)
+        out[m[Z]] = dz
+        out[i] = x2
+        out[i + 1] = (u_plant - plant.viscous(x2, pf) * x2 - f) / pf[J]
+    else:
+        plant.field(t, y[i:i + 2], pf, u_plant, m[LAW], out[i:i + 2])
 
 
 @kernel
@@ -99,14 +128,14 @@ def field(t, y, p, m, out):
         ua = y[m[UA]]
         out[m[UA]] = actuator.rate(ua, u, p)
         u_plant = ua
-    i = m[X1]
-    if m[LAW] == LUGRE:
-        dz, f = fr.lugre(x2, y[m[Z]], p)
-        out[m[Z]] = dz
-        out[i] = x2
-        out[i + 1] = (u_plant - plant.viscous(x2, p) * x2 - f) / p[J]
+    if m[DRIFTING] != 0:
+        _plant_rows(t, y, adaptive.drifted(t, p), m, u_plant, out)
     else:
-        plant.field(t, y[i:i + 2], p, u_plant, m[LAW], out[i:i + 2])
+        _plant_rows(t, y, p, m, u_plant, out)
+    if m[EH] != NONE:
+        eh = y[m[EH]]
+        out[m[EH]] = adaptive.filter_rate(x2, xh, eh, p)
+        out[m[EH] + 1], out[m[EH] + 2] = adaptive.rates(uc, xh, eh, y[m[EH] + 1], y[m[EH] + 2], p, m[COMP])
     if m[XH1] != NONE:
         out[m[XH1]], out[m[XH]] = observer.full_rates(x1, uc, y[m[XH1]], xh, p)
     elif m[Q] == NONE:

@@ -42,8 +42,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import E_ABSOLUTE, EVENT, SMOOTH, SWITCH
-from . import arm, composed, loop, plant, testset
+from ..params import DRIFT, E_ABSOLUTE, EVENT, SMOOTH, SWITCH
+from . import adaptive, arm, composed, loop, plant, testset
 
 # families: the length of the model tuple (at least 3: family, a, b)
 LOOP_SMOOTH = 3
@@ -53,7 +53,7 @@ PLANT_SMOOTH = 6
 PLANT_SWITCH = 7
 PLANT_SLIP = 8
 VAN_DER_POL_FAMILY = 9
-LOOP_COMPOSED = composed.FAMILY  # 14
+LOOP_COMPOSED = composed.FAMILY  # 17
 PLANT_LUGRE = 13
 ARM = arm.FAMILY  # 15
 ARM_PLANT = arm.PLANT_FAMILY  # 16
@@ -136,6 +136,50 @@ def coords_of(model):
     return -1
 
 
+@kernel
+def _plant_rhs(t, y, p, model, u, out):
+    """The field of the plant alone (families ``PLANT_*``) with the record ``p``."""
+    if len(model) == PLANT_SMOOTH:
+        plant.field(t, y, p, u, SMOOTH, out)
+    elif len(model) == PLANT_SWITCH:
+        plant.field(t, y, p, u, SWITCH, out)
+    elif len(model) == PLANT_SLIP:
+        plant.slip_field(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
+    else:
+        plant.lugre_field(t, y, p, u, out)
+
+
+@kernel
+def _plant_jacobian(t, y, p, model, u, out):
+    """The Jacobian of :func:`_plant_rhs`."""
+    if len(model) == PLANT_SMOOTH:
+        plant.jacobian(t, y, p, u, SMOOTH, out)
+    elif len(model) == PLANT_SWITCH:
+        plant.jacobian(t, y, p, u, SWITCH, out)
+    elif len(model) == PLANT_SLIP:
+        plant.slip_jacobian(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
+    else:
+        plant.lugre_jacobian(t, y, p, u, out)
+
+
+@kernel
+def _plant_rows(t, y, p, model, u, out):
+    """:func:`_plant_rhs` with the plant's levels at ``t`` where its friction drifts."""
+    if p[DRIFT] != 0.0:
+        _plant_rhs(t, y, adaptive.drifted(t, p), model, u, out)
+    else:
+        _plant_rhs(t, y, p, model, u, out)
+
+
+@kernel
+def _plant_jacobian_at(t, y, p, model, u, out):
+    """:func:`_plant_jacobian` with the plant's levels at ``t`` where its friction drifts."""
+    if p[DRIFT] != 0.0:
+        _plant_jacobian(t, y, adaptive.drifted(t, p), model, u, out)
+    else:
+        _plant_jacobian(t, y, p, model, u, out)
+
+
 @jit
 def rhs(t, y, p, model, u, out):
     """Write ``y'`` of ``model`` at ``(t, y)`` with input ``u`` into ``out``."""
@@ -145,16 +189,16 @@ def rhs(t, y, p, model, u, out):
         loop.switch_field(y, p, model[1], out)
     elif len(model) == LOOP_SLIP:
         loop.slip_field(y, p, model[1], model[2], out)
-    elif len(model) == PLANT_SMOOTH:
-        plant.field(t, y, p, u, SMOOTH, out)
+    elif len(model) == PLANT_SMOOTH:  # the plant alone, its friction drifting or not (the sampled-data loop)
+        _plant_rows(t, y, p, model, u, out)
     elif len(model) == PLANT_SWITCH:
-        plant.field(t, y, p, u, SWITCH, out)
+        _plant_rows(t, y, p, model, u, out)
     elif len(model) == PLANT_SLIP:
-        plant.slip_field(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
+        _plant_rows(t, y, p, model, u, out)
+    elif len(model) == PLANT_LUGRE:
+        _plant_rows(t, y, p, model, u, out)
     elif len(model) == LOOP_COMPOSED:
         composed.field(t, y, p, model, out)
-    elif len(model) == PLANT_LUGRE:
-        plant.lugre_field(t, y, p, u, out)
     elif len(model) == ARM:
         arm.field(t, y, p, model, out)
     elif len(model) == ARM_PLANT:
@@ -173,15 +217,15 @@ def jacobian(t, y, p, model, u, out):
     elif len(model) == LOOP_SLIP:
         loop.jacobian(y, p, model[1], EVENT, out)
     elif len(model) == PLANT_SMOOTH:
-        plant.jacobian(t, y, p, u, SMOOTH, out)
+        _plant_jacobian_at(t, y, p, model, u, out)
     elif len(model) == PLANT_SWITCH:
-        plant.jacobian(t, y, p, u, SWITCH, out)
+        _plant_jacobian_at(t, y, p, model, u, out)
     elif len(model) == PLANT_SLIP:
-        plant.slip_jacobian(t, y, p, u, 1.0 if model[1] > 0 else -1.0, out)
+        _plant_jacobian_at(t, y, p, model, u, out)
+    elif len(model) == PLANT_LUGRE:
+        _plant_jacobian_at(t, y, p, model, u, out)
     elif len(model) == LOOP_COMPOSED:
         composed.jacobian(t, y, p, model, out)
-    elif len(model) == PLANT_LUGRE:
-        plant.lugre_jacobian(t, y, p, u, out)
     elif len(model) == ARM:
         arm.jacobian(t, y, p, model, out)
     elif len(model) == ARM_PLANT:
@@ -233,8 +277,9 @@ TORQUES = ("uc", "u", "friction", "compensation")
 
 
 @jit
-def trajectory_torques(ys, p, model, modes, out):
-    """``(uc, u, f, fc)`` (:data:`TORQUES`) of a closed loop ``model`` for every row of ``ys`` into ``out`` (N x 4);
+def trajectory_torques(ts, ys, p, model, modes, out):
+    """``(uc, u, f, fc)`` (:data:`TORQUES`) of a closed loop ``model`` for every row of ``ys`` at the times ``ts``
+    (read by a drifting friction, with ``p[T_ORIGIN]`` their origin) into ``out`` (N x 4);
     ``modes``: the event treatment's kernel mode of each row (:mod:`fricobs.modes`; unused by the
     smooth and switch models)."""
     coords = model[1]
@@ -246,7 +291,7 @@ def trajectory_torques(ys, p, model, modes, out):
             x1, x2, xh, e = loop.split(ys[i], coords, p)
             uc, u, f, fc, d = loop.switch_torques(x1, x2, xh, e, p, coords)
         elif len(model) == LOOP_COMPOSED:
-            uc, u, f, fc, u_command = composed.torques(ys[i], p, model)
+            uc, u, f, fc, u_command = composed.torques(ts[i], ys[i], p, model)
         else:
             uc, u, f, fc = loop.event_torques(ys[i], p, coords, modes[i])
         out[i, 0] = uc

@@ -49,6 +49,7 @@ class State:
     role: str
     label: str
     description: str
+    initial: float = 0.0  # its start where a config's x0 omits it
 
     def __post_init__(self):
         if self.role not in ROLES:
@@ -173,6 +174,12 @@ UA = State("ua", "Nm", INTERNAL, "$u_a$", "torque the actuator applies (first-or
 Z = State("z", "rad", INTERNAL, "$z$", "LuGre bristle deflection")
 XH1 = State("xh1", "rad", INTERNAL, r"$\hat{x}_1$", "estimated position (full-order observer)")
 Q = State("q", "rad s", INTERNAL, "$q$", "integral of the position error (integral action)")
+EH = State("eh", "rad/s", INTERNAL, r"$\hat{e}$", "the adaptation's filtered observer error (innovation of its "
+           "position filter)")
+THETA_FS = State("theta.Fs", "-", INTERNAL, r"$\hat{\theta}_s$", "estimated factor on the compensation's Fs",
+                 initial=1.0)
+THETA_FC = State("theta.Fc", "-", INTERNAL, r"$\hat{\theta}_c$", "estimated factor on the compensation's Fc",
+                 initial=1.0)
 
 BLOCK_STATES: dict[str, tuple[State, ...]] = {
     "plant": (X1, X2),
@@ -184,6 +191,8 @@ BLOCK_STATES: dict[str, tuple[State, ...]] = {
     "controller.pid": (Q,),
     "actuator.lag": (UA,),
     "compensation.model": (),
+    "friction.drift": (),
+    "compensation.adapt": (EH, THETA_FS, THETA_FC),
     "plant.arm": (),  # an arm's states are named per joint: :func:`arm`
 }
 """Each block family's states, declared once (the block modules read theirs from here, and so does
@@ -202,7 +211,9 @@ def blocks_of(cfg) -> tuple[str, ...]:
     ``observer.full`` with ``observer.kind: full``, ``controller.pid`` where ``controller.ni`` is given
     (also ``ni: 0``, so a sweep over ``ni`` keeps one layout), ``actuator.lag`` with an ``actuator:``
     section, ``compensation.model`` where the compensation has a friction model of its own (no state: the
-    loop runs composed, since the fused kernels' friction differences assume the plant's model)."""
+    loop runs composed, since the fused kernels' friction differences assume the plant's model),
+    ``friction.drift`` with a drifting friction (no state) and, last, ``compensation.adapt`` with an adaptive
+    compensation (its states ``eh``, ``theta.Fs``, ``theta.Fc``)."""
     fr, obs, ctl = getattr(cfg, "friction", None), getattr(cfg, "observer", None), getattr(cfg, "controller", None)
     if getattr(cfg, "joint_names", ()):
         return ("plant.arm",)
@@ -212,6 +223,9 @@ def blocks_of(cfg) -> tuple[str, ...]:
             "controller.pid" if getattr(ctl, "integral", False) else "controller.pd") \
         + (("actuator.lag",) if getattr(cfg, "actuator", None) is not None else ()) \
         + (("compensation.model",) if getattr(getattr(cfg, "compensation", None), "model", None) is not None
+           else ()) \
+        + (("friction.drift",) if getattr(fr, "drift", None) is not None else ()) \
+        + (("compensation.adapt",) if getattr(getattr(cfg, "compensation", None), "adapt", None) is not None
            else ())
 
 

@@ -9,7 +9,7 @@ The figure kinds, by the result file's root attribute ``kind`` (``fricobs plot -
 lists them with their descriptions; the first of each is its default):
 
 * ``simulation`` (:mod:`.simulation`): ``states``, ``friction``, ``torque``, ``phase``,
-  ``mode``, ``projection`` (also of several runs over each other).
+  ``mode``, ``projection`` (also of several runs over each other); ``adaptation`` (:mod:`.adaptive`).
 * ``arm`` (:mod:`.arm`): ``joints``, ``joint-phase``, ``arm`` (a planar chain in its plane).
 * ``gain_map`` and ``lyapunov_regions`` (:mod:`.maps`): ``gain_map``, ``lyapunov``.
 * ``sweep`` (:mod:`.sweep`): ``bifurcation``, ``coexistence``.
@@ -44,6 +44,7 @@ from ._common import (
     parameter_text,
     save,
 )
+from .adaptive import plot_adaptation
 from .arm import plot_arm_plane, plot_joint_phase, plot_joints
 from .branch import plot_branch, stability_runs
 from .fold_curve import plot_fold_curve
@@ -68,5 +69,5 @@ __all__ = [
     "plot_bifurcation", "plot_branch", "plot_coexistence", "plot_fold_curve", "plot_friction", "plot_gain_map",
     "plot_lyapunov",
     "plot_mode", "plot_phase", "plot_projection", "plot_states", "plot_torque", "plot_design", "plot_friction_fit",
-    "plot_arm_plane", "plot_joint_phase", "plot_joints",
+    "plot_arm_plane", "plot_joint_phase", "plot_joints", "plot_adaptation",
 ]
