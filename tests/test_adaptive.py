@@ -110,9 +110,8 @@ def test_drift_validation_names_when_fs_falls_below_fc():
         load(ASYM_YAML, "friction.drift={shape: sine, tau: 40, Fs: 0.7, Fc: 1.0}")
     # within the run's time it holds: accepted (t_end 1 s, tau 100 s)
     load(FIG413_YAML, "friction.drift={shape: warmup, tau: 100, Fs: 0.5}", "simulation.t_end=1")
-    with pytest.raises(UserError, match="one-link loop only"):
-        load(FIG413_YAML.replace("plant: {J: 0.026}", "plant: {kind: chain, links: [{m: 1, l: 0.3, lc: 0.15, "
-                                 "I: 0.01}]}"), "friction.drift={tau: 10}")
+    with pytest.raises(UserError, match="event treatment"):  # the continuous exact stick/slip: not yet
+        load(ASYM_YAML, "friction.drift={tau: 10}")
 
 
 # ----------------------------------------------------------------------------------- the adaptive law
@@ -319,3 +318,74 @@ def test_quick_study_answers_each_question(tmp_path):
     cells = {line.split("|")[1].strip(): line.split("|") for line in table.splitlines() if line.startswith("| ")}
     assert float(cells["adaptive (adapt: {})"][3]) <= study.BAND < float(cells["fixed, r = 1"][3])
     assert (tmp_path / "warmup-adaptation.png").exists()
+
+
+# ----------------------------------------------------------------------------------- arms, per joint
+
+
+def _one_link_chain(text: str, *sets: str):
+    """``text``'s link and the same link as a one-link chain (I + m lc^2 = J), with ``sets`` on both."""
+    import yaml
+
+    link = load(text, *sets)
+    data = yaml.safe_load(text)
+    data["plant"] = {"kind": "chain", "links": [{"m": 1.0, "l": 0.3, "lc": 0.1, "I": link.plant.J - 0.01}]}
+    return link, load(yaml.safe_dump(data), *sets)
+
+
+def test_one_link_chain_drifts_and_adapts_as_the_link():
+    """The arm's drift (each joint's levels written into its record per evaluation) and adaptation (per joint,
+    default gain by the rule with M_ii) on a one-link chain are the one-link loop's: the arm kernels (rigid-body
+    terms, error coordinates) against the composed loop (estimate coordinates), both at rtol 1e-12: 1e-8 is
+    hundreds of their error estimates, far below the motion (0.1 rad) and the factors' change (0.1)."""
+    sets = (f"friction.drift={WARMUP}", "compensation.adapt={upper: 1.5}", "simulation.t_end=12",
+            "simulation.output_dt=0.5", "simulation.rtol=1e-12", "simulation.atol=1e-14", "compensation.r=0.95")
+    link, chain = _one_link_chain(SMOOTH_YAML, *sets)
+    a, b = engine.simulate(link), engine.simulate(chain)
+    assert b.layout.names == ("x1.j1", "x2.j1", "xh.j1", "eh.j1", "theta.Fs.j1", "theta.Fc.j1")
+    assert np.array_equal(a.t, b.t)
+    np.testing.assert_allclose(b.x, a.x, atol=1e-8)
+    assert np.ptp(a.state("theta.Fs")) > 5e-3  # the factor moved (by 0.0099): the comparison covers the law
+    np.testing.assert_allclose(b.friction[:, 0], a.friction, atol=1e-8)
+
+
+def test_arm_with_zero_gain_is_the_fixed_arm_bit_for_bit():
+    text = config.project_configs("arm") / "two-link.yaml"
+    fixed = engine.simulate(config.load(text, ["simulation.t_end=2", f"friction.drift={WARMUP}"]))
+    inert = engine.simulate(config.load(text, ["simulation.t_end=2", f"friction.drift={WARMUP}",
+                                               "compensation.adapt={gain: 0}"]))
+    assert inert.layout.names[6:] == ("eh.shoulder", "eh.elbow", "theta.Fs.shoulder", "theta.Fs.elbow",
+                                      "theta.Fc.shoulder", "theta.Fc.elbow")
+    assert np.array_equal(inert.x[:, :6], fixed.x) and np.array_equal(inert.u, fixed.u)
+    assert np.all(inert.x[:, 6:8] == 0.0) and np.all(inert.x[:, 8:] == 1.0)
+
+
+def test_arm_drift_validation_names_the_joint():
+    text = (config.project_configs("arm") / "two-link.yaml").read_text()
+    with pytest.raises(UserError, match=r"Fs < Fc \(joint elbow\) from t = "):
+        load(text, "friction.joints={elbow: {drift: {tau: 10, Fs: 0.5}}}")
+
+
+@pytest.mark.slow  # (compiles the sampled arm with its adaptation: about 90 s here)
+def test_sampled_one_link_chain_adapts_as_the_sampled_link():
+    """The digital arm's per-joint adaptation and drift (records' time origin per interval) on a one-link chain
+    are the digital link's (Euler observer on both): the samples agree to the integrators' accuracy."""
+    sets = (f"friction.drift={WARMUP}", "compensation.adapt={gain: 30}", "simulation.t_end=6",
+            "sampling={rate: 200, observer: euler}", "simulation.rtol=1e-11", "simulation.atol=1e-13")
+    link, chain = _one_link_chain(FIG413_YAML, *sets)
+    a, b = engine.simulate(link), engine.simulate(chain)
+    np.testing.assert_allclose(b.samples["x"], a.samples["x"], atol=1e-8)
+    assert np.ptp(a.samples["x"][:, 4]) > 0.02
+
+
+def test_sampled_event_treatment_drifts_like_the_switch_model():
+    """The sampled loop's exact stick/slip with a drifting friction (the stick test at the drifted static level,
+    the slip phases at the drifted curve) agrees with the switch model's band (eta = 1e-9) to 1e-8, and the
+    drift matters (0.4 rad against the run without it)."""
+    base = load(FIG413_YAML, "friction.treatment=event", "friction.eta=null", "sampling={rate: 1000}",
+                "friction.drift={tau: 5, Fs: 0.8, Fc: 0.8}", "simulation.t_end=10")
+    a = engine.simulate(base)
+    b = engine.simulate(config.override(base, {"friction.treatment": "switch", "friction.eta": 1e-9}))
+    c = engine.simulate(config.override(base, {"friction.drift": None}))
+    assert np.max(np.abs(a.samples["x"][:, 0] - b.samples["x"][:, 0])) < 1e-8
+    assert np.max(np.abs(a.samples["x"][:, 0] - c.samples["x"][:, 0])) > 0.1

@@ -205,7 +205,7 @@ def test_switch_model_holds_a_stuck_joint_by_the_rule(y, expect_stuck):
     y = np.array(y, float)
     stuck, f, acc = holding(cfg, y)
     assert list(stuck) == expect_stuck
-    tq = robot.torques(y[None, :], a)
+    tq = robot.torques(np.zeros(1), y[None, :], a)
     assert list(tq["stuck"][0] > 0) == expect_stuck
     assert np.allclose(tq["friction"][0], f, rtol=1e-12, atol=1e-13)
     out = np.empty(6)

@@ -707,7 +707,8 @@ class Config(_Section):
         self._joint_names, self._joint_sections = _arm_sections(self, source)
         layout = for_config(self)
         x0 = self.simulation.x0
-        n_adapt = len(BLOCK_STATES["compensation.adapt"]) if self.compensation.adapt is not None else 0
+        adapt_names = {st.name for st in BLOCK_STATES["compensation.adapt"]}
+        n_adapt = sum(1 for st in layout.states if st.name in adapt_names or st.name.rpartition(".")[0] in adapt_names)
         if len(x0) != len(layout):
             given = "x0" in self.simulation.model_fields_set
             if (not given and len(x0) < len(layout)) or (given and len(x0) == len(layout) - n_adapt):
@@ -732,8 +733,12 @@ class Config(_Section):
                              "treatment: switch or model: smooth (a sampled-data loop, sampling:, runs it with the "
                              "event treatment)")
         extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
-        if self.friction.drift is not None:
+        if self.friction.drift is not None and not self._joint_names:
             check_drift(self.friction.drift, _named_sides(self.friction), self.simulation.t_end)
+        for name, (fr, *_) in zip(self._joint_names, self._joint_sections, strict=True):
+            if fr.drift is not None:
+                check_drift(fr.drift, [(f" (joint {name}, {side[2:]}" if side else f" (joint {name})", s)
+                                       for side, s in _named_sides(fr)], self.simulation.t_end)
         if "actuator.lag" in extra and self.sampling is not None:
             raise ValueError("@sampling: the sampled-data loop holds the controller's torque on the plant; it does "
                              "not compose the actuator lag (actuator.tau) yet")
@@ -795,10 +800,10 @@ class Config(_Section):
 # ---------------------------------------------------------------- arms (plant.kind: chain | urdf)
 
 PER_JOINT = {
-    "friction": ("Fs", "Fc", "vs", "b", "beta", "positive", "negative", "eps", "eta"),
+    "friction": ("Fs", "Fc", "vs", "b", "beta", "positive", "negative", "eps", "eta", "drift"),
     "controller": ("n1", "n2", "q_ref"),
     "observer": ("L", "b"),
-    "compensation": ("r", "model"),
+    "compensation": ("r", "model", "adapt"),
 }
 """The keys of each section that a ``joints:`` entry may set for one joint of an arm (the others, such as
 ``friction.model`` or ``controller.gravity``, are the arm's as a whole)."""
@@ -831,10 +836,7 @@ def _arm_refusals(cfg) -> None:
         raise ValueError("@controller.ni: integral action is modelled for the one-link loop only")
     if cfg.actuator is not None:
         raise ValueError("@actuator: the actuator lag is modelled for the one-link loop only")
-    if fr.drift is not None:
-        raise ValueError("@friction.drift: drifting friction is modelled for the one-link loop only (yet)")
-    if cfg.compensation.adapt is not None:
-        raise ValueError("@compensation.adapt: adaptive compensation is modelled for the one-link loop only (yet)")
+
     smp = cfg.sampling
     if smp is not None and smp.observer == "zoh":
         if "observer" in smp.model_fields_set:

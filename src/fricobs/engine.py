@@ -420,19 +420,26 @@ def simulate(cfg, progress=None, detail: bool = True, keep_from: float | None = 
     return _run_continuous(_prepare(cfg, method, detail), progress, detail, keep_from, sink)
 
 
+def _adaptation_states(cfg) -> int:
+    """How many of the layout's last states are an adaptive compensation's (``eh``, ``theta.*``; an arm's per
+    joint)."""
+    names = {s.name for s in layout_mod.BLOCK_STATES["compensation.adapt"]}
+    return sum(1 for s in system.layout(cfg).states if s.name in names or s.name.rpartition(".")[0] in names)
+
+
 def _fixed_compensation(cfg):
     """An adaptive compensation that cannot move (zero gains, no leakage, factors starting at 1): the config
     without it (the fixed compensation's loop, whose bits the run then has), else None."""
     adapt = cfg.compensation.adapt
-    if adapt is None or not adapt.inert:
+    if adapt is None or not adapt.inert or any(not c.adapt.inert for *_, c in getattr(cfg, "_joint_sections", ())):
         return None
-    layout = system.layout(cfg)
-    n = len(layout_mod.BLOCK_STATES["compensation.adapt"])
+    n = _adaptation_states(cfg)
     x0 = list(cfg.simulation.x0)
-    theta = [min(max(v, adapt.lower), adapt.upper) for v in x0[-n + 1:]]
-    if theta != [1.0] * (n - 1):
+    eh = len(x0) - n  # the first adaptation state: eh (one per joint), then the factors
+    theta = [min(max(v, adapt.lower), adapt.upper) for v in x0[eh + n // 3:]]
+    if theta != [1.0] * len(theta):
         return None
-    return config_mod.override(cfg, {"compensation.adapt": None, "simulation.x0": x0[:len(layout) - n]})
+    return config_mod.override(cfg, {"compensation.adapt": None, "simulation.x0": x0[:eh]})
 
 
 class _Widened:
@@ -455,7 +462,7 @@ def _widen(cols: dict, held) -> dict:
 def _with_held_states(cfg, fixed, progress, detail, keep_from, sink) -> Trajectory:
     """The run of an adaptive compensation that cannot move: the fixed compensation's (the same bits), its
     states ``eh``, ``theta.*`` held at their starts."""
-    n = len(layout_mod.BLOCK_STATES["compensation.adapt"])
+    n = _adaptation_states(cfg)
     held = np.asarray(cfg.simulation.x0[-n:], dtype=float)
     traj = simulate(fixed, progress, detail, keep_from, _Widened(sink, held) if sink is not None else None)
     traj.x = _widen({"x": traj.x}, held)["x"]
@@ -497,6 +504,10 @@ class _Continuous:
     detail: bool
     prog: np.ndarray = field(default_factory=lambda: np.zeros(1))
     stats: np.ndarray = field(default_factory=lambda: np.zeros(C.NSTATS, np.int64))
+
+    def at_origin(self, origin: float):
+        """The record the integrator takes for a chunk whose local t = 0 is the global time ``origin``."""
+        return self.pk if origin == 0.0 else P.at_origin(self.pk, origin)
 
     def columns(self, ts_rows, ys_rows) -> dict[str, np.ndarray]:
         """The Trajectory's per-row columns of kernel rows (without detail: no torques, modes 0)."""
@@ -565,7 +576,7 @@ def _run_chunks(run: _Continuous, keep_from: float | None, stream: _Stream | Non
         # are not kept (with a sink every row is written: its rows are streamed, not stored)
         skip = not (stream is not None or keep_from is None or t_stop > keep_from)
         dt_call = NO_OUTPUT if skip and run.dt_out is not None else run.dt_out
-        pk = run.pk if origin == 0.0 else P.at_origin(run.pk, origin)  # (read by a drifting friction only)
+        pk = run.at_origin(origin)  # (read by a drifting friction only)
         out = run.kernel(y, t - origin, t_stop - origin, h, pk, run.model, 0.0, sim.rtol, sim.atol, budget,
                          dt_call, -origin, ev_kinds, ev_signs, ts, ys, nout, run.stats, run.prog, origin)
         status, y, h, nout, ts, ys = out.status, out.y, out.h, out.nout, out.ts, out.ys
@@ -635,13 +646,20 @@ class _ArmRun(_Continuous):
 
     arm: object = None
 
+    def at_origin(self, origin: float):
+        """The parameter array with every joint's time origin set (the array is the kernels' own)."""
+        from .model import arm
+
+        arm.set_origin(self.pk, self.model, origin)
+        return self.pk
+
     def columns(self, ts_rows, ys_rows) -> dict[str, np.ndarray]:
         from .model import robot
 
         n = self.arm.n
-        x, e, log10_e = robot.to_layout(ys_rows, n, self.coords)
+        x, e, log10_e = robot.to_layout(ys_rows, n, self.coords, self.arm.records)
         if self.detail:
-            tq = robot.torques(ys_rows, self.arm)
+            tq = robot.torques(ts_rows, ys_rows, self.arm)
             x2 = x[:, n:2 * n]
             mode = np.where(x2 > 0, modes.SLIP_POS, np.where(x2 < 0, modes.SLIP_NEG, modes.STICK)).astype(np.int8)
             mode[tq["stuck"] > 0] = modes.STICK
@@ -686,12 +704,13 @@ def _simulate_arm_sampled(cfg, method: str, progress=None, detail: bool = True, 
     noise = np.zeros((n_samples + 1, n))
     if smp.noise > 0.0:  # drawn in order k = 0, 1, ..., joint by joint within a sample
         noise = smp.noise * np.random.default_rng(smp.seed).standard_normal((n_samples + 1, n))
-    plant = arm.plant_model(a.model[arm.LAW], n)
+    plant = arm.plant_model(a.model[arm.LAW], n, a.model[arm.NOMINAL] != 0)
     x0 = np.asarray(sim.x0, dtype=float)
     u_max = smp.u_max if smp.u_max is not None else np.inf
     kernel_method = sampled_arm.RADAU5 if method == "radau5" else sampled_arm.DOPRI5
     dt_out = sim.output_dt or 0.0
     prog = np.zeros(1)
+    adapt = a.model[arm.ADAPT] == 1
 
     def call(x_start, k, max_steps):
         x = x_start[:2 * n].copy()
@@ -699,12 +718,13 @@ def _simulate_arm_sampled(cfg, method: str, progress=None, detail: bool = True, 
         ts, ys = np.empty(256), np.empty((256, 2 * n))
         ts[0], ys[0] = 0.0, x
         stats = np.zeros(C.NSTATS, np.int64)
-        out = sampled_arm.run(x, x_start[2 * n:].copy(), k, h_s, a.pa, plant, a.model, kernel_method, sim.rtol,
+        out = sampled_arm.run(x, x_start[2 * n:3 * n].copy(), k, h_s, a.pa, plant, a.model, kernel_method, sim.rtol,
                               sim.atol, max_steps, dt_out, smp.quantization, noise, smp.delay, u_max, samples, ts,
-                              ys, 1, stats, prog, max_rows(cfg))
+                              ys, 1, stats, prog, max_rows(cfg), x_start[3 * n:].copy() if adapt else None)
         return out, samples, stats
 
-    compile_s = _compile_time(lambda: call(np.full(3 * n, 1e-3), 1, 10))
+    compile_s = _compile_time(lambda: call(np.full(6 * n if adapt else 3 * n, 1e-3), 1, 10))
+    arm.set_origin(a.pa, a.model, 0.0)
     ((status, k, nout, ts, ys), samples, stats), wall = run_timed(lambda: call(x0, n_samples, sim.step_budget), prog,
                                                                    progress, threaded=detail)
     if status < 0:
@@ -716,19 +736,21 @@ def _simulate_arm_sampled(cfg, method: str, progress=None, detail: bool = True, 
     if smp.delay == 1:
         u_applied = np.vstack([np.zeros((1, n)), u_applied[:-1]])
     t_k = np.arange(n_samples + 1) * h_s
-    smp_x = np.hstack([samples[:, S.S_X1, :], samples[:, S.S_X2, :], samples[:, S.S_XH, :]])
+    held_cols = (S.S_XH, S.S_EH, S.S_THS, S.S_THC) if adapt else (S.S_XH,)  # held between samples
+    smp_x = np.hstack([samples[:, S.S_X1, :], samples[:, S.S_X2, :]] + [samples[:, c, :] for c in held_cols])
     samples_out = {"t": t_k, "x": smp_x, "y": samples[:, S.S_Y, :].copy(), "u": samples[:, S.S_U, :].copy(),
                    "u_applied": u_applied, "uc": samples[:, S.S_UC, :].copy(),
                    "compensation": samples[:, S.S_FC, :].copy()}
     # each dense row is held by the sample of the interval [t_k, t_k+1) it ends or lies in
     idx = np.clip(np.searchsorted(t_k, ts, side="left") - 1, 0, n_samples - 1)
     xh = samples[idx, S.S_XH, :]
-    x = np.hstack([ys, xh])
+    x = np.hstack([ys] + [samples[idx, c, :] for c in held_cols])
     e = ys[:, n:] - xh
     u = u_applied[idx]
     fric = np.empty((len(ts), n))
     stuck = np.empty((len(ts), n))
-    arm.plant_friction_along(np.ascontiguousarray(ys), np.ascontiguousarray(u), a.pa, plant, fric, stuck)
+    arm.plant_friction_along(np.ascontiguousarray(ts), np.ascontiguousarray(ys), np.ascontiguousarray(u), a.pa, plant,
+                             fric, stuck)
     x2 = ys[:, n:]
     mode = np.where(x2 > 0, modes.SLIP_POS, np.where(x2 < 0, modes.SLIP_NEG, modes.STICK)).astype(np.int8)
     mode[stuck > 0] = modes.STICK

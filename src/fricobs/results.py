@@ -117,24 +117,32 @@ def _write_levels(f, cfg) -> None:
     """Group ``friction_levels`` of a drifting friction (``friction.drift``): the plant's levels ``Fs+``,
     ``Fc+``, ``b+``, ``Fs-``, ``Fc-``, ``b-`` at every row of the trajectory (computed from its ``t`` block by
     block, so a streamed run is not read into memory at once)."""
-    if cfg is None or getattr(cfg.friction, "drift", None) is None:
+    if cfg is None:
+        return
+    joints = getattr(cfg, "joint_names", ())
+    sections = [cfg.joint(i) for i in range(len(joints))] if joints else [cfg]
+    if all(c.friction.drift is None for c in sections):
         return
     from . import params
     from .model import adaptive
 
-    p = params.from_config(cfg)
+    records = [params.from_config(c) for c in sections]  # (an arm's joints: their own levels and drift)
     t = f["trajectory"]["t"]
     g = f.create_group("friction_levels")
     g.attrs["description"] = "the plant's friction levels at the trajectory's times (friction.drift)"
-    names = tuple(adaptive.levels(np.zeros(1), p))
-    out = {n: g.create_dataset(n, shape=t.shape, dtype=float, compression="gzip", compression_opts=4, shuffle=True)
+    if joints:
+        g.attrs["joints"] = json.dumps(list(joints))
+    names = tuple(adaptive.levels(np.zeros(1), records[0]))
+    shape = t.shape + ((len(joints),) if joints else ())
+    out = {n: g.create_dataset(n, shape=shape, dtype=float, compression="gzip", compression_opts=4, shuffle=True)
            for n in names}
     for n in names:
         out[n].attrs["units"] = "Nms/rad" if n.startswith("b") else "Nm"
     for lo in range(0, t.shape[0], LEVELS_CHUNK):
-        block = adaptive.levels(t[lo:lo + LEVELS_CHUNK], p)
+        ts = t[lo:lo + LEVELS_CHUNK]
+        blocks = [adaptive.levels(ts, p) for p in records]
         for n in names:
-            out[n][lo:lo + len(block[n])] = block[n]
+            out[n][lo:lo + len(ts)] = np.column_stack([b[n] for b in blocks]) if joints else blocks[0][n]
 
 
 def _finish_simulation(f, traj, summary: dict, samples_written: bool = False, cfg=None) -> None:

@@ -26,14 +26,15 @@ import numpy as np
 
 from .. import params as P
 from .._jit import jit
-from ..model import arm, controller, rigid
+from ..model import adaptive, arm, controller, rigid
 from . import common as C
 from . import dopri5, radau5
 from .sampled import measure
 
 # sample columns (per joint): row k, column, joint
 S_X1, S_X2, S_XH, S_Y, S_U, S_UC, S_FC = 0, 1, 2, 3, 4, 5, 6
-NSAMPLE_COLS = 7
+S_EH, S_THS, S_THC = 7, 8, 9  # an adaptive compensation's filtered error and factors at the sample
+NSAMPLE_COLS = 10
 
 DOPRI5 = 0
 RADAU5 = 1
@@ -41,13 +42,17 @@ RADAU5 = 1
 
 @jit
 def run(x, xh0, n_samples, h_s, pa, plant, loop, method, rtol, atol, max_steps, dt_out, q, noise, delay, u_max,
-        samples, ts, ys, nout, stats, prog, max_rows):
+        samples, ts, ys, nout, stats, prog, max_rows, adapt=None):
     """Run the sampled loop of an arm over ``n_samples`` intervals of ``h_s`` seconds.
 
     ``x``: the arm's state ``[x1 (n), x2 (n)]`` at the start, updated in place; ``xh0``: the estimates at
     ``t_0``; ``pa``: the parameter array (:func:`fricobs.model.arm.pack`; the held torques are written into
     it); ``plant``: :func:`fricobs.model.arm.plant_model`; ``loop``: the loop's model (its law, its gravity
     compensation); ``noise``: ``(n_samples + 1, n)``; ``samples``: ``(n_samples + 1, NSAMPLE_COLS, n)``.
+    ``adapt``: an adaptive compensation's start ``[eh (n), theta.Fs (n), theta.Fc (n)]`` (None: the fixed
+    compensation, compiled without this code); each joint's factors are updated after its sample by
+    :func:`fricobs.model.adaptive.digital_step`. A drifting friction reads the global time: every interval sets
+    the records' time origin to its ``t_k``.
     Returns ``(status, k, nout, ts, ys)`` with ``k`` the last sample written.
     """
     n = plant[arm.N]
@@ -70,6 +75,12 @@ def run(x, xh0, n_samples, h_s, pa, plant, loop, method, rtol, atol, max_steps, 
     for i in range(n):
         y[i] = measure(x[i], q, noise[0, i])
         z[i] = xh0[i] - pa[loop[arm.REC] + i * P.NPAR + P.L] * y[i]
+    if adapt is not None:
+        ya = np.empty(n)
+        th = adapt[n:].copy()  # theta.Fs (n), then theta.Fc (n)
+        for i in range(n):
+            ya[i] = y[i] - adapt[i] / pa[loop[arm.REC] + i * P.NPAR + P.ADAPT_LP]
+        law = P.SMOOTH if loop[arm.LAW] == P.SMOOTH else P.EVENT  # the digital rule (4.2) itself
     h = 0.0
     for k in range(n_samples + 1):
         t_k = k * h_s
@@ -83,6 +94,13 @@ def run(x, xh0, n_samples, h_s, pa, plant, loop, method, rtol, atol, max_steps, 
         for i in range(n):
             p = arm.record_of(pa, loop, i)
             uc, fc, u_unused = controller.digital_compensated(controller.pd(y[i] - qref[i], xh[i], p), xh[i], p)
+            if adapt is not None:
+                fc = adaptive.compensation(uc, xh[i], th[i], th[n + i], p, law)
+                samples[k, S_EH, i] = p[P.ADAPT_LP] * (y[i] - ya[i])
+                samples[k, S_THS, i] = th[i]
+                samples[k, S_THC, i] = th[n + i]
+                ya[i], th[i], th[n + i] = adaptive.digital_step(y[i], xh[i], uc, ya[i], th[i], th[n + i], h_s, p,
+                                                                law)
             gc = g[i] if loop[arm.GCOMP] == 1 else 0.0
             u = uc + p[P.R] * fc + gc
             if u > u_max:
@@ -112,6 +130,8 @@ def run(x, xh0, n_samples, h_s, pa, plant, loop, method, rtol, atol, max_steps, 
         span = (k + 1) * h_s - t_k
         h0 = min(h, span) if h > 0.0 else 0.0
         n0 = nout
+        for i in range(n):  # (read by a drifting friction only)
+            pa[loop[arm.REC] + i * P.NPAR + P.T_ORIGIN] = t_k
         if method == RADAU5:
             status, tl, yend, h, nout, ts, ys, k_ev = radau5.integrate_in(
                 x, 0.0, span, h0, pa, plant, 0.0, rtol, atol, budget, dt_out, -t_k, None, None, ts, ys, nout, stats,

@@ -34,8 +34,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import B_OBS, ETA, NPAR, SMOOTH, L, R
-from . import controller, plant, rigid
+from ..params import B_OBS, DRIFT_B, DRIFT_FC, DRIFT_FS, ETA, FC, FS, NEG, NPAR, POS, SMOOTH, T_ORIGIN, B, L, R
+from . import adaptive, controller, plant, rigid
 from . import friction as fr
 
 FAMILY = 15  # = kernels.ARM: the length of an arm's model tuple
@@ -43,7 +43,10 @@ PLANT_FAMILY = 16  # = kernels.ARM_PLANT: the arm alone under held torques (the 
 ERROR = 0  # coordinates [x1, x2, e] (= loop.ERROR)
 ESTIMATE = 1  # [x1, x2, xh] (= loop.ESTIMATE)
 # entries of the model tuple
-COORDS, LAW, N, REC, QREF, DESC, GCOMP, EXACT, UHELD, SCRATCH = 1, 2, 3, 4, 5, 6, 7, 8, 9, 10
+COORDS, LAW, N, REC, QREF, DESC, GCOMP, EXACT, UHELD, SCRATCH, ADAPT, NOMINAL = 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12
+# ADAPT: 1 with an adaptive compensation (its states eh, theta.Fs, theta.Fc per joint after the loop's 3 n);
+# NOMINAL: the offset of the joints' configured plant sets in pa (0: no drift; else their levels drift in time)
+NOMINAL_SETS = 6  # per joint: Fs, Fc, b of the positive set, then of the negative set
 NV = 18  # rows of the per-joint buffer of :func:`terms`
 
 
@@ -52,26 +55,35 @@ def scratch_size(n: int) -> int:
     return 2 * n * n + NV * n + 2 * n + n * rigid.WORK
 
 
-def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool) -> tuple:
+def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool, adapt: bool = False,
+          drift: bool = False) -> tuple:
     """The kernel model of an arm of ``n`` joints in ``coords`` with the friction law ``law`` (``p[MODEL]``'s code:
     smooth or switch); ``exact``: the compensation is the plant's own friction model (the friction difference
-    may then be formed without cancellation)."""
+    may then be formed without cancellation); ``adapt``: an adaptive compensation per joint; ``drift``: the
+    plant's friction levels drift (:func:`pack` with ``drift=True`` keeps their configured values)."""
     rec = 1
     qref = rec + n * NPAR
     desc = qref + n
     scratch = desc + rigid.HEADER + rigid.RECORD * n
+    held = scratch + scratch_size(n)
+    nominal = held + n if drift else 0
     return (FAMILY, int(coords), int(law), int(n), rec, qref, desc, int(bool(gravity_compensation)),
-            int(bool(exact)), scratch + scratch_size(n), scratch) + (0,) * (FAMILY - 11)
+            int(bool(exact)), held, scratch, int(bool(adapt)), nominal) + (0,) * (FAMILY - 13)
 
 
-def plant_model(law: int, n: int) -> tuple:
+def nstates(m: tuple) -> int:
+    """States of the arm loop ``m``: ``3 n``, and ``3 n`` more with an adaptive compensation."""
+    return 3 * int(m[N]) * (2 if m[ADAPT] else 1)
+
+
+def plant_model(law: int, n: int, drift: bool = False) -> tuple:
     """The kernel model of an arm of ``n`` joints alone under the torques held in its parameter array
-    (:func:`pack` with ``held=True``: the entries after the description), friction law ``law``."""
-    m = model(ESTIMATE, law, n, False, False)
+    (:func:`pack`: the entries after the work space), friction law ``law``; ``drift``: its levels drift."""
+    m = model(ESTIMATE, law, n, False, False, False, drift)
     return m + (0,) * (PLANT_FAMILY - FAMILY)
 
 
-def pack(records: np.ndarray, q_ref, desc: np.ndarray) -> np.ndarray:
+def pack(records: np.ndarray, q_ref, desc: np.ndarray, drift: bool = False) -> np.ndarray:
     """The parameter array of an arm: the joints' records (an ``(n, NPAR)`` array), the set point, the
     rigid-body description, then a work space for the kernels (:func:`buffers`: a field evaluation allocates
     nothing; an allocation cost more than the rigid-body terms) and the torques held on the plant between samples
@@ -83,7 +95,37 @@ def pack(records: np.ndarray, q_ref, desc: np.ndarray) -> np.ndarray:
         raise ValueError("the rigid-body description of an arm of n joints has HEADER + RECORD n entries")
     parts = [[float(n)], records.ravel(), np.asarray(q_ref, dtype=float).reshape(n), desc, np.zeros(scratch_size(n)),
              np.zeros(n)]
+    if drift:  # the configured levels, from which each evaluation sets the drifted ones (:func:`_drift_to`)
+        parts.append(np.concatenate([records[:, off + k] for off in (POS, NEG) for k in (FS, FC, B)]))
     return np.concatenate(parts)
+
+
+def set_origin(pa: np.ndarray, m: tuple, origin: float) -> None:
+    """Set every joint's record's time origin (the global time of an integrator call's local t = 0)."""
+    for i in range(int(m[N])):
+        pa[m[REC] + i * NPAR + T_ORIGIN] = origin
+
+
+@kernel
+def _drift_to(t, pa, m):
+    """Write every joint's plant levels at the local time ``t`` into its record (from the configured ones kept
+    at ``m[NOMINAL]``): ``Fs``, ``Fc``, ``b`` of both sets times ``1 + (k - 1) s(t)``; the compensation's sets
+    keep theirs. Nothing without a drift."""
+    if m[NOMINAL] == 0:
+        return
+    n = m[N]
+    for i in range(n):
+        p = _record(pa, m, i)
+        s = adaptive.shape(t, p)
+        ks = 1.0 + (p[DRIFT_FS] - 1.0) * s
+        kc = 1.0 + (p[DRIFT_FC] - 1.0) * s
+        kb = 1.0 + (p[DRIFT_B] - 1.0) * s
+        for side in range(2):
+            off = POS if side == 0 else NEG
+            base = m[NOMINAL] + (3 * side) * n + i
+            p[off + FS] = pa[base] * ks
+            p[off + FC] = pa[base + n] * kc
+            p[off + B] = pa[base + 2 * n] * kb
 
 
 @kernel
@@ -241,7 +283,10 @@ def terms(y, pa, m, mats, v, ints, w, full):
         if fast:
             d[i] = _smooth_difference(x2[i], e[i], p)
             continue
-        fc[i] = controller.compensation_law(uc[i], xh[i], p, law)
+        if m[ADAPT] == 1:
+            fc[i] = adaptive.compensation(uc[i], xh[i], y[4 * n + i], y[5 * n + i], p, law)
+        else:
+            fc[i] = controller.compensation_law(uc[i], xh[i], p, law)
         u[i] = uc[i] + p[R] * fc[i] + gc[i]
     if fast:
         return
@@ -263,6 +308,7 @@ def terms(y, pa, m, mats, v, ints, w, full):
 def field(t, y, pa, m, out):
     """Write the arm loop's field at ``y`` (in the model's coordinates) into ``out``."""
     n = m[N]
+    _drift_to(t, pa, m)
     mats, v, ints, w = buffers(pa, m)
     terms(y, pa, m, mats, v, ints, w, False)
     M, Lf = mats[0], mats[1]
@@ -280,12 +326,18 @@ def field(t, y, pa, m, out):
             rhs[i] = ch[i] - c2[i] + (bo - plant.viscous(x2[i], p)) * x2[i] - bo * e[i] + d[i]
         else:
             rhs[i] = uc[i] + gc[i] - g[i] - ch[i] - p[B_OBS] * xh[i]
-    rigid.cholesky_solve(Lf, rhs, out[2 * n:])
+    rigid.cholesky_solve(Lf, rhs, out[2 * n:3 * n])
     for i in range(n):
         if m[COORDS] == ERROR:
             out[2 * n + i] -= _record(pa, m, i)[L] * e[i]
         else:
             out[2 * n + i] += _record(pa, m, i)[L] * e[i]
+    if m[ADAPT] == 1:  # each joint's adaptation (fricobs.model.adaptive), read from y, xh and uc
+        for i in range(n):
+            p = _record(pa, m, i)
+            eh = y[3 * n + i]
+            out[3 * n + i] = adaptive.filter_rate(x2[i], xh[i], eh, p)
+            out[4 * n + i], out[5 * n + i] = adaptive.rates(uc[i], xh[i], eh, y[4 * n + i], y[5 * n + i], p, m[LAW])
 
 
 @jit
@@ -308,6 +360,7 @@ def plant_terms(y, pa, m, mats, v, ints, w):
 def plant_field(t, y, pa, m, out):
     """The arm alone under held torques: ``[x1, x2]' = [x2, M^-1 (u - c(x1, x2) - g(x1) - B x2 - f(x2))]``."""
     n = m[N]
+    _drift_to(t, pa, m)
     mats, v, ints, w = buffers(pa, m)
     plant_terms(y, pa, m, mats, v, ints, w)
     M, Lf = mats[0], mats[1]
@@ -348,13 +401,16 @@ def jacobian(t, y, pa, m, out):
 
 
 @jit
-def plant_friction_along(ys, us, pa, m, out, stuck):
-    """Per dense row of the arm alone (``ys``: ``[x1, x2]``) with the torques ``us`` held there: every joint's
-    friction into ``out`` and 1.0 where the switch model holds it into ``stuck`` (N x n each)."""
+def plant_friction_along(ts, ys, us, pa, m, out, stuck):
+    """Per dense row of the arm alone (``ys``: ``[x1, x2]``, at the global times ``ts``) with the torques ``us``
+    held there: every joint's friction into ``out`` and 1.0 where the switch model holds it into ``stuck``
+    (N x n each); a drifting friction's at each row's time."""
     n = m[N]
     mats, v, ints, w = buffers(pa, m)
     saved = pa[m[UHELD]:m[UHELD] + n].copy()
+    origin = pa[m[REC] + T_ORIGIN]
     for r in range(ys.shape[0]):
+        _drift_to(ts[r] - origin, pa, m)
         for i in range(n):
             pa[m[UHELD] + i] = us[r, i]
         plant_terms(ys[r], pa, m, mats, v, ints, w)
@@ -370,11 +426,14 @@ NTORQUES = 6
 
 
 @jit
-def torques_along(ys, pa, m, out):
-    """Per row of ``ys`` and joint: ``(uc, u, f, fc, gc, stuck)`` into ``out`` (N x NTORQUES x n)."""
+def torques_along(ts, ys, pa, m, out):
+    """Per row of ``ys`` (at the global times ``ts``) and joint: ``(uc, u, f, fc, gc, stuck)`` into ``out``
+    (N x NTORQUES x n)."""
     n = m[N]
     mats, v, ints, w = buffers(pa, m)
+    origin = pa[m[REC] + T_ORIGIN]
     for r in range(ys.shape[0]):
+        _drift_to(ts[r] - origin, pa, m)
         terms(ys[r], pa, m, mats, v, ints, w, True)
         for i in range(n):
             out[r, 0, i] = v[7, i]

@@ -110,7 +110,7 @@ def family(model: tuple) -> int:
 def nstates(model: tuple) -> int:
     """Number of states the kernels of ``model`` step (a composed loop: its layout's, an entry of the tuple)."""
     if len(model) == ARM:
-        return 3 * int(model[arm.N])
+        return arm.nstates(model)
     if len(model) == ARM_PLANT:
         return 2 * int(model[arm.N])
     return int(model[composed.N]) if len(model) == LOOP_COMPOSED else NSTATES[len(model)]

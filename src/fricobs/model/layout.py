@@ -216,15 +216,19 @@ def blocks_of(cfg) -> tuple[str, ...]:
     compensation (its states ``eh``, ``theta.Fs``, ``theta.Fc``)."""
     fr, obs, ctl = getattr(cfg, "friction", None), getattr(cfg, "observer", None), getattr(cfg, "controller", None)
     if getattr(cfg, "joint_names", ()):
-        return ("plant.arm",)
+        return ("plant.arm",) + _drift_adapt(cfg)
     return ("plant",
             "friction.lugre" if getattr(fr, "model", None) == "lugre" else "friction.static",
             "observer.full" if getattr(obs, "kind", "reduced") == "full" else "observer.reduced",
             "controller.pid" if getattr(ctl, "integral", False) else "controller.pd") \
         + (("actuator.lag",) if getattr(cfg, "actuator", None) is not None else ()) \
         + (("compensation.model",) if getattr(getattr(cfg, "compensation", None), "model", None) is not None
-           else ()) \
-        + (("friction.drift",) if getattr(fr, "drift", None) is not None else ()) \
+           else ()) + _drift_adapt(cfg)
+
+
+def _drift_adapt(cfg) -> tuple[str, ...]:
+    """``friction.drift`` and ``compensation.adapt`` where the config has them (the last blocks)."""
+    return (("friction.drift",) if getattr(getattr(cfg, "friction", None), "drift", None) is not None else ()) \
         + (("compensation.adapt",) if getattr(getattr(cfg, "compensation", None), "adapt", None) is not None
            else ())
 
@@ -244,7 +248,8 @@ def for_config(cfg) -> Layout:
     """The written state layout of ``cfg``'s loop: its blocks' states in order (an arm: :func:`arm`)."""
     names = getattr(cfg, "joint_names", ())
     if names:
-        return arm(names, getattr(cfg, "joint_units", None) or None)
+        return arm(names, getattr(cfg, "joint_units", None) or None,
+                   adapt=getattr(getattr(cfg, "compensation", None), "adapt", None) is not None)
     return compose(*(BLOCK_STATES[b] for b in blocks_of(cfg)))
 
 
@@ -256,17 +261,22 @@ def joint_state(state: State, joint: str, unit: str | None = None) -> State:
     """``state`` of joint ``joint``: named ``x1.elbow``; ``unit``: for a prismatic joint (m, m/s)."""
     label = state.label.replace("$", "")
     return State(f"{state.name}.{joint}", unit or state.unit, state.role, f"${label}$ ({joint})",
-                 f"{state.description}, joint {joint}")
+                 f"{state.description}, joint {joint}", state.initial)
 
 
-def arm(joints: Sequence[str], units: Sequence[str] | None = None) -> Layout:
+def arm(joints: Sequence[str], units: Sequence[str] | None = None, adapt: bool = False) -> Layout:
     """The layout of an arm of ``joints`` (DESIGN.md section 9): every position, then every velocity, then
     every estimate, each in joint order: ``[x1.j1, x1.j2, x2.j1, x2.j2, xh.j1, xh.j2]``. ``units``: per joint
-    ``rad`` (revolute, default) or ``m`` (prismatic)."""
+    ``rad`` (revolute, default) or ``m`` (prismatic). ``adapt``: an adaptive compensation's states follow, each
+    in joint order: ``eh.<joint>``, then ``theta.Fs.<joint>``, then ``theta.Fc.<joint>``."""
     units = units or ["rad"] * len(joints)
-    per = {"rad": ("rad", "rad/s", "rad/s"), "m": ("m", "m/s", "m/s")}
-    return Layout(joint_state(s, j, per[u][k]) for k, s in enumerate(ARM_STATES) for j, u in zip(joints, units,
-                                                                                                   strict=True))
+    per = {"rad": ("rad", "rad/s", "rad/s", "rad/s"), "m": ("m", "m/s", "m/s", "m/s")}
+    states = [joint_state(s, j, per[u][k]) for k, s in enumerate(ARM_STATES) for j, u in zip(joints, units,
+                                                                                               strict=True)]
+    if adapt:
+        states += [joint_state(s, j, per[u][3] if s is EH else None) for s in BLOCK_STATES["compensation.adapt"]
+                   for j, u in zip(joints, units, strict=True)]
+    return Layout(states)
 
 
 def joints_of(layout: Layout) -> tuple[str, ...]:
@@ -280,8 +290,11 @@ def from_names(names: Iterable[str]) -> Layout:
     states = []
     for n in names:
         base, _, joint = n.partition(".")
+        block, _, adapt_joint = n.rpartition(".")  # an arm's adaptation states: theta.Fs.<joint>
         if joint and base in KNOWN:
             states.append(joint_state(KNOWN[base], joint))
+        elif n not in KNOWN and block in KNOWN:
+            states.append(joint_state(KNOWN[block], adapt_joint))
         else:
             states.append(KNOWN.get(n, State(n, "", INTERNAL, n, n)))
     return Layout(states)
