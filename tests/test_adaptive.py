@@ -37,6 +37,8 @@ def oracle_field(cfg):
     J, n1, n2, L, r = cfg.plant.J, cfg.controller.n1, cfg.controller.n2, cfg.observer.L, cfg.compensation.r
     b_obs = cfg.observer_b()
 
+    k_fs, k_fc, k_b = (1.0 if k is None else k for k in (d.Fs, d.Fc, d.b))  # the contract's default factor 1
+
     def s_of(t):
         return 1.0 - math.exp(-t / d.tau) if d.shape == "warmup" else math.sin(2 * math.pi * t / d.tau)
 
@@ -48,8 +50,8 @@ def oracle_field(cfg):
         s = s_of(t)
         uc = -n1 * x1 - n2 * xh
         u = uc + r * friction(xh, fr.Fs, fr.Fc)
-        b = fr.b * (1 + (d.b - 1) * s)
-        dx2 = (u - b * x2 - friction(x2, fr.Fs * (1 + (d.Fs - 1) * s), fr.Fc * (1 + (d.Fc - 1) * s))) / J
+        b = fr.b * (1 + (k_b - 1) * s)
+        dx2 = (u - b * x2 - friction(x2, fr.Fs * (1 + (k_fs - 1) * s), fr.Fc * (1 + (k_fc - 1) * s))) / J
         dxh = (uc - b_obs * xh) / J + L * (x2 - xh)
         return [x2, dx2, dxh]
 
@@ -69,7 +71,7 @@ def test_drifting_plant_equals_an_integration_of_its_equations(drift, monkeypatc
                     t_eval=tr.t)
     np.testing.assert_allclose(tr.x, ref.y.T, atol=1e-8)
     # the friction column is the drifting friction at each row (not the nominal one)
-    s = adaptive.levels(tr.t, P.from_config(cfg))
+    s = cfg.friction.levels_at(tr.t)
     assert np.all(s["Fs+"] == s["Fs-"]) and abs(s["Fs+"][0] - cfg.friction.Fs) < 1e-15
     fr = cfg.friction
     expect = [2 / math.pi * (fc + (fs - fc) * math.exp(-abs(v) / fr.vs)) * math.atan(fr.eps * v)
@@ -389,3 +391,81 @@ def test_sampled_event_treatment_drifts_like_the_switch_model():
     c = engine.simulate(config.override(base, {"friction.drift": None}))
     assert np.max(np.abs(a.samples["x"][:, 0] - b.samples["x"][:, 0])) < 1e-8
     assert np.max(np.abs(a.samples["x"][:, 0] - c.samples["x"][:, 0])) > 0.1
+
+
+# ----------------------------------------------------------------------------------- a table of measured levels
+
+LEVELS_CSV = "t,Fs,Fc\n0,0.5429,0.3939\n2,0.50,0.37\n5,0.45,0.335\n30,0.44,0.33\n"
+
+
+def test_table_drift_equals_an_integration_of_the_interpolated_levels(tmp_path, monkeypatch):
+    """``shape: table``: the levels of a CSV interpolated linearly in time (held beyond its last row). The
+    engine's chunks (2.5 s here) and the table's knots (2 s, 5 s) interleave; against solve_ivp on the same
+    equations with numpy's interpolation of the raw table, both at rtol 1e-11."""
+    monkeypatch.setattr(engine, "CHUNK_SPAN", 2.5)
+    (tmp_path / "levels.csv").write_text(LEVELS_CSV)
+    path = tmp_path / "table.yaml"
+    path.write_text(SMOOTH_YAML)
+    cfg = config.load(path, ["friction.drift={shape: table, file: levels.csv}", "simulation.t_end=8",
+                             "simulation.output_dt=0.5", "simulation.rtol=1e-11", "simulation.atol=1e-13",
+                             "compensation.r=0.9", "simulation.x0=[1.0, 0.0, 0.3]"])
+    tr = engine.simulate(cfg)
+    table = np.loadtxt(tmp_path / "levels.csv", delimiter=",", skiprows=1)
+    fr = cfg.friction
+    J, n1, n2, L, r, bo = cfg.plant.J, 0.4, 0.02, 74.0, 0.9, cfg.observer_b()
+
+    def g(v, Fs, Fc):
+        return Fc + (Fs - Fc) * math.exp(-abs(v) / fr.vs)
+
+    def f(t, x):
+        x1, x2, xh = x
+        Fs, Fc = np.interp(t, table[:, 0], table[:, 1]), np.interp(t, table[:, 0], table[:, 2])
+        uc = -n1 * x1 - n2 * xh
+        u = uc + r * 2 / math.pi * g(xh, fr.Fs, fr.Fc) * math.atan(fr.eps * xh)
+        dx2 = (u - fr.b * x2 - 2 / math.pi * g(x2, Fs, Fc) * math.atan(fr.eps * x2)) / J
+        return [x2, dx2, (uc - bo * xh) / J + L * (x2 - xh)]
+
+    ref = solve_ivp(f, (0, 8), cfg.simulation.x0, method="DOP853", rtol=1e-11, atol=1e-13, t_eval=tr.t)
+    np.testing.assert_allclose(tr.x, ref.y.T, atol=1e-8)
+    fs = np.interp(tr.t, table[:, 0], table[:, 1])
+    expect = [2 / math.pi * g(v, a, np.interp(t, table[:, 0], table[:, 2])) * math.atan(fr.eps * v)
+              for t, v, a in zip(tr.t, tr.state("x2"), fs, strict=True)]
+    np.testing.assert_allclose(tr.friction, expect, rtol=1e-12, atol=1e-15)
+    run = experiment.run(cfg)
+    fricobs.save(run, tmp_path / "t.h5")
+    with h5py.File(tmp_path / "t.h5") as h:
+        np.testing.assert_allclose(h["friction_levels/Fs+"][()], np.interp(h["trajectory/t"][()], *table[:, :2].T),
+                                   rtol=1e-14)
+
+
+def test_sampled_table_drift_switches_pieces_at_the_samples(tmp_path):
+    """The digital loop with a table whose knots lie on sample times: each chunk runs its piece, so the samples
+    equal a run whose drift is one piece at a time written as the same table cut at the knot (the pause at a
+    knot leaves the samples as one call gives them)."""
+    (tmp_path / "levels.csv").write_text(LEVELS_CSV)
+    path = tmp_path / "table.yaml"
+    path.write_text(FIG413_YAML)
+    sets = ["friction.drift={shape: table, file: levels.csv}", "simulation.t_end=6", "sampling={rate: 100}",
+            "compensation.r=0.9"]
+    a = engine.simulate(config.load(path, sets))
+    # the same levels as a warm-up drift cannot be written; a table with a redundant knot between two must give
+    # the same samples (the knot splits a chunk, the levels are the same line)
+    (tmp_path / "levels.csv").write_text(LEVELS_CSV.replace("5,0.45,0.335\n", "3.5,0.475,0.3525\n5,0.45,0.335\n"))
+    b = engine.simulate(config.load(path, sets))
+    np.testing.assert_allclose(b.samples["x"], a.samples["x"], atol=1e-12)
+    assert np.ptp(a.samples["x"][:, 0]) > 0.1
+
+
+def test_table_drift_validation(tmp_path):
+    (tmp_path / "bad.csv").write_text("t,Fs,Fc\n0,0.5429,0.3939\n0,0.5,0.37\n")
+    (tmp_path / "cross.csv").write_text("t,Fs,Fc\n0,0.5429,0.3939\n4,0.39,0.3939\n")
+    path = tmp_path / "c.yaml"
+    path.write_text(FIG413_YAML)
+    with pytest.raises(UserError, match="t must increase"):
+        config.load(path, ["friction.drift={shape: table, file: bad.csv}"])
+    with pytest.raises(UserError, match=r"Fs < Fc from t = 3\.8"):  # 0.5429 - 0.1529 t/4 = 0.3939 at t = 3.898
+        config.load(path, ["friction.drift={shape: table, file: cross.csv}"])
+    with pytest.raises(UserError, match="shape: table reads the levels from its file"):
+        config.load(path, ["friction.drift={shape: table, file: bad.csv, tau: 3}"])
+    with pytest.raises(UserError, match="cannot read"):
+        config.load(path, ["friction.drift={shape: table, file: missing.csv}"])

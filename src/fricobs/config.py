@@ -8,6 +8,7 @@ line where there is one, the dotted field path and what was expected.
 
 from __future__ import annotations
 
+import csv
 import difflib
 import math
 import re
@@ -271,21 +272,87 @@ class FrictionSide(_Section):
 class Drift(_Section):
     """A drift of the plant's friction levels in time (``friction.drift``; the compensation keeps its own
     levels): ``p(t) = p0 (1 + (k - 1) s(t))`` for ``Fs``, ``Fc`` and ``b`` of every set, with ``s = 1 -
-    exp(-t / tau)`` (``warmup``) or ``s = sin(2 pi t / tau)`` (``sine``)."""
+    exp(-t / tau)`` (``warmup``) or ``s = sin(2 pi t / tau)`` (``sine``); or, with ``shape: table``, the
+    levels measured against time in a CSV ``file`` (columns ``t`` and any of ``Fs``, ``Fc``, ``b``),
+    interpolated linearly and held beyond the table's ends."""
 
-    shape: Literal["warmup", "sine"] = Field("warmup", description="warmup (default: 1 - exp(-t/tau)) or sine "
-                                             "(sin(2 pi t/tau))")
-    tau: PosFloat = Field(description="time constant (warmup) or period (sine), s")
-    Fs: PosFloat = Field(1.0, description="factor k on the static level Fs, -")
-    Fc: PosFloat = Field(1.0, description="factor k on the Coulomb level Fc, -")
-    b: NonNegFloat = Field(1.0, description="factor k on the viscous coefficient b, -")
+    shape: Literal["warmup", "sine", "table"] = Field("warmup", description="warmup (default: 1 - exp(-t/tau)), "
+                                                      "sine (sin(2 pi t/tau)) or table (a CSV file of levels)")
+    tau: PosFloat | None = Field(None, description="time constant (warmup) or period (sine), s")
+    Fs: PosFloat | None = Field(None, description="factor k on the static level Fs, - (default 1)")
+    Fc: PosFloat | None = Field(None, description="factor k on the Coulomb level Fc, - (default 1)")
+    b: NonNegFloat | None = Field(None, description="factor k on the viscous coefficient b, - (default 1)")
+    file: str | None = Field(None, description="shape: table: a CSV with a column t (s) and any of Fs, Fc (Nm), b "
+                             "(Nms/rad): the measured levels (of the positive set for asymmetric friction), "
+                             "relative to the config's file")
+    _table: tuple | None = None  # (t, k_Fs, k_Fc, k_b) of a table, set by the config's validation
+
+    @model_validator(mode="after")
+    def _keys(self):
+        if self.shape == "table":
+            given = [k for k in ("tau", "Fs", "Fc", "b") if getattr(self, k) is not None]
+            if given:
+                raise ValueError(f"@{given[0]}: shape: table reads the levels from its file; {', '.join(given)} "
+                                 "belong to shape: warmup or sine")
+            if self.file is None:
+                raise ValueError("@file: shape: table needs file (a CSV of t and the levels Fs, Fc, b)")
+        else:
+            if self.tau is None:
+                raise ValueError(f"@tau: shape: {self.shape} needs tau (s: its time constant or period)")
+            if self.file is not None:
+                raise ValueError(f"@file: file belongs to shape: table; shape: {self.shape} has tau and factors")
+        return self
 
     def as_tuple(self) -> tuple[str, float, float, float, float]:
-        return (self.shape, self.tau, self.Fs, self.Fc, self.b)
+        if self.shape == "table":
+            return ("table", 0.0, 1.0, 1.0, 1.0)  # the engine sets each segment (:meth:`segments`)
+        return (self.shape, self.tau, *(1.0 if v is None else v for v in (self.Fs, self.Fc, self.b)))
 
-    def s_at(self, t):
+    def load_table(self, source: str, reference: FrictionSide) -> None:
+        """Read the table's CSV (relative to the config at ``source``) into factors on the ``reference`` levels."""
+        path = urdf_path(self.file, source)
+        where = f"friction.drift.file: {path}"
+        try:
+            rows = list(csv.reader(path.read_text().splitlines()))
+        except OSError as err:
+            raise ValueError(f"@file: cannot read {path} ({err.strerror or err})") from None
+        rows = [r for r in rows if r and not r[0].lstrip().startswith("#")]
+        if len(rows) < 2:
+            raise ValueError(f"@file: {where}: expected a header (t and any of Fs, Fc, b) and at least one row")
+        header = [h.strip() for h in rows[0]]
+        unknown = [h for h in header if h not in ("t", "Fs", "Fc", "b")]
+        if "t" not in header or unknown:
+            raise ValueError(f"@file: {where}: columns t and any of Fs, Fc, b expected, got {', '.join(header)}")
+        try:
+            data = np.array([[float(v) for v in r] for r in rows[1:]])
+        except ValueError:
+            raise ValueError(f"@file: {where}: every entry must be a number") from None
+        if data.shape[1] != len(header) or not np.all(np.isfinite(data)):
+            raise ValueError(f"@file: {where}: every row needs {len(header)} finite numbers")
+        t = data[:, header.index("t")]
+        if np.any(np.diff(t) <= 0):
+            raise ValueError(f"@file: {where}: t must increase from row to row")
+        ref = {"Fs": reference.Fs, "Fc": reference.Fc, "b": reference.b}
+        k = {name: data[:, header.index(name)] / ref[name] if name in header and ref[name] > 0 else np.ones(len(t))
+             for name in ("Fs", "Fc", "b")}
+        self._table = (t, k["Fs"], k["Fc"], k["b"])
+
+    def factors(self, t):
+        """``(k_Fs, k_Fc, k_b)`` at the times ``t`` (arrays): ``1 + (k - 1) s(t)``, or the table interpolated."""
         t = np.asarray(t, dtype=float)
-        return -np.expm1(-t / self.tau) if self.shape == "warmup" else np.sin(2 * np.pi * t / self.tau)
+        if self.shape == "table":
+            tt, *ks = self._table
+            return tuple(np.interp(t, tt, k) for k in ks)
+        s = -np.expm1(-t / self.tau) if self.shape == "warmup" else np.sin(2 * np.pi * t / self.tau)
+        return tuple(1.0 + ((1.0 if v is None else v) - 1.0) * s for v in (self.Fs, self.Fc, self.b))
+
+    def segments(self, t_end: float) -> list[tuple[float, float, tuple, tuple]]:
+        """A table's linear pieces over ``[0, t_end]``: ``(t_a, t_b, factors at t_a, factors at t_b)`` between the
+        knots inside the run (the levels are linear on each)."""
+        knots = [float(v) for v in self._table[0] if 0.0 < v < t_end]
+        edges = [0.0, *knots, float(t_end)]
+        at = np.array(self.factors(edges))
+        return [(edges[i], edges[i + 1], tuple(at[:, i]), tuple(at[:, i + 1])) for i in range(len(edges) - 1)]
 
 
 def _named_sides(fr) -> list[tuple[str, FrictionSide]]:
@@ -298,11 +365,13 @@ def check_drift(drift: Drift, sides, t_end: float, where: str = "friction.drift"
     """Refuse a drift that makes a level negative or ``Fs < Fc`` of a set at some time of the run, naming
     when (the first such time on a fine grid of the run, and the set)."""
     t = np.linspace(0.0, t_end, 20001)
-    s = drift.s_at(t)
+    if drift.shape == "table":  # piecewise linear: its extremes are at the knots
+        t = np.union1d(t, drift._table[0][(drift._table[0] > 0) & (drift._table[0] < t_end)])
+    k_fs, k_fc, k_b = drift.factors(t)
     for name, side in sides:
-        fs = side.Fs * (1 + (drift.Fs - 1) * s)
-        fc = side.Fc * (1 + (drift.Fc - 1) * s)
-        b = side.b * (1 + (drift.b - 1) * s)
+        fs = side.Fs * k_fs
+        fc = side.Fc * k_fc
+        b = side.b * k_b
         for what, bad in (("Fs <= 0", fs <= 0), ("Fc <= 0", fc <= 0), ("b < 0", b < -1e-15),
                           ("Fs < Fc", fs < fc * (1 - 1e-12))):
             if bad.any():
@@ -387,6 +456,17 @@ class Friction(_Section):
     @property
     def symmetric(self) -> bool:
         return self.positive is None
+
+    def levels_at(self, t) -> dict[str, np.ndarray]:
+        """The plant's levels at the times ``t`` with its drift (constant without one): ``Fs+``, ``Fc+``, ``b+``,
+        ``Fs-``, ``Fc-``, ``b-`` (the result file's ``friction_levels``)."""
+        t = np.asarray(t, dtype=float)
+        k = self.drift.factors(t) if self.drift is not None else (np.ones(t.shape),) * 3
+        out = {}
+        for sign, side in zip("+-", self.sides(), strict=True):
+            for name, factor in zip(("Fs", "Fc", "b"), k, strict=True):
+                out[name + sign] = getattr(side, name) * factor
+        return out
 
     def sides(self) -> tuple[FrictionSide, FrictionSide]:
         """``(positive, negative)`` parameter sets; equal for symmetric friction."""
@@ -733,8 +813,14 @@ class Config(_Section):
                              "treatment: switch or model: smooth (a sampled-data loop, sampling:, runs it with the "
                              "event treatment)")
         extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
-        if self.friction.drift is not None and not self._joint_names:
-            check_drift(self.friction.drift, _named_sides(self.friction), self.simulation.t_end)
+        drift = self.friction.drift
+        if drift is not None and drift.shape == "table":
+            if self._joint_names:
+                raise ValueError("@friction.drift.shape: an arm's joints drift by shape: warmup or sine (a table of "
+                                 "measured levels is modelled for the one-link loop)")
+            drift.load_table(source, self.friction.sides()[0])
+        if drift is not None and not self._joint_names:
+            check_drift(drift, _named_sides(self.friction), self.simulation.t_end)
         for name, (fr, *_) in zip(self._joint_names, self._joint_sections, strict=True):
             if fr.drift is not None:
                 check_drift(fr.drift, [(f" (joint {name}, {side[2:]}" if side else f" (joint {name})", s)

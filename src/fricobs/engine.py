@@ -10,6 +10,7 @@ return status codes; only this module raises.
 from __future__ import annotations
 
 import importlib
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -504,20 +505,57 @@ class _Continuous:
     detail: bool
     prog: np.ndarray = field(default_factory=lambda: np.zeros(1))
     stats: np.ndarray = field(default_factory=lambda: np.zeros(C.NSTATS, np.int64))
+    pieces: list | None = None  # a drift table's linear pieces (the chunks end at their knots)
 
     def at_origin(self, origin: float):
-        """The record the integrator takes for a chunk whose local t = 0 is the global time ``origin``."""
+        """The record the integrator takes for a chunk whose local t = 0 is the global time ``origin`` (a drift
+        table: the record of the piece the chunk lies in)."""
+        if self.pieces is not None:
+            return P.at_origin(P.frozen(P.with_piece(self.p, _piece_at(self.pieces, origin))), origin)
         return self.pk if origin == 0.0 else P.at_origin(self.pk, origin)
+
+    def _torques(self, ts_rows, ys_rows) -> dict[str, np.ndarray]:
+        """The torques along the rows (a drift table: each row with its piece's record)."""
+        modes_0 = np.zeros(len(ts_rows), np.int64)
+        if self.pieces is None:
+            return torques_along(ts_rows, ys_rows, self.pk, self.model, modes_0)
+        out = no_torques(len(ts_rows))
+        which = np.searchsorted([b for _, b, _, _ in self.pieces[:-1]], ts_rows, side="right")
+        for k in np.unique(which):
+            rows = which == k
+            pk = P.frozen(P.with_piece(self.p, self.pieces[k]))
+            for name, col in torques_along(ts_rows[rows], ys_rows[rows], pk, self.model, modes_0[rows]).items():
+                out[name][rows] = col
+        return out
+
+    def next_knot(self, origin: float) -> float:
+        """The first knot of a drift table after ``origin`` (infinity without one)."""
+        if self.pieces is None:
+            return np.inf
+        return _piece_at(self.pieces, origin)[1]
 
     def columns(self, ts_rows, ys_rows) -> dict[str, np.ndarray]:
         """The Trajectory's per-row columns of kernel rows (without detail: no torques, modes 0)."""
         n_rows = len(ts_rows)
-        tq = torques_along(ts_rows, ys_rows, self.pk, self.model, np.zeros(n_rows, np.int64)) if self.detail \
-            else no_torques(n_rows)
+        tq = self._torques(ts_rows, ys_rows) if self.detail else no_torques(n_rows)
         x, e, log10_e = assemble.rows_to_layout(self.cfg, ys_rows, self.coords, self.p)
         mode = _modes_continuous(x, tq["u"], self.p, self.law, system.layout(self.cfg)) if self.detail \
             else np.zeros(n_rows, np.int8)
         return {"t": ts_rows, "x": x, "e": e, "log10_abs_e": log10_e, **tq, "mode": mode}
+
+
+def _piece_at(pieces: list, t: float) -> tuple:
+    """The linear piece of a drift table that the time ``t`` starts in (the last one from its end on)."""
+    for piece in pieces:
+        if t < piece[1]:
+            return piece
+    return pieces[-1]
+
+
+def drift_pieces(cfg) -> list | None:
+    """The linear pieces of ``cfg``'s drift table over the run (None without one)."""
+    drift = cfg.friction.drift
+    return drift.segments(cfg.simulation.t_end) if drift is not None and drift.shape == "table" else None
 
 
 def _prepare(cfg, method: str, detail: bool) -> _Continuous:
@@ -537,8 +575,11 @@ def _prepare(cfg, method: str, detail: bool) -> _Continuous:
     model = specialise(assemble.kernel_model(cfg, coords, p), method)
     kernel = integrator(method)
     compile_s = _warm_up(kernel, pk, model, ev_kinds, dt_out)
-    return _Continuous(cfg, method, cfg.friction.law, p, pk, coords, kernel, model, y0, dt_out, restart, ev_kinds,
-                       ev_signs, compile_s, detail)
+    run = _Continuous(cfg, method, cfg.friction.law, p, pk, coords, kernel, model, y0, dt_out, restart, ev_kinds,
+                      ev_signs, compile_s, detail, pieces=drift_pieces(cfg))
+    if run.pieces is not None:
+        run.pk = run.at_origin(0.0)  # the first piece (the torques along the rows read each row's own)
+    return run
 
 
 @dataclass
@@ -567,6 +608,7 @@ def _run_chunks(run: _Continuous, keep_from: float | None, stream: _Stream | Non
     t_last = -1.0
     while True:
         t_stop = sim.t_end if origin + CHUNK_SPAN >= sim.t_end else origin + CHUNK_SPAN
+        t_stop = min(t_stop, run.next_knot(origin))  # a drift table's knot ends the chunk (its piece's record)
         budget = sim.step_budget - int(run.stats[C.STEPS])
         if budget <= 0:
             return _End(C.TOO_MANY_STEPS, t, y, restarts), (ts, ys, nout)
@@ -943,7 +985,13 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
     the first row (sample) and those from ``keep_from`` on. The chunks are the same with and without a sink."""
     from .integrate import sampled
     sim, smp = cfg.simulation, cfg.sampling
-    p = P.frozen(P.from_config(cfg))
+    record = P.from_config(cfg)
+    pieces = drift_pieces(cfg)  # a drift table: each chunk runs with its piece's record (below)
+
+    def record_at(t: float) -> tuple:
+        return P.frozen(record if pieces is None else P.with_piece(record, _piece_at(pieces, t)))
+
+    p = record_at(0.0)
     h_s = 1.0 / smp.rate
     n = int(round(sim.t_end / h_s))
     if n < 1:
@@ -999,7 +1047,17 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         xh = layout.column(hx, "xh")
         u = held["u_applied"][idx]
         fric = np.empty(len(ts))
-        sampled.plant_friction(np.ascontiguousarray(ts, dtype=float), np.ascontiguousarray(ys), ks, u, p, fric)
+        ts_c = np.ascontiguousarray(ts, dtype=float)
+        if pieces is None:
+            sampled.plant_friction(ts_c, np.ascontiguousarray(ys), ks, u, p, fric)
+        else:  # each row with the record of its piece
+            which = np.searchsorted([b for _, b, _, _ in pieces[:-1]], ts_c, side="right")
+            for j in np.unique(which):
+                rows = which == j
+                part = np.empty(int(rows.sum()))
+                sampled.plant_friction(ts_c[rows], np.ascontiguousarray(ys[rows]), np.ascontiguousarray(ks[rows]),
+                                       np.ascontiguousarray(u[rows]), P.frozen(P.with_piece(record, pieces[j])), part)
+                fric[rows] = part
         if layout == system.LAYOUT:
             x = system.with_held_estimate(ys, xh)
         else:
@@ -1033,10 +1091,13 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         k0 = 0
         prev = None  # the sample before the chunk's first (rows at the chunk's start are held by it)
         while True:
+            k_stop = k0 + k_chunk
+            if pieces is not None:  # a drift table's knot: the chunk pauses at the first sample from it on
+                k_stop = min(k_stop, int(math.ceil(_piece_at(pieces, k0 * h_s)[1] / h_s - 1e-9)))
             status, k, nout, ts, ys, ks = sampled.run(
-                x, xh0, n_samples, h_s, p, plant, kernel_method, sim.rtol, sim.atol, max_steps, dt_out, zoh,
-                smp.quantization, noise_k, smp.delay, u_max, srows, ts, ys, ks, nout, stats, prog,
-                row_limit - stream.rows, blocks, carry, k0 + k_chunk, chunk_rows, adapt)
+                x, xh0, n_samples, h_s, record_at(k0 * h_s), plant, kernel_method, sim.rtol, sim.atol, max_steps,
+                dt_out, zoh, smp.quantization, noise_k, smp.delay, u_max, srows, ts, ys, ks, nout, stats, prog,
+                row_limit - stream.rows, blocks, carry, k_stop, chunk_rows, adapt)
             if status not in (sampled.PAUSED, C.DONE):
                 return status, k, stats
             rows = srows[:k - k0 + 1]

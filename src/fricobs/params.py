@@ -50,7 +50,7 @@ CPOS = 27
 CNEG = 32
 # drifting friction (friction.drift): the plant's levels p0 (1 + (k - 1) s(t)), s the shape (no effect with 0)
 T_ORIGIN = 37  # global time of the integrator's local t = 0 (set by the engine per chunk), s
-DRIFT = 38  # shape: 0 none, 1 warmup (s = 1 - exp(-t / tau)), 2 sine (s = sin(2 pi t / tau))
+DRIFT = 38  # shape: 0 none, 1 warmup (s = 1 - exp(-t / tau)), 2 sine (s = sin(2 pi t / tau)), 3 a table's piece
 DRIFT_TAU = 39  # time constant (warmup) or period (sine), s
 DRIFT_FS = 40  # factor k on both sides' Fs, -
 DRIFT_FC = 41  # factor k on both sides' Fc, -
@@ -63,14 +63,19 @@ THETA_LO = 46  # lower bound of both factors, -
 THETA_HI = 47  # upper bound of both factors, -
 ADAPT_DEAD = 48  # dead zone on the innovation, rad/s
 ADAPT_LEAK = 49  # leakage towards the factors' nominal value 1, 1/s
-NPAR = 50
+# a table's linear piece (DRIFT = 3): from the factors KA_* at T_A to DRIFT_FS, DRIFT_FC, DRIFT_B at T_A + DRIFT_TAU
+T_A = 50  # the piece's start, s (global time)
+KA_FS = 51  # factor on Fs at its start, -
+KA_FC = 52  # factor on Fc at its start, -
+KA_B = 53  # factor on b at its start, -
+NPAR = 54
 
 SMOOTH = 0
 SWITCH = 1
 EVENT = 2
 LUGRE = 3  # the plant's dynamic friction (composed loops only; p[MODEL] then holds the compensation's law)
 
-DRIFT_SHAPES = {"warmup": 1, "sine": 2}
+DRIFT_SHAPES = {"warmup": 1, "sine": 2, "table": 3}
 """Codes of ``p[DRIFT]`` (0: no drift)."""
 
 MODEL_CODES = {"smooth": SMOOTH, "switch": SWITCH, "event": EVENT}
@@ -141,6 +146,17 @@ def make(
     if adapt is not None:
         p[GAMMA_S], p[GAMMA_C], p[ADAPT_LP], p[THETA_LO], p[THETA_HI], p[ADAPT_DEAD], p[ADAPT_LEAK] = adapt
     return p
+
+
+def with_piece(p: np.ndarray, piece: tuple) -> np.ndarray:
+    """A copy of the record ``p`` (of a table drift) set to one of its linear pieces ``(t_a, t_b, factors at
+    t_a, factors at t_b)`` (:meth:`fricobs.config.Drift.segments`)."""
+    q = np.array(p, dtype=float)
+    t_a, t_b, ka, kb = piece
+    q[T_A], q[DRIFT_TAU] = t_a, max(t_b - t_a, 1e-300)
+    q[KA_FS], q[KA_FC], q[KA_B] = ka
+    q[DRIFT_FS], q[DRIFT_FC], q[DRIFT_B] = kb
+    return q
 
 
 def at_origin(pk: tuple, origin: float) -> tuple:

@@ -123,16 +123,12 @@ def _write_levels(f, cfg) -> None:
     sections = [cfg.joint(i) for i in range(len(joints))] if joints else [cfg]
     if all(c.friction.drift is None for c in sections):
         return
-    from . import params
-    from .model import adaptive
-
-    records = [params.from_config(c) for c in sections]  # (an arm's joints: their own levels and drift)
     t = f["trajectory"]["t"]
     g = f.create_group("friction_levels")
     g.attrs["description"] = "the plant's friction levels at the trajectory's times (friction.drift)"
     if joints:
         g.attrs["joints"] = json.dumps(list(joints))
-    names = tuple(adaptive.levels(np.zeros(1), records[0]))
+    names = tuple(sections[0].friction.levels_at(np.zeros(1)))
     shape = t.shape + ((len(joints),) if joints else ())
     out = {n: g.create_dataset(n, shape=shape, dtype=float, compression="gzip", compression_opts=4, shuffle=True)
            for n in names}
@@ -140,7 +136,7 @@ def _write_levels(f, cfg) -> None:
         out[n].attrs["units"] = "Nms/rad" if n.startswith("b") else "Nm"
     for lo in range(0, t.shape[0], LEVELS_CHUNK):
         ts = t[lo:lo + LEVELS_CHUNK]
-        blocks = [adaptive.levels(ts, p) for p in records]
+        blocks = [c.friction.levels_at(ts) for c in sections]  # (an arm's joints: their own levels and drift)
         for n in names:
             out[n][lo:lo + len(ts)] = np.column_stack([b[n] for b in blocks]) if joints else blocks[0][n]
 

@@ -49,11 +49,15 @@ from ..params import (
     FS,
     GAMMA_C,
     GAMMA_S,
+    KA_B,
+    KA_FC,
+    KA_FS,
     NEG,
     NPAR,
     POS,
     SMOOTH,
     SWITCH,
+    T_A,
     T_ORIGIN,
     THETA_HI,
     THETA_LO,
@@ -78,7 +82,20 @@ def shape(t, p):
         return -math.expm1(-tg / p[DRIFT_TAU])
     if code == 2.0:
         return math.sin(2.0 * math.pi * tg / p[DRIFT_TAU])
+    if code == 3.0:  # a table's linear piece, held at its ends
+        return min(max((tg - p[T_A]) / p[DRIFT_TAU], 0.0), 1.0)
     return 0.0
+
+
+@kernel
+def factors(t, p):
+    """``(k_Fs, k_Fc, k_b)`` at local time ``t``: ``1 + (k - 1) s(t)``, or along a table's piece from its
+    start factors ``KA_*`` to its end factors."""
+    s = shape(t, p)
+    if p[DRIFT] == 3.0:
+        return (p[KA_FS] + (p[DRIFT_FS] - p[KA_FS]) * s, p[KA_FC] + (p[DRIFT_FC] - p[KA_FC]) * s,
+                p[KA_B] + (p[DRIFT_B] - p[KA_B]) * s)
+    return 1.0 + (p[DRIFT_FS] - 1.0) * s, 1.0 + (p[DRIFT_FC] - 1.0) * s, 1.0 + (p[DRIFT_B] - 1.0) * s
 
 
 @kernel
@@ -89,8 +106,7 @@ def drifted(t, p):
     for i in range(NPAR):
         q[i] = p[i]
     q[DRIFT] = 0.0  # a record of fixed levels (read at this time)
-    s = shape(t, p)
-    ks, kc, kb = 1.0 + (p[DRIFT_FS] - 1.0) * s, 1.0 + (p[DRIFT_FC] - 1.0) * s, 1.0 + (p[DRIFT_B] - 1.0) * s
+    ks, kc, kb = factors(t, p)
     for off in (POS, NEG):
         q[off + FS] = p[off + FS] * ks
         q[off + FC] = p[off + FC] * kc
@@ -110,20 +126,6 @@ def _at_time(p, origin):
         return tuple_setitem(p, T_ORIGIN, origin)
 
     return impl
-
-
-def levels(t, p) -> dict[str, np.ndarray]:
-    """The plant's drifting levels at global times ``t`` (numpy): ``Fs+``, ``Fc+``, ``b+``, ``Fs-``, ``Fc-``,
-    ``b-`` (the result file's true levels over time)."""
-    t = np.asarray(t, dtype=float)
-    code, tau = p[DRIFT], p[DRIFT_TAU]
-    s = -np.expm1(-t / tau) if code == 1.0 else (np.sin(2.0 * np.pi * t / tau) if code == 2.0 else 0.0 * t)
-    out = {}
-    for side, off in (("+", POS), ("-", NEG)):
-        for name, k, idx in (("Fs", DRIFT_FS, FS), ("Fc", DRIFT_FC, FC), ("b", DRIFT_B, B)):
-            factor = p[k] if code != 0.0 else 1.0
-            out[name + side] = p[off + idx] * (1.0 + (factor - 1.0) * s)
-    return out
 
 
 @kernel

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import B_OBS, DRIFT_B, DRIFT_FC, DRIFT_FS, ETA, FC, FS, NEG, NPAR, POS, SMOOTH, T_ORIGIN, B, L, R
+from ..params import B_OBS, ETA, FC, FS, NEG, NPAR, POS, SMOOTH, T_ORIGIN, B, L, R
 from . import adaptive, controller, plant, rigid
 from . import friction as fr
 
@@ -116,10 +116,7 @@ def _drift_to(t, pa, m):
     n = m[N]
     for i in range(n):
         p = _record(pa, m, i)
-        s = adaptive.shape(t, p)
-        ks = 1.0 + (p[DRIFT_FS] - 1.0) * s
-        kc = 1.0 + (p[DRIFT_FC] - 1.0) * s
-        kb = 1.0 + (p[DRIFT_B] - 1.0) * s
+        ks, kc, kb = adaptive.factors(t, p)
         for side in range(2):
             off = POS if side == 0 else NEG
             base = m[NOMINAL] + (3 * side) * n + i

@@ -32,7 +32,6 @@ from .. import __version__, config, experiment, plots, results
 from .._files import write_files
 from .._format import fmt
 from ..analysis import critical_gain as cg
-from ..model import adaptive
 from ..params import ADAPT_DEAD as P_DEAD
 from ..params import ADAPT_LP as P_LP
 from ..params import from_config
@@ -94,8 +93,7 @@ def measure(label: str, cfg, tail: float) -> Measure:
     theta = over = None
     if "theta.Fs" in tr.states:
         theta = (float(tr.state("theta.Fs")[-1]), float(tr.state("theta.Fc")[-1]))
-        p = from_config(cfg)
-        fs = adaptive.levels(t, p)["Fs+"] if cfg.friction.drift is not None else np.full_like(t, cfg.friction.Fs)
+        fs = cfg.friction.levels_at(t)["Fs+"]
         comp_fs = (cfg.compensation.model.Fs if cfg.compensation.model is not None else cfg.friction.Fs)
         late = t >= 5.0
         over = float(np.max(cfg.compensation.r * tr.state("theta.Fs")[late] * comp_fs / fs[late]))
@@ -170,7 +168,7 @@ def warmup(out: Path, quick: bool) -> Answer:
 
 def _final_factor(cfg, name: str) -> float:
     d = cfg.friction.drift
-    return float(1 + (getattr(d, name) - 1) * d.s_at(cfg.simulation.t_end))
+    return float(d.factors(cfg.simulation.t_end)[("Fs", "Fc", "b").index(name)])
 
 
 def gains(out: Path, quick: bool) -> Answer:
