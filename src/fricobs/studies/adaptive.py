@@ -18,8 +18,6 @@ runs with ``fricobs simulate`` or ``fricobs sweep``); this module runs them, mea
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +33,7 @@ from ..analysis import critical_gain as cg
 from ..params import ADAPT_DEAD as P_DEAD
 from ..params import ADAPT_LP as P_LP
 from ..params import from_config
+from .common import questions_main
 from .report import rel
 from .report import table as _table
 
@@ -315,16 +314,8 @@ def run_all(out: Path, quick: bool = False, names=NAMES, progress=print) -> Path
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/adaptive"), help="output folder")
-    ap.add_argument("--quick", action="store_true", help="runs a fifth as long, fewer points (a smoke test)")
-    ap.add_argument("--only", action="append", choices=NAMES, help="run only this question (repeatable)")
-    args = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    path = run_all(args.out, quick=args.quick, names=tuple(args.only or NAMES),
-                   progress=lambda msg: print(msg, file=sys.stderr, flush=True))
-    print(f"{path} written; run time {fmt(time.perf_counter() - t0, decimals=1, unit='s')}")
-    return 0
+    return questions_main(argv, command=COMMAND, doc=__doc__, out="results/adaptive",
+                          quick_help="runs a fifth as long, fewer points (a smoke test)", names=NAMES, run_all=run_all)
 
 
 if __name__ == "__main__":

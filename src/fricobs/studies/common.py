@@ -8,7 +8,10 @@ A study's config is an ordinary config with a ``sweep:`` section (``configs/expe
 
 from __future__ import annotations
 
+import argparse
 import math
+import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -210,3 +213,21 @@ def figure(width: float, height: float) -> Figure:
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
+
+
+# ------------------------------------------------------------------ the studies' command line
+
+
+def questions_main(argv, *, command: str, doc: str, out: str, quick_help: str, names: tuple, run_all) -> int:
+    """``python -m <study> --out DIR [--quick] [--only NAME ...]`` of a study of questions: ``run_all(out,
+    quick=, names=, progress=)`` writes its REPORT.md; progress goes to stderr."""
+    ap = argparse.ArgumentParser(prog=command, description=doc.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, default=Path(out), help="output folder")
+    ap.add_argument("--quick", action="store_true", help=quick_help)
+    ap.add_argument("--only", action="append", choices=names, help="run only this question (repeatable)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    path = run_all(args.out, quick=args.quick, names=tuple(args.only or names),
+                   progress=lambda msg: print(msg, file=sys.stderr, flush=True))
+    print(f"{path} written; run time {fmt(time.perf_counter() - t0, decimals=1, unit='s')}")
+    return 0

@@ -20,9 +20,7 @@ also runs with ``fricobs sweep``); this module runs them, measures, and writes
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +34,7 @@ from .._format import fmt
 from ..analysis import critical_gain as cg
 from ..errors import RunError
 from ..sweep import spec as sweep_spec
-from .common import Q, Study, figure
+from .common import Q, Study, figure, questions_main
 from .jaggedness import jaggedness
 from .report import rel
 from .report import table as _table
@@ -527,16 +525,9 @@ def run_all(out: Path, quick: bool = False, names: tuple[str, ...] = NAMES, wher
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/further"), help="output folder")
-    ap.add_argument("--quick", action="store_true", help="axes at their ends, runs a fifth as long (a smoke test)")
-    ap.add_argument("--only", action="append", choices=NAMES, help="run only this question (repeatable)")
-    args = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    path = run_all(args.out, quick=args.quick, names=tuple(args.only or NAMES),
-                   progress=lambda msg: print(msg, file=sys.stderr, flush=True))
-    print(f"{path} written; run time {fmt(time.perf_counter() - t0, decimals=1, unit='s')}")
-    return 0
+    return questions_main(argv, command=COMMAND, doc=__doc__, out="results/further",
+                          quick_help="axes at their ends, runs a fifth as long (a smoke test)", names=NAMES,
+                          run_all=run_all)
 
 
 if __name__ == "__main__":
