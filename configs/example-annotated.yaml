@@ -60,7 +60,8 @@ friction:
   # drift (optional; absent: the levels never change): the plant's levels drift in time while the
   # compensation keeps its own (docs/adaptive.md). shape: warmup (default, s = 1 - exp(-t/tau)) or sine
   # (s = sin(2 pi t/tau)); tau (s, > 0): time constant or period; factors Fs, Fc, b (default 1 each): each
-  # level is p0 (1 + (k - 1) s(t)). Validation refuses a drift that makes Fs < Fc at some time. For example:
+  # level is p0 (1 + (k - 1) s(t)); or shape: table with file: a CSV of t and the measured levels Fs, Fc, b
+  # (interpolated). Validation refuses a drift that makes Fs < Fc at some time. For example:
   # drift: {shape: warmup, tau: 30, Fs: 0.8, Fc: 0.8}
 
 controller:

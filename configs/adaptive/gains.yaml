@@ -6,7 +6,7 @@ friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9, Fs: 0.5429, Fc: 0.3
            beta: 1, drift: {shape: warmup, tau: 30, Fs: 0.8, Fc: 0.8}}
 controller: {n1: 0.4, n2: 0.02}
 observer: {L: 74}
-compensation: {r: 1.0, adapt: {gain: 20}}
+compensation: {r: 1.0, adapt: {}}  # the sweep sets adapt.gain
 simulation: {t_end: 200, x0: [1.0, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
 sweep:
   axes:
