@@ -520,10 +520,7 @@ class _Continuous:
         if self.pieces is None:
             return torques_along(ts_rows, ys_rows, self.pk, self.model, modes_0)
         out = no_torques(len(ts_rows))
-        which = np.searchsorted([b for _, b, _, _ in self.pieces[:-1]], ts_rows, side="right")
-        for k in np.unique(which):
-            rows = which == k
-            pk = P.frozen(P.with_piece(self.p, self.pieces[k]))
+        for rows, pk in _rows_by_piece(self.pieces, self.p, ts_rows):
             for name, col in torques_along(ts_rows[rows], ys_rows[rows], pk, self.model, modes_0[rows]).items():
                 out[name][rows] = col
         return out
@@ -550,6 +547,15 @@ def _piece_at(pieces: list, t: float) -> tuple:
         if t < piece[1]:
             return piece
     return pieces[-1]
+
+
+def _rows_by_piece(pieces: list, record: np.ndarray, ts):
+    """``(rows, record tuple)`` for each piece of a drift table that output rows at the times ``ts`` lie in: the
+    rows' mask and the kernels' record of that piece (a row on a knot belongs to the later piece; both give
+    the same levels there)."""
+    which = np.searchsorted([b for _, b, _, _ in pieces[:-1]], ts, side="right")
+    for k in np.unique(which):
+        yield which == k, P.frozen(P.with_piece(record, pieces[k]))
 
 
 def drift_pieces(cfg) -> list | None:
@@ -1051,12 +1057,10 @@ def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True
         if pieces is None:
             sampled.plant_friction(ts_c, np.ascontiguousarray(ys), ks, u, p, fric)
         else:  # each row with the record of its piece
-            which = np.searchsorted([b for _, b, _, _ in pieces[:-1]], ts_c, side="right")
-            for j in np.unique(which):
-                rows = which == j
+            for rows, pk in _rows_by_piece(pieces, record, ts_c):
                 part = np.empty(int(rows.sum()))
                 sampled.plant_friction(ts_c[rows], np.ascontiguousarray(ys[rows]), np.ascontiguousarray(ks[rows]),
-                                       np.ascontiguousarray(u[rows]), P.frozen(P.with_piece(record, pieces[j])), part)
+                                       np.ascontiguousarray(u[rows]), pk, part)
                 fric[rows] = part
         if layout == system.LAYOUT:
             x = system.with_held_estimate(ys, xh)
