@@ -1,5 +1,5 @@
 """Sampled-data loop: a digital controller and observer driving the plant alone
-(DESIGN.md section 7).
+(docs/model.md, 'The sampled-data loop').
 
 At every sample ``t_k = k h`` the controller measures ``y_k`` (quantized
 position plus noise), updates the discrete observer and computes the torque
@@ -118,7 +118,7 @@ def observer_update_blocks(w, y, q, disc):
 
 
 def observer_matrices(p, h: float, full: bool, zoh: bool) -> np.ndarray:
-    """``disc`` of :func:`observer_update_blocks` (DESIGN.md section 8): the observer's linear system with
+    """``disc`` of :func:`observer_update_blocks` (docs/further.md): the observer's linear system with
     ``uc = -n1 y - n2 xh - ni q`` substituted, inputs ``[y, q]`` held over the interval ``h``::
 
         reduced, z = xh - L y:  z' = -b4 z - (b1 + b4 L) y - (ni/J) q

@@ -1,4 +1,4 @@
-"""The closed loop of an arm of n joints (DESIGN.md section 9): every block of the thesis's loop per joint,
+"""The closed loop of an arm of n joints (docs/arms.md, 'The loop'): every block of the thesis's loop per joint,
 coupled through the arm's rigid-body dynamics (:mod:`.rigid`).
 
 Vectors over the joints, ``diag()`` of the per-joint values::

@@ -2,7 +2,7 @@
 ``interconnect`` is the picture): any combination of blocks other than the thesis's own loop, whose
 fused kernels (:mod:`.loop`) keep their error coordinates and hot paths.
 
-The loop, in the layout's own coordinates (:func:`fricobs.model.layout.for_config`, DESIGN.md section 8)::
+The loop, in the layout's own coordinates (:func:`fricobs.model.layout.for_config`, docs/model.md, 'State layout')::
 
     uc = -n1 x1 - n2 xh [- ni q]                 PD (with integral action: the state q, q' = x1)
     fc = compensation(uc, xh),  u = uc + r fc    the static compensation rule of the loop's law, with the

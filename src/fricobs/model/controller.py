@@ -62,8 +62,8 @@ def torque(y, xh, p):
 
 @kernel
 def digital_torque(y, xh, p):
-    """:func:`torque` of the digital controller (DESIGN.md section 7) at one sample: the compensation is
-    ``f(xh)`` (smooth) or rule (4.2) itself, ``Fs sgn(uc)`` only at ``xh = 0``, for the switch treatment
+    """:func:`torque` of the digital controller (docs/model.md, 'The sampled-data loop') at one sample: the
+    compensation is ``f(xh)`` (smooth) or rule (4.2) itself, ``Fs sgn(uc)`` only at ``xh = 0``, for the switch treatment
     too (its band (4.52) belongs to the continuous loop, not to a controller that sees one sample)."""
     return digital_compensated(pd(y, xh, p), xh, p)
 

@@ -10,7 +10,7 @@ sets when that key is absent), the friction laws the plant's.
 The *mean slopes* ``(f(c) - f(c - e)) / e`` are evaluated without
 cancellation, so that the observer-error dynamics in error coordinates keep
 ``e = 0`` exactly invariant and stay accurate for ``|e|`` down to the
-smallest floating-point numbers (DESIGN.md section 2).
+smallest floating-point numbers (docs/numerics.md, 'Error and log-error coordinates').
 """
 
 from __future__ import annotations
@@ -325,7 +325,7 @@ def model_switch_compensation(uc, v, p):
     return switch_compensation_of(uc, v, p, CPOS, CNEG)
 
 
-# ------------------------------------------------------------ LuGre (DESIGN.md section 8)
+# ------------------------------------------------------------ LuGre (docs/further.md)
 
 
 @kernel

@@ -2,7 +2,7 @@
 
 Each block declares its own states once (:data:`fricobs.model.plant.STATES`,
 :data:`fricobs.model.observer.STATES`, ...); a loop's layout is the blocks' states
-in the order of DESIGN.md section 8, ``[plant, friction, observer, controller]``:
+in the order of docs/model.md, 'State layout': ``[plant, friction, observer, controller]``:
 the thesis's loop is ``[x1, x2, xh]``. Everything outside :mod:`fricobs.model`
 (engine buffers, result files, steady-state classification, sweep tables, plots,
 reports) reads a state by its name through a :class:`Layout`, never by position.
@@ -161,7 +161,7 @@ class Layout:
 
 
 def compose(*blocks: Sequence[State]) -> Layout:
-    """The layout of a loop: the blocks' states in order (DESIGN.md section 8:
+    """The layout of a loop: the blocks' states in order (docs/model.md, 'State layout':
     plant, friction, observer, controller)."""
     return Layout(s for block in blocks for s in block)
 
@@ -206,7 +206,7 @@ THESIS_BLOCKS = ("plant", "friction.static", "observer.reduced", "controller.pd"
 
 
 def blocks_of(cfg) -> tuple[str, ...]:
-    """The block families a config chooses, in layout order (DESIGN.md section 8: plant, friction,
+    """The block families a config chooses, in layout order (docs/model.md, 'State layout': plant, friction,
     observer, controller, then further blocks): ``friction.lugre`` with ``friction.model: lugre``,
     ``observer.full`` with ``observer.kind: full``, ``controller.pid`` where ``controller.ni`` is given
     (also ``ni: 0``, so a sweep over ``ni`` keeps one layout), ``actuator.lag`` with an ``actuator:``
@@ -254,7 +254,7 @@ def for_config(cfg) -> Layout:
 
 
 ARM_STATES = (X1, X2, XH)
-"""The states of an arm's joint, named ``<state>.<joint>`` (DESIGN.md section 9)."""
+"""The states of an arm's joint, named ``<state>.<joint>`` (docs/model.md, 'State layout')."""
 
 
 def joint_state(state: State, joint: str, unit: str | None = None) -> State:
@@ -265,7 +265,7 @@ def joint_state(state: State, joint: str, unit: str | None = None) -> State:
 
 
 def arm(joints: Sequence[str], units: Sequence[str] | None = None, adapt: bool = False) -> Layout:
-    """The layout of an arm of ``joints`` (DESIGN.md section 9): every position, then every velocity, then
+    """The layout of an arm of ``joints`` (docs/model.md, 'State layout'): every position, then every velocity, then
     every estimate, each in joint order: ``[x1.j1, x1.j2, x2.j1, x2.j2, xh.j1, xh.j2]``. ``units``: per joint
     ``rad`` (revolute, default) or ``m`` (prismatic). ``adapt``: an adaptive compensation's states follow, each
     in joint order: ``eh.<joint>``, then ``theta.Fs.<joint>``, then ``theta.Fc.<joint>``."""

@@ -1,6 +1,6 @@
 """Closed-loop vector fields and their Jacobians, (3.2), (4.4), (5.1), (5.7).
 
-Two coordinate systems (DESIGN.md section 2):
+Two coordinate systems (docs/numerics.md, 'Error and log-error coordinates'):
 
 * ``ESTIMATE``: ``xb = [x1, x2, xh]``, position, velocity, estimated velocity,
   exactly as the thesis integrates it;
@@ -46,7 +46,7 @@ LOGERR = 2  # [x1, x2, w] with e = p[ESIGN] exp(w); for r = 1 with one viscous c
 COORDINATES = {"error": ERROR, "estimate": ESTIMATE, "log-error": LOGERR}
 
 LAYOUT = compose(plant.STATES, fr.STATES, observer.STATES, controller.STATES)
-"""The closed loop's written states, its blocks' in order (DESIGN.md section 8): ``[x1, x2, xh]``.
+"""The closed loop's written states, its blocks' in order (docs/model.md, 'State layout'): ``[x1, x2, xh]``.
 The kernels below step it in one of :data:`COORDINATES`; :func:`to_layout` converts back."""
 
 ERROR_STATES = Layout([*plant.STATES, State("e", "rad/s", INTERNAL, "$e$", "observer error x2 - xh")])

@@ -6,7 +6,7 @@ the PD torque ``uc`` it is fed (not the compensated torque). In ``xh``::
     xh' = -b1 y + L x2 - b4 xh,   b1 = n1/J,  b4 = (L J + b_obs + n2)/J
 
 (``L x2`` is ``L y'``; the block is a linear model with one viscous
-coefficient ``b_obs``, DESIGN.md section 2). One state: ``xh``.
+coefficient ``b_obs``, docs/model.md, 'Friction and compensation'). One state: ``xh``.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ FULL_STATES = BLOCK_STATES["observer.full"]
 
 @kernel
 def full_rates(y, uc, xh1, xh, p):
-    """``(xh1', xh')`` of the full-order (Luenberger) observer (DESIGN.md section 8)::
+    """``(xh1', xh')`` of the full-order (Luenberger) observer (docs/further.md)::
 
         xh1' = xh + l1 (y - xh1)
         xh'  = (uc - b_obs xh) / J + l2 (y - xh1)

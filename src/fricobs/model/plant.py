@@ -100,7 +100,7 @@ LUGRE_LAYOUT = Layout(LUGRE_STATES)
 
 @kernel
 def lugre_field(t, x, p, u, out):
-    """Plant field with LuGre friction (DESIGN.md section 8) under the held torque ``u``: ``[x1, x2, z]'``."""
+    """Plant field with LuGre friction (docs/further.md) under the held torque ``u``: ``[x1, x2, z]'``."""
     x2 = x[1]
     dz, f = fr.lugre(x2, x[2], p)
     out[0] = x2

@@ -1,6 +1,6 @@
 """The arm of a config (``plant.kind: chain`` or ``urdf``), as the engine runs it: its rigid-body description,
 the joints' parameter records, the parameter array and kernel model of :mod:`.arm`, the start state and the
-conversion of kernel rows back to the layout of DESIGN.md section 9.
+conversion of kernel rows back to the arm's layout (docs/model.md, 'State layout').
 """
 
 from __future__ import annotations
