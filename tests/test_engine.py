@@ -11,6 +11,7 @@ import pytest
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
+import oracles
 from conftest import FIG413_YAML
 from fricobs import config, engine, modes
 from fricobs import params as P
@@ -277,30 +278,36 @@ def test_stiff_eps_1e6_two_methods_agree(L):
 
 @pytest.mark.parametrize("treatment", [[], EVENT], ids=["switch", "event"])
 def test_overcompensation_limit_cycle_is_classified_periodic(treatment):
-    """Fig. 5.8: r > 1 from x0 = 2 eta [0, 1, 1] ends on a stable limit cycle; both treatments agree."""
+    """Fig. 5.8: r > 1 from x0 = 2 eta [0, 1, 1] ends on a stable limit cycle, the one a plain solve_ivp
+    integration of (4.4) with exact stick/slip events settles on (tests/oracles.py; tolerances there: the
+    event treatment is that model, the switch model differs from it inside its band)."""
     from fricobs.analysis.steady_state import classify
 
     sets = ["compensation.r=1.05", "observer.L=73.5", "simulation.x0=[0, 2e-9, 2e-9]", "simulation.t_end=80"]
     tr = run(*treatment, *sets)
     st = classify(tr.t, tr.x, tr.e)
+    ref = oracles.settled_cycle(1.05, 73.5)  # 6.933003 s, 0.237474 rad
+    dt, dx = (oracles.EXACT_PERIOD, oracles.EXACT_X1) if treatment else (oracles.SWITCH_PERIOD, oracles.SWITCH_X1)
     assert st.classification == "periodic"
-    assert st.period == pytest.approx(6.933, abs=2e-3)
-    assert st.x1_max_abs == pytest.approx(0.237474, abs=1e-5)
+    assert st.period == pytest.approx(ref.period, abs=dt)
+    assert st.x1_max_abs == pytest.approx(ref.x1_max, abs=dx)
 
 
-def test_the_limit_cycle_pins_agree_with_the_fixed_point_of_the_return_map():
-    """The second method behind 6.933 s and 0.237474 rad: Newton on the return map of the section x2 = 0
-    (fricobs.analysis.continuation.nonsmooth, tolerances 1e-12/1e-14) finds the same stable cycle of the
-    switch model at r = 1.05, L = 73.5 without classifying a simulated tail."""
+def test_the_return_maps_fixed_point_is_the_cycle_of_an_independent_integration():
+    """Newton on the return map of the section x2 = 0 (fricobs.analysis.continuation.nonsmooth, tolerances
+    1e-12/1e-14) finds, without classifying a simulated tail, the stable cycle of the switch model at r = 1.05,
+    L = 73.5 that a plain solve_ivp integration of (4.4) with stick/slip events settles on (tests/oracles.py;
+    the switch model's band allows 2e-6 s, 5e-8 rad there)."""
     from fricobs import config
     from fricobs.analysis.continuation import nonsmooth
 
     cfg = config.load(None, ["observer.L=73.5"])
     z0 = nonsmooth.start_from_simulation(cfg, 1.05)
     cyc = nonsmooth.cycle(cfg, 1.05, z0, tol=1e-10)
+    ref = oracles.settled_cycle(1.05, 73.5)
     assert cyc.stable
-    assert cyc.period == pytest.approx(6.933, abs=2e-3)
-    assert cyc.x1_max == pytest.approx(0.237474, abs=1e-5)
+    assert cyc.period == pytest.approx(ref.period, abs=oracles.SWITCH_PERIOD)
+    assert cyc.x1_max == pytest.approx(ref.x1_max, abs=oracles.SWITCH_X1)
 
 
 def test_error_accuracy_absolute_matches_relative_on_the_physical_state():

@@ -1,5 +1,6 @@
 """Stable limit cycles of the non-smooth loop for r > 1 by Poincare shooting (figures 5.9, 5.10),
-checked against long simulations (an independent method: the attractor the engine settles on)."""
+checked against long simulations (the attractor the engine settles on) and against the cycle of a plain
+solve_ivp integration of (4.4) with exact stick/slip events (tests/oracles.py, no fricobs kernel)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import oracles
 from conftest import ASYM_YAML, FIG413_YAML
 from fricobs import config, experiment
 from fricobs.analysis.continuation import nonsmooth as N
@@ -26,9 +28,16 @@ def test_shooting_cycle_is_the_attractor_a_long_simulation_settles_on(r):
     pt = N.cycle(cfg, r, z0)
     sim = experiment.run(config.override(cfg, {"compensation.r": r, "simulation.t_end": 400.0}), tail=100.0)
     assert sim.steady.classification == "periodic"
-    assert pt.period == pytest.approx(sim.steady.period, rel=1e-5)
-    assert pt.x1_max == pytest.approx(sim.steady.x1_max_abs, rel=1e-4)
+    # shooting and simulation integrate the same switch model with the same kernels: they agree to the
+    # shooting's Newton tolerance and the classification's interpolation (measured 3e-11 s, 5e-14 rad)
+    assert pt.period == pytest.approx(sim.steady.period, abs=1e-8)
+    assert pt.x1_max == pytest.approx(sim.steady.x1_max_abs, abs=1e-10)
     assert pt.stable  # the simulation converges to it
+    # the independent reference: the exact stick/slip model by solve_ivp; the switch model's band eta = 1e-9
+    # moves the cycle by up to 2e-6 s and 5e-8 rad (measured 4.6e-7 s, 5.1e-9 rad at r = 1.01; tests/oracles.py)
+    ref = oracles.settled_cycle(r, 73.5)
+    assert pt.period == pytest.approx(ref.period, abs=oracles.SWITCH_PERIOD)
+    assert pt.x1_max == pytest.approx(ref.x1_max, abs=oracles.SWITCH_X1)
 
 
 def test_branch_reaches_far_closer_to_r_1_than_the_thesis_and_shrinks_to_zero():

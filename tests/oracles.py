@@ -1,0 +1,206 @@
+"""Independent references for the tests, written from the thesis's equations with numpy and scipy only.
+
+Nothing here imports fricobs: the oracles share no kernel, reduction or closed form with the code they
+check. Parameters are the thesis's (the average friction of Table 2.1, n1 = 0.4, n2 = 0.02, J = 0.026).
+
+* :func:`stick_slip` integrates the closed loop (4.4) with the exact non-smooth friction (4.1) and the
+  compensation rule (4.2) by ``scipy.integrate.solve_ivp`` (DOP853) with events: slip phases run on the
+  branch of the signs of ``x2`` and ``xh`` until one of them reaches zero; at ``x2 = 0`` the loop sticks
+  while ``|u| <= Fs`` (``x2 = 0``, ``x1`` frozen, ``xh' = -b1 x1 - b4 xh``) and leaves stick when ``|u|``
+  reaches ``Fs``. The switch model (4.50)/(4.52) with ``eta = 1e-9`` differs from it only inside the band.
+* :func:`limit_cycle` reads the period and the amplitude of the cycle off the events of that run.
+* :func:`routh_hopf` finds the Hopf value ``r_b`` as the root of the Routh-Hurwitz determinant ``a b - c``
+  of the characteristic polynomial of the Jacobian (5.2), coefficients from the matrix's trace, principal
+  minors and determinant (not from (5.3)-(5.6)), and the crossing frequency ``omega = sqrt(b)``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+# Table 2.1 averages, the thesis's controller (chapter 3) and inertia
+THESIS = dict(J=0.026, Fs=0.5429, Fc=0.3939, vs=0.0753, b=0.0809, beta=1.0, n1=0.4, n2=0.02)
+
+
+def stribeck(v, Fs, Fc, vs, beta):
+    """The Stribeck curve (2.2), g(v) = Fc + (Fs - Fc) exp(-(|v|/vs)^beta)."""
+    return Fc + (Fs - Fc) * np.exp(-((np.abs(v) / vs) ** beta))
+
+
+# ------------------------------------------------------------------ exact stick-slip loop (4.1), (4.2), (4.4)
+
+
+@dataclass
+class Run:
+    events: list  # (t, kind, state) with kind "x2=0", "xh=0", "stick-end"
+    t: np.ndarray  # the accepted steps and event points, in order
+    y: np.ndarray  # [x1, x2, xh] at t
+
+
+def stick_slip(r, L, x0, t_end, rtol=1e-12, atol=1e-14, **par):
+    """The loop (4.4) with exact stick and slip from ``x0 = [x1, x2, xh]`` to ``t_end``, by DOP853 per phase."""
+    p = {**THESIS, **par}
+    J, Fs, Fc, vs, b, beta, n1, n2 = (p[k] for k in ("J", "Fs", "Fc", "vs", "b", "beta", "n1", "n2"))
+    b1, b4 = n1 / J, (L * J + b + n2) / J
+
+    def g_branch(v, s):
+        # the Stribeck curve of the branch of sign s, continued analytically across v = 0 (beta = 1), so the
+        # field of a phase is smooth where the integrator's stages overshoot the surface before the event
+        z = s * v / vs
+        return Fc + (Fs - Fc) * (np.exp(-z) if beta == 1.0 else np.exp(-(abs(z) ** beta)))
+
+    def torque(x1, xh, sh):
+        uc = -n1 * x1 - n2 * xh
+        fc = Fs * np.sign(uc) if sh == 0 else sh * g_branch(xh, sh)  # (4.2)
+        return uc + r * fc
+
+    def sign_of(v):
+        return 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+
+    t, y = 0.0, np.array(x0, float)
+    s2, sh = sign_of(y[1]), sign_of(y[2])
+    if sh == 0.0:  # xh leaves 0 at once in the direction of xh'
+        sh = sign_of(-b1 * y[0] + L * y[1])
+    stuck = s2 == 0.0 and abs(torque(y[0], y[2], sh)) <= Fs
+    if s2 == 0.0 and not stuck:  # at rest but |u| > Fs: slip in the direction of u
+        s2 = sign_of(torque(y[0], y[2], sh))
+    ts, ys, events = [t], [y.copy()], []
+    while t < t_end:
+        if not stuck:
+            def field(_, z, s2=s2, sh=sh):
+                u = torque(z[0], z[2], sh)
+                return [z[1], (u - b * z[1] - s2 * g_branch(z[1], s2)) / J, -b1 * z[0] + L * z[1] - b4 * z[2]]
+
+            def hit_x2(_, z):
+                return z[1]
+
+            def hit_xh(_, z):
+                return z[2]
+
+            hit_x2.terminal, hit_x2.direction = True, -s2
+            hit_xh.terminal, hit_xh.direction = True, -sh if sh else 0.0
+            evs = [hit_x2, hit_xh] if sh else [hit_x2]
+        else:
+            def field(_, z, sh=sh):
+                return [0.0, 0.0, -b1 * z[0] - b4 * z[2]]
+
+            def leave_up(_, z, sh=sh):
+                return torque(z[0], z[2], sh) - Fs
+
+            def leave_down(_, z, sh=sh):
+                return torque(z[0], z[2], sh) + Fs
+
+            def hit_xh(_, z):
+                return z[2]
+
+            leave_up.terminal, leave_up.direction = True, 1.0
+            leave_down.terminal, leave_down.direction = True, -1.0
+            hit_xh.terminal, hit_xh.direction = True, -sh if sh else 0.0
+            evs = [leave_up, leave_down, hit_xh] if sh else [leave_up, leave_down]
+        sol = solve_ivp(field, (t, t_end), y, method="DOP853", rtol=rtol, atol=atol, events=evs)
+        if sol.status == -1:
+            raise RuntimeError(sol.message)
+        ts.extend(sol.t[1:])
+        ys.extend(sol.y.T[1:])
+        if sol.status == 0:
+            break
+        hit = next(i for i, te in enumerate(sol.t_events) if len(te))
+        t, y = float(sol.t_events[hit][0]), np.array(sol.y_events[hit][0])
+        kind = evs[hit].__name__
+        if kind == "hit_x2":  # arrival at x2 = 0: stick, or slip on in the direction of u
+            y[1] = 0.0
+            u = torque(y[0], y[2], sh)
+            events.append((t, "x2=0", y.copy()))
+            if abs(u) <= Fs:
+                stuck = True
+            else:
+                s2 = sign_of(u)
+        elif kind == "hit_xh":  # the compensation changes branch with the sign of xh'
+            y[2] = 0.0
+            sh = sign_of(-b1 * y[0] + L * y[1])
+            events.append((t, "xh=0", y.copy()))
+            if stuck and abs(torque(y[0], y[2], sh)) > Fs:  # the jump of (4.2) can end stick at once
+                stuck, s2 = False, sign_of(torque(y[0], y[2], sh))
+        else:  # |u| reached Fs: slip starts in the direction of u
+            events.append((t, "stick-end", y.copy()))
+            stuck, s2 = False, (1.0 if kind == "leave_up" else -1.0)
+    return Run(events, np.array(ts), np.array(ys))
+
+
+@dataclass
+class Cycle:
+    period: float  # s, between successive arrivals at x2 = 0 from above (the maxima of x1)
+    x1_max: float  # rad, the largest |x1| over the last period (x1 is extremal where x2 = x1' = 0)
+    drift: float  # s, change of the period over the last two periods: the run's distance from the cycle
+
+
+def limit_cycle(run: Run, periods: int = 2) -> Cycle:
+    """Period and amplitude of the cycle a :func:`stick_slip` run has settled on, from its events only."""
+    tops = [(t, y) for t, kind, y in run.events if kind == "x2=0" and y[0] > 0]
+    (t0, _), (t1, _), (t2, _) = tops[-3:]
+    last = [abs(y[0]) for t, kind, y in run.events if kind == "x2=0" and t >= t1 - 1e-12]
+    return Cycle(period=t2 - t1, x1_max=max(last), drift=abs((t2 - t1) - (t1 - t0)))
+
+
+# ------------------------------------------------------------------ Hopf value of the smooth loop (5.1), (5.2)
+
+
+def jacobian_52(r, L, eps, **par):
+    """The Jacobian (5.2) of the smooth loop at the origin, with f'(0) = 2 eps Fs / pi."""
+    p = {**THESIS, **par}
+    J, b, n1, n2, Fs = p["J"], p["b"], p["n1"], p["n2"], p["Fs"]
+    fp = 2.0 * eps * Fs / math.pi
+    b1, b2, b3, b4 = n1 / J, b / J, n2 / J, (L * J + b + n2) / J
+    return np.array([[0.0, 1.0, 0.0], [-b1, -b2 - fp / J, -b3 + r * fp / J], [-b1, L, -b4]])
+
+
+def char_poly(A):
+    """``(a, b, c)`` of ``lambda^3 + a lambda^2 + b lambda + c = det(lambda I - A)`` (trace, minors, det)."""
+    minors = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0] + A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0] \
+        + A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+    return -np.trace(A), minors, -np.linalg.det(A)
+
+
+@dataclass
+class Hopf:
+    r_b: float
+    omega: float  # rad/s, the imaginary eigenvalue pair +-i omega at r_b
+    real: float  # 1/s, the third (real) eigenvalue, -a
+
+
+def routh_hopf(L, eps, lo=0.5, hi=3.0, **par) -> Hopf:
+    """The r where the Routh-Hurwitz determinant ``a b - c`` of (5.2)'s polynomial vanishes (brentq to 1e-15)."""
+    def hurwitz(r):
+        a, b, c = char_poly(jacobian_52(r, L, eps, **par))
+        return (a * b - c) / (abs(a * b) + abs(c))
+
+    r_b = brentq(hurwitz, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    a, b, _ = char_poly(jacobian_52(r_b, L, eps, **par))
+    return Hopf(r_b=r_b, omega=math.sqrt(b), real=-a)
+
+
+@functools.cache
+def settled_cycle(r, L, x0=(0.2, 0.0, 0.0), t_end=60.0) -> Cycle:
+    """The cycle :func:`stick_slip` settles on at ``(r, L)`` (1 s; cached per process). From ``x0 = [0.2, 0, 0]``
+    at L = 73.5 the period has settled to 1e-13 s within 60 s for r = 1.01 and 1.05 (other starts, [1, 0, 0],
+    [-0.3, 0.1, 0], [0, 2e-9, 2e-9], and 150-400 s give the same period and amplitude to 1e-13)."""
+    cyc = limit_cycle(stick_slip(r, L, list(x0), t_end))
+    assert cyc.drift < 1e-10, cyc
+    return cyc
+
+
+# How closely fricobs's runs may match :func:`settled_cycle` (both measured at r = 1.05 and 1.01, L = 73.5):
+# * the event treatment is the same exact model: the difference is the integrators' (the engine's rtol 1e-10,
+#   the oracle's 1e-12): measured 1e-10 s and 3e-12 rad; allowed 1e-8 s and 1e-10 rad.
+EXACT_PERIOD, EXACT_X1 = 1e-8, 1e-10
+# * the switch model (4.50)/(4.52) with eta = 1e-9 is another model: while xh crosses the band |xh| <= eta the
+#   compensation is Fs sgn(uc), not g(xh) sgn(xh) (2 eta / |xh'| = 2e-7 s per crossing at r = 1.05, where
+#   |xh'| = 9e-3 rad/s^2 at xh = 0, and longer at r = 1.01): measured 2.0e-7 s and 5.4e-9 rad at r = 1.05,
+#   4.6e-7 s and 5.1e-9 rad at r = 1.01; allowed 2e-6 s (3e-7 of the period) and 5e-8 rad.
+SWITCH_PERIOD, SWITCH_X1 = 2e-6, 5e-8
