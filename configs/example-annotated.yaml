@@ -157,7 +157,7 @@ simulation:
 #   beta: 1
 # <<<
 
-# >>> sampled-data alternative (chapter 6's digital controller, DESIGN.md section 7): add this
+# >>> sampled-data alternative (chapter 6's digital controller, docs/model.md, 'The sampled-data loop'): add this
 # section to run controller, observer and compensation at `rate` and the plant alone in between,
 # with the torque held. Without it the loop is continuous (as above).
 # sampling:
@@ -177,7 +177,7 @@ simulation:
 #   tau: 0.005            # torque time constant, s; > 0
 # <<<
 
-# >>> further-research blocks (thesis section 6.2, DESIGN.md section 8); they combine freely, and the
+# >>> further-research blocks (thesis section 6.2, docs/further.md); they combine freely, and the
 # initial state lists the states of the blocks chosen, in the order [x1, x2, z, xh1, xh, q] (omitted:
 # all 0). Commands that need the thesis's loop (critical-gain's bound (3.13), equilibrium-set,
 # lyapunov-regions) say so; simulate, sweep, plot and stability run every loop.

@@ -222,9 +222,10 @@ def test_result_file_holds_estimates_and_true_levels(tmp_path):
 
 
 def test_sampled_drifting_adaptive_loop_equals_a_hand_written_one():
-    """The digital loop (section 7, Euler observer) with a drifting plant and the adaptation discretized at
-    the sample rate (docs/adaptive.md), written here sample by sample from the equations, the plant between
-    samples by solve_ivp with u held: the samples agree to the integrators' accuracy (both at rtol 1e-11)."""
+    """The digital loop (docs/model.md, 'The sampled-data loop', Euler observer) with a drifting plant and the
+    adaptation discretized at the sample rate (docs/adaptive.md), written here sample by sample from the equations,
+    the plant between samples by solve_ivp with u held: the samples agree to the integrators' accuracy (both at
+    rtol 1e-11)."""
     cfg = load(SMOOTH_YAML, "friction.drift={shape: sine, tau: 1.5, Fs: 0.7, Fc: 0.8, b: 1.3}",
                "compensation.adapt={gain: 40, lower: 0.6}", "sampling={rate: 100, observer: euler}",
                "simulation.t_end=2", "simulation.rtol=1e-11", "simulation.atol=1e-13")

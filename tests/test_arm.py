@@ -1,4 +1,4 @@
-"""Arms of several joints (plant.kind: chain | urdf): the loop of section 9 against independent methods.
+"""Arms of several joints (plant.kind: chain | urdf): the loop of docs/arms.md, 'The loop', against independent methods.
 
 * a one-link chain is the thesis's link with J = I + m lc^2 (the same method and coordinates on both: the
   runs agree to rounding, measured 5e-15 to 5e-13; checked to 1e-10);
@@ -71,7 +71,8 @@ def test_one_link_chain_is_the_thesis_link(path, overrides, method):
 
 
 def pinocchio_chain(links, gravity):
-    """The planar chain as a pinocchio model, built here from the section 9 description (not by fricobs)."""
+    """The planar chain as a pinocchio model, built here from the description in docs/arms.md, 'The plant' (not by
+    fricobs)."""
     pin = pytest.importorskip("pinocchio")
     model = pin.Model()
     model.gravity.linear = np.array([0.0, -gravity, 0.0])
@@ -87,7 +88,7 @@ def pinocchio_chain(links, gravity):
 
 
 def scipy_arm(cfg):
-    """The arm loop of section 9 written out with pinocchio and numpy, integrated by scipy's Radau."""
+    """The arm loop of docs/arms.md, 'The loop', written out with pinocchio and numpy, integrated by scipy's Radau."""
     from scipy.integrate import solve_ivp
 
     plant = yaml.safe_load(cfg.to_yaml())["plant"]
@@ -149,8 +150,8 @@ SWITCH = TWO_LINK.replace("{model: smooth, eps: 100.0,", "{model: nonsmooth, tre
 
 
 def holding(cfg, y):
-    """The rule of section 9 for the switch model, in numpy with pinocchio's M, c and g: the stuck set, the
-    friction and the accelerations at the state ``y`` ([x1, x2, xh])."""
+    """The rule of docs/arms.md ('how a stuck joint is held') for the switch model, in numpy with pinocchio's M, c
+    and g: the stuck set, the friction and the accelerations at the state ``y`` ([x1, x2, xh])."""
     plant = yaml.safe_load(cfg.to_yaml())["plant"]
     pin, model = pinocchio_chain(plant["links"], plant["gravity"])
     data = model.createData()

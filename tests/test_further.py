@@ -376,7 +376,7 @@ def test_sampled_blocks_converge_to_the_continuous_loop():
 
 
 def test_sampled_integral_state_is_the_sum_of_the_measurements():
-    """q_{k+1} = q_k + h y_k (DESIGN.md section 8), with quantization and noise in y."""
+    """q_{k+1} = q_k + h y_k (docs/model.md, 'The sampled-data loop'), with quantization and noise in y."""
     cfg = default({"sampling.rate": 500.0, "sampling.quantization": 1e-3, "sampling.noise": 1e-4,
                    "controller.ni": 0.2, "simulation.x0": [0.5, 0, 0, 0.1], "simulation.t_end": 2.0})
     tr = engine.simulate(cfg)

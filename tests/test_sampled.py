@@ -1,4 +1,4 @@
-"""Sampled-data experiments (DESIGN.md section 7): oracle tests from facts that do not
+"""Sampled-data experiments (docs/model.md, 'The sampled-data loop'): oracle tests from facts that do not
 depend on the implementation."""
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 # Virtual experiment 1 (thesis figures 6.3-6.5): how jagged is the estimate xh on a digital loop?
 #
 # The setup of chapter 6 (asymmetric friction of Table 2.1, L_c+ = 94.4, n1 = 0.4, n2 = 0.02) with a
-# digital controller and zero-order-hold observer (DESIGN.md section 7), slightly over-compensated
+# digital controller and zero-order-hold observer (docs/model.md, 'The sampled-data loop'), slightly over-compensated
 # (r = 1.01, the value the thesis matches figure 6.3 with) so that the loop keeps oscillating and the
 # estimate can be measured in steady state. Swept: the observer gain L (10, 35, 100: figures 6.3, 6.4,
 # 6.5), the sample rate (250 Hz, 1 kHz, 4 kHz), the encoder resolution (none, or 3.835e-5 rad per

@@ -1,4 +1,4 @@
-# Every further-research block at once (DESIGN.md section 8, docs/further.md): LuGre friction (state z),
+# Every further-research block at once (docs/further.md): LuGre friction (state z),
 # a full-order observer (state xh1) and integral action (state q), with the static compensation (4.2).
 # States: [x1, x2, z, xh1, xh, q]. Add a sampling: section (or --set sampling.rate=1000) for the digital loop.
 plant: {J: 0.026}

@@ -1,6 +1,6 @@
 # Further research 1 (thesis section 6.2, "a more sophisticated (dynamical) friction model"): does the
 # design rule (L above L_c, r at most 1: the set-point reached, no limit cycle) hold when the plant's
-# friction is LuGre (DESIGN.md section 8) and the compensation the static rule (4.2)?
+# friction is LuGre (docs/further.md) and the compensation the static rule (4.2)?
 #
 # The curve is Table 2.1's average (the thesis's loop of figure 4.13: L = 74 > L_c = 72.99); swept: the
 # bristle stiffness sigma0 (1e2 .. 1e6 Nm/rad, sigma1 = 0) and the compensation scale r.

@@ -1,7 +1,7 @@
 # Figure 6.4: "Experimental results for n1 = 0.4, n2 = 0.02, L = 35" compared with the limit cycles for
 # r = 1.01 and r = 1.05. Asymmetric friction of Table 2.1, switch model.
-# Virtual counterpart: the sampled-data loop of DESIGN.md section 7 with the setup's encoder resolution
-# 3.835e-5 rad (chapter 6); the sampled-data loop (sampling: section, DESIGN.md section 7).
+# Virtual counterpart: the sampled-data loop (docs/model.md, 'The sampled-data loop') with the setup's encoder resolution
+# 3.835e-5 rad (chapter 6), in the `sampling:` section below.
 # Unstated, chosen here: sample rate 1 kHz (the thesis gives none; dSPACE board), zoh observer, no noise.
 # t_end = 150 s. Run: fricobs sweep configs/thesis/fig6.4.yaml
 plant: {J: 0.026}

@@ -1,7 +1,7 @@
 # Figure 6.8: "Experimentally found bifurcation diagrams for the scaling parameter r and n1 = 0.4, n2 = 0.02,
 # L = 95 ('*' equilibrium point, 'o' maximum absolute value of the limit cycle)". Asymmetric friction.
-# Virtual counterpart: the sampled-data loop of DESIGN.md section 7 with the setup's encoder resolution
-# 3.835e-5 rad (chapter 6); the sampled-data loop (sampling: section, DESIGN.md section 7).
+# Virtual counterpart: the sampled-data loop (docs/model.md, 'The sampled-data loop') with the setup's encoder resolution
+# 3.835e-5 rad (chapter 6), in the `sampling:` section below.
 # Unstated, chosen here: sample rate 1 kHz (the thesis gives none; dSPACE board), zoh observer, no noise.
 # r in [0.8, 1.1] (16 values), 8 random initial states (seed 1), t_end = 150 s, tail 50 s.
 # Run: fricobs sweep configs/thesis/fig6.8.yaml && fricobs plot OUT.h5 --kind bifurcation

@@ -1,8 +1,8 @@
 """Experiment configs: pydantic models, YAML loading with line numbers, ``--set``.
 
 A config is a YAML mapping with the sections ``plant``, ``friction``,
-``controller``, ``observer``, ``compensation`` and ``simulation`` (DESIGN.md
-section 4). Unknown keys are rejected; every error names the file, the YAML
+``controller``, ``observer``, ``compensation`` and ``simulation`` (docs/config.md,
+every key). Unknown keys are rejected; every error names the file, the YAML
 line where there is one, the dotted field path and what was expected.
 """
 
@@ -382,8 +382,8 @@ def check_drift(drift: Drift, sides, t_end: float, where: str = "friction.drift"
 
 
 class Friction(_Section):
-    """Friction model: ``smooth`` (3.1), ``nonsmooth`` (4.1) with a treatment, or ``lugre`` (dynamic, DESIGN.md
-    section 8: the bristle state ``z`` with the Stribeck curve (2.2) as its steady state)."""
+    """Friction model: ``smooth`` (3.1), ``nonsmooth`` (4.1) with a treatment, or ``lugre`` (dynamic,
+    docs/further.md: the bristle state ``z`` with the Stribeck curve (2.2) as its steady state)."""
 
     model: Literal["smooth", "nonsmooth", "lugre"]
     eps: PosFloat | None = Field(None, description="atan steepness of (3.1), s/rad")
@@ -506,8 +506,8 @@ class Controller(_Section):
 
 
 class Observer(_Section):
-    """Reduced-order observer (2.8), or with ``kind: full`` a full-order (Luenberger) observer (DESIGN.md
-    section 8)."""
+    """Reduced-order observer (2.8), or with ``kind: full`` a full-order (Luenberger) observer
+    (docs/further.md)."""
 
     kind: Literal["reduced", "full"] | None = Field(None, description="reduced (default, gain L) or full "
                                                     "(gains l1, l2; adds the state xh1)")
@@ -734,7 +734,7 @@ class Simulation(_Section):
 
 
 class Sampling(_Section):
-    """Digital controller and encoder (DESIGN.md section 7): controller, observer and
+    """Digital controller and encoder (docs/model.md, 'The sampled-data loop'): controller, observer and
     compensation run at ``rate``; the plant alone is integrated between samples."""
 
     rate: PosFloat = Field(description="sample rate, Hz")

@@ -1,4 +1,4 @@
-"""Figures from result files (DESIGN.md section 3: results -> tables/plots).
+"""Figures from result files (the last step of config -> run -> result file -> figure).
 
 Every figure is drawn from the datasets of one HDF5 result file, read through
 :func:`fricobs.results.read`; nothing is recomputed here (display-only array

@@ -1,6 +1,6 @@
 """Studies: scripted families of experiments that end in a report with figures.
 
-The virtual experiments of thesis chapter 6 on the sampled-data loop (DESIGN.md section 7,
+The virtual experiments of thesis chapter 6 on the sampled-data loop (docs/model.md, 'The sampled-data loop';
 ``make experiments``), one module per study, each running its config (a), computing its findings as
 plain data (b, a ``Findings`` dataclass) and printing them (c, ``markdown`` and its checks):
 

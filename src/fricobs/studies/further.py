@@ -1,5 +1,5 @@
 """The thesis's further research (section 6.2) as four questions (``make further``), each answered by runs of
-the blocks of DESIGN.md section 8 (LuGre friction, the full-order observer, integral action).
+the blocks of docs/further.md (LuGre friction, the full-order observer, integral action).
 
 Each question has its config in ``configs/further/`` (an ordinary config with a ``sweep:`` section, so each
 also runs with ``fricobs sweep``); this module runs them, measures, and writes
@@ -494,8 +494,8 @@ def markdown(answers: list[Answer], out: Path, seconds: float, quick: bool) -> s
              f"fricobs {__version__}, `{COMMAND} --out {out.as_posix()}{' --quick' if quick else ''}` "
              "(`make further`), "
              f"{fmt(seconds, decimals=0, unit='s')}." + (" **Quick run: reduced axes, short runs.**" if quick else ""),
-             "", "The blocks are those of DESIGN.md section 8; the derivations (the full-order observer's bound "
-             "l2/l1 > L_c) are in docs/further.md.", "", "## Questions, answers and evidence", ""]
+             "", "The blocks and the derivations (the full-order observer's bound l2/l1 > L_c) are in "
+             "docs/further.md.", "", "## Questions, answers and evidence", ""]
     lines += table(["question", "answer", "evidence"], [[a.question, a.answer, a.evidence] for a in answers])
     for a in answers:
         lines += ["", f"## {a.question}", "", f"**Answer.** {a.answer}", "", *a.lines, ""]

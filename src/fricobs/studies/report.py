@@ -75,7 +75,8 @@ def markdown(sections: list[Section], out: Path, seconds: float, quick: bool) ->
              "Table 2.1 (positive Fs 0.5735, Fc 0.3990, vs 0.0688, b 0.0828; negative Fs 0.5123, Fc 0.3887, "
              "vs 0.0817, b 0.0790; beta 1; L_c+ = 94.4, L_c- = 55.07) with the non-smooth model and exact "
              "stick/slip (`treatment: event`), n1 = 0.4, n2 = 0.02, observer b = mean of the two sides. The "
-             "digital loop (DESIGN.md section 7): zero-order-hold observer, torque held between samples, "
+             "digital loop (docs/model.md, 'The sampled-data loop'): zero-order-hold observer, torque held between "
+             "samples, "
              f"encoder {fmt(Q)} rad per count at the link. The thesis gives no sample rate for its dSPACE board: "
              "1 kHz is taken as the nominal rate, 250 Hz and 4 kHz bracket it. Noise, where used, is white "
              f"with a standard deviation of one count ({fmt(Q, unit='rad')}), seed 0.", "",

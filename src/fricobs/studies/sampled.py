@@ -2,7 +2,7 @@
 
 The thesis's chapter 6 ran the controller on a dSPACE board with an incremental encoder
 (3.835e-5 rad per count at the link) and could only measure the position and the estimate. Four
-studies repeat those experiments on the digital loop of DESIGN.md section 7, each from one config in
+studies repeat those experiments on the digital loop of docs/model.md ('The sampled-data loop'), each from one config in
 ``configs/experiments/`` (an ordinary config with a ``sweep:`` section, so each also runs with
 ``fricobs sweep``), each in its own module:
 

@@ -54,7 +54,7 @@ class Result:
         return len(self.branch.points)
 
     def summary(self, output: str | None = None) -> dict:
-        """The ``--json`` payload (DESIGN.md section 4 contract keys first)."""
+        """The ``--json`` payload (docs/commands.md, 'fricobs continue': the documented keys first)."""
         br = self.branch
         poor = [i for i, p in enumerate(br.points) if p.multipliers.poor]
         others = [_special_dict(s) for s in br.special if s.kind not in ("hopf", "fold")]
