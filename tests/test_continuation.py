@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import oracles
 from fricobs import config
 from fricobs.analysis.continuation import branch as B
 from fricobs.analysis.continuation import collocation as col
@@ -28,6 +29,20 @@ def smooth_cfg(eps=1e4, n2=0.02, **extra):
     sets = ["friction.model=smooth", "friction.treatment=", "friction.eta=", f"friction.eps={eps}",
             "observer.L=73.5", f"controller.n2={n2}"] + [f"{k}={v}" for k, v in extra.items()]
     return config.load(None, sets)
+
+
+# Tolerances of Table 5.2's rows (L = 73.5; measured against fricobs's values):
+# * r_b against the Routh-Hurwitz root of (5.2)'s polynomial (tests/oracles.py, brentq to 1e-15): 1e-12
+#   (measured 2e-16); against the thesis's 5 printed decimals, rounded or truncated: one unit, 1.01e-5.
+# * r_Fold, collocation against shooting (the compiled Radau at rtol 1e-12, the fold's error quadratic in the
+#   amplitude's 1e-7): 1e-10 (measured 0 to 3e-14).
+# * r_Fold against the thesis at eps = 1e6 (1.000033, 1.000086): r_Fold - 1 is printed to two digits, one unit
+#   of the last is 1e-6, and Table 2.1's rounded averages (Fc = 0.3939, vs = 0.0753 for 0.39385, 0.07525) move
+#   it by 0.3e-6 and 0.8e-6: 1.5e-6, 5% of r_Fold - 1 (measured 0.8e-6, 0.9e-6 above the printed values).
+# * r_Fold against the thesis at eps = 1e4 (1.000612, 1.001637): fricobs's folds are 6.1e-6 and 6.9e-6 above
+#   them (1.4e-6 and 3.6e-6 of that is the rounding of Table 2.1; the rest the thesis's own accuracy): 1e-5,
+#   1.6% and 0.6% of r_Fold - 1; fricobs's own value is held to 1e-10 by the two methods above.
+FOLD_E6, FOLD_E4, RB_PRINTED = 1.5e-6, 1e-5, 1.01e-5
 
 
 def fold_branch(eps, n2, points_after_fold=5):
@@ -88,10 +103,11 @@ def test_table_5_2_first_row(row1):
     cfg, res = row1
     (hopf,) = res.hopf
     (fold,) = res.folds
-    assert abs(hopf["r"] - 1.05282) < 1e-5
-    assert abs(fold["r"] - 1.000612) < 1e-5
+    assert hopf["r"] == pytest.approx(oracles.routh_hopf(73.5, 1e4).r_b, abs=1e-12)
+    assert abs(hopf["r"] - 1.05282) < RB_PRINTED
+    assert abs(fold["r"] - 1.000612) < FOLD_E4
     assert fold["converged"] < 1e-8
-    assert fold["methods_differ"] < 1e-7  # collocation and shooting
+    assert fold["methods_differ"] < 1e-10  # collocation and shooting
     assert hopf["subcritical"] is True
     assert abs(hopf["branch_limit"] - hopf["r"]) < 1e-8
 
@@ -138,18 +154,20 @@ def test_collocation_and_shooting_agree_on_a_stable_cycle(row1):
 @pytest.mark.slow
 def test_table_5_2_third_row():
     cfg, res = fold_branch(1e4, 0.2, points_after_fold=1)
-    assert abs(res.hopf[0]["r"] - 1.14708) < 1e-5
-    assert abs(res.folds[0]["r"] - 1.001637) < 1e-5
-    assert res.folds[0]["methods_differ"] < 1e-7
+    assert res.hopf[0]["r"] == pytest.approx(oracles.routh_hopf(73.5, 1e4, n2=0.2).r_b, abs=1e-12)
+    assert abs(res.hopf[0]["r"] - 1.14708) < RB_PRINTED
+    assert abs(res.folds[0]["r"] - 1.001637) < FOLD_E4
+    assert res.folds[0]["methods_differ"] < 1e-10
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("n2, r_b, r_fold", [(0.02, 1.05279, 1.000033), (0.2, 1.14699, 1.000086)])
 def test_table_5_2_eps_1e6_rows_followed_from_the_hopf_point(n2, r_b, r_fold):
     cfg, res = fold_branch(1e6, n2, points_after_fold=1)
-    assert abs(res.hopf[0]["r"] - r_b) < 1e-5
-    assert abs(res.folds[0]["r"] - r_fold) < 1e-5
-    assert res.folds[0]["methods_differ"] < 1e-7
+    assert res.hopf[0]["r"] == pytest.approx(oracles.routh_hopf(73.5, 1e6, n2=n2).r_b, abs=1e-12)
+    assert abs(res.hopf[0]["r"] - r_b) < RB_PRINTED
+    assert abs(res.folds[0]["r"] - r_fold) < FOLD_E6
+    assert res.folds[0]["methods_differ"] < 1e-10
     assert res.branch.points[0].norm < 1e-10  # the branch reaches the Hopf point (the thesis's could not)
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import oracles
 from fricobs import config, results
 from fricobs.analysis.continuation import branch as B
 from fricobs.analysis.continuation import driver
@@ -48,7 +49,9 @@ def test_the_fold_curve_starts_at_the_table_5_2_fold_and_is_monotone_in_L(curve_
     cfg, curve = curve_L
     start = next(f for f in curve.folds if f.second == 73.5)
     assert curve.start == 73.5
-    assert abs(start.r - 1.000612) < 1e-5  # Table 5.2, first row
+    # Table 5.2, first row: fricobs's fold is 6.1e-6 above the printed 1.000612 (test_continuation's FOLD_E4,
+    # 1.6% of r_Fold - 1); that it is the one-parameter fold to 1e-9 is the test above
+    assert abs(start.r - 1.000612) < 1e-5
     r = np.array([f.r for f in curve.folds])
     # a larger observer gain moves the fold up (more over-compensation without a cycle) and shrinks its cycle
     assert np.all(np.diff(r) > 0)
@@ -89,8 +92,9 @@ def test_cli_fold_curve_json_hdf5_and_figure(tmp_path):
     assert [row["controller.n2"] for row in rows] == pytest.approx([0.018, 0.02, 0.022])
     assert set(rows[0]) == {"controller.n2", "r", "x1_max", "period"}
     assert set(payload["hopf_curve"][0]) == {"controller.n2", "r", "x1_max", "period"}
-    assert abs(rows[1]["r"] - 1.000612) < 1e-5
-    assert payload["hopf_curve"][1]["r"] == pytest.approx(1.05283, abs=1e-5)
+    assert abs(rows[1]["r"] - 1.000612) < 1e-5  # the thesis's accuracy at eps = 1e4 (test_continuation's FOLD_E4)
+    # the Hopf curve's point: the Routh-Hurwitz root of (5.2) (tests/oracles.py; measured 2e-16)
+    assert payload["hopf_curve"][1]["r"] == pytest.approx(oracles.routh_hopf(73.5, 1e4).r_b, abs=1e-12)
     data = results.read(out)
     assert data["attrs"]["kind"] == "fold_curve"
     assert data["groups"]["fold"]["data"]["r"] == pytest.approx([row["r"] for row in rows], abs=0)
@@ -116,7 +120,9 @@ def test_the_fold_curve_in_eps_reaches_the_second_row_of_table_5_2():
     assert np.all(steps > 0) and np.all(steps < np.log(10) / 2 + 1e-12) and np.isclose(steps[0], np.log(10) / 2)
     r1 = one_parameter_fold(config.override(cfg, {"friction.eps": 1e6}))
     assert abs(curve.folds[-1].r - r1) < 1e-9
-    assert abs(r1 - 1.000033) < 1e-5
+    # Table 5.2 prints r_Fold - 1 = 3.3e-5 to two digits: one unit of the last (1e-6) and the 0.3e-6 by which
+    # Table 2.1's rounded averages move it (test_continuation's FOLD_E6); measured 0.8e-6
+    assert abs(r1 - 1.000033) < 1.5e-6
 
 
 def test_pair_error_measures_a_fold_by_its_multiplier_pair_not_the_nearest_multiplier():

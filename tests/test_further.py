@@ -133,12 +133,17 @@ def test_full_observer_linearisation_is_the_hand_derived_matrix():
                          [l1, 0, -l1, 1],
                          [-n1 / J + l2, 0, -l2, (-n2 - bo) / J]])
 
-    np.testing.assert_allclose(S.loop_jacobian(cfg, 0.9), hand(0.9), rtol=1e-6, atol=1e-6)
+    # central differences of the composed kernels: the truncation and rounding of the step leave 3.6e-12 of the
+    # largest entry (f'(0)/J = 1.3e4 1/s); entries that are 0 by hand are exactly 0; allowed 1e-10 relative
+    np.testing.assert_allclose(S.loop_jacobian(cfg, 0.9), hand(0.9), rtol=1e-10, atol=0)
     res = S.loop_stability(cfg)
     assert res.stable and res.r_hopf is not None
     crit = np.linalg.eigvals(hand(res.r_hopf))
-    assert abs(np.max(crit.real)) < 1e-6 * np.max(np.abs(crit))
-    assert res.r_hopf_numeric == pytest.approx(res.r_hopf, rel=1e-9)
+    # at r_hopf the critical pair is on the axis: d Re(lambda)/dr = 18 1/s times Brent's xtol 1e-14, and eigvals'
+    # backward error eps |A| = 3e-12 1/s, bound it; measured 2e-13 1/s (of |lambda| up to 1.3e4); allowed 1e-10
+    assert abs(np.max(crit.real)) < 1e-10
+    # the second way (bisection of the Routh-Hurwitz test, xtol 1e-14): measured 1.6e-14 relative; allowed 1e-12
+    assert res.r_hopf_numeric == pytest.approx(res.r_hopf, rel=1e-12)
 
 
 def test_numeric_hopf_value_of_the_thesis_loop_is_5_6():
