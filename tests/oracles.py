@@ -133,6 +133,106 @@ def stick_slip(r, L, x0, t_end, rtol=1e-12, atol=1e-14, **par):
     return Run(events, np.array(ts), np.array(ys))
 
 
+def switch_model(r, L, x0, t_end, eta=1e-9, rtol=1e-12, atol=1e-14, **par):
+    """The loop (4.4) with the switch model (4.50) and its compensation (4.52), band half-width ``eta``, from
+    ``x0`` to ``t_end``: DOP853 per region of the field's pieces (``x2`` and ``xh`` below, in or above their
+    bands; in the ``x2`` band ``u`` below, within or above ``+-Fs``; in the ``xh`` band the sign of ``uc``), each
+    boundary an event. Returns a :class:`Run` whose events are the arrivals at ``x2 = 0`` (``"x2=0"``), located
+    on the band's crossings by the dense output."""
+    p = {**THESIS, **par}
+    J, Fs, Fc, vs, b, beta, n1, n2 = (p[k] for k in ("J", "Fs", "Fc", "vs", "b", "beta", "n1", "n2"))
+    b1, b4 = n1 / J, (L * J + b + n2) / J
+
+    def g_branch(v, s):
+        z = s * v / vs
+        return Fc + (Fs - Fc) * (np.exp(-z) if beta == 1.0 else np.exp(-(abs(z) ** beta)))
+
+    def side(v):  # -1 below the band, 0 in it, 1 above
+        return 1 if v > eta else (-1 if v < -eta else 0)
+
+    def torques(z, k):
+        uc = -n1 * z[0] - n2 * z[2]
+        fc = k["sh"] * g_branch(z[2], k["sh"]) if k["sh"] else Fs * k["su"]  # (4.52)
+        return uc, uc + r * fc
+
+    def field(_, z, k):
+        _, u = torques(z, k)
+        if k["s2"]:
+            f = k["s2"] * g_branch(z[1], k["s2"])  # slip
+        else:
+            f = u if k["sat"] == 0 else k["sat"] * Fs  # stick, or transition (4.50)
+        return [z[1], (u - b * z[1] - f) / J, -b1 * z[0] + L * z[1] - b4 * z[2]]
+
+    def fill(z, k):  # the flags that follow from the state inside the bands
+        if k["sh"] == 0 and k["su"] is None:
+            k["su"] = 1.0 if -n1 * z[0] - n2 * z[2] >= 0 else -1.0
+        _, u = torques(z, k)
+        k["sat"] = 0 if abs(u) <= Fs else (1 if u > 0 else -1)
+
+    def boundaries(k):
+        # (function, direction, flag, value after the crossing)
+        out = []
+        for name, i in (("s2", 1), ("sh", 2)):
+            s_ = k[name]
+            if s_ == 1:
+                out.append((lambda t, z, i=i: z[i] - eta, -1, name, 0))
+            elif s_ == -1:
+                out.append((lambda t, z, i=i: z[i] + eta, 1, name, 0))
+            else:
+                out.append((lambda t, z, i=i: z[i] - eta, 1, name, 1))
+                out.append((lambda t, z, i=i: z[i] + eta, -1, name, -1))
+        if k["sh"] == 0:
+            out.append((lambda t, z: -n1 * z[0] - n2 * z[2], -k["su"], "su", -k["su"]))
+        if k["s2"] == 0:
+            if k["sat"] == 0:
+                out.append((lambda t, z: torques(z, k)[1] - Fs, 1, "sat", 1))
+                out.append((lambda t, z: torques(z, k)[1] + Fs, -1, "sat", -1))
+            else:
+                out.append((lambda t, z: torques(z, k)[1] - k["sat"] * Fs, -k["sat"], "sat", 0))
+        return out
+
+    t, y = 0.0, np.array(x0, float)
+    k = {"s2": side(y[1]), "sh": side(y[2]), "su": None}
+    fill(y, k)
+    ts, ys, events = [t], [y.copy()], []
+    while t < t_end:
+        bs = boundaries(k)
+        evs = []
+        for fn, direction, _, _ in bs:
+            fn.terminal, fn.direction = True, direction
+            evs.append(fn)
+
+        def zero(_, z):
+            return z[1]
+
+        zero.terminal, zero.direction = False, 0.0
+        evs.append(zero)  # x2 = 0 inside the band: the extrema of x1, located on the dense output
+        sol = solve_ivp(lambda t_, z, k=dict(k): field(t_, z, k), (t, t_end), y, method="DOP853", rtol=rtol,
+                        atol=atol, events=evs)
+        if sol.status == -1:
+            raise RuntimeError(sol.message)
+        crossings = zip(sol.t_events[-1], sol.y_events[-1], strict=True)
+        events.extend((float(te), "x2=0", np.array(ye)) for te, ye in crossings)
+        if sol.status == 0:
+            ts.extend(sol.t[1:])
+            ys.extend(sol.y.T[1:])
+            break
+        hit = next(i for i, te in enumerate(sol.t_events[:-1]) if len(te))
+        t_new = float(sol.t_events[hit][0])
+        ts.extend(sol.t[1:])
+        ys.extend(sol.y.T[1:])
+        _, _, name, value = bs[hit]
+        t, y = t_new, np.array(sol.y_events[hit][0])
+        k = {**k, name: value}
+        if name == "sh":
+            k["su"] = None if value == 0 else k["su"]
+        if name != "sat":  # on a saturation boundary the crossing itself sets the flag
+            fill(y, k)
+        ts.append(t)
+        ys.append(y.copy())
+    return Run(events, np.array(ts), np.array(ys))
+
+
 @dataclass
 class Cycle:
     period: float  # s, between successive arrivals at x2 = 0 from above (the maxima of x1)
@@ -186,21 +286,24 @@ def routh_hopf(L, eps, lo=0.5, hi=3.0, **par) -> Hopf:
 
 
 @functools.cache
-def settled_cycle(r, L, x0=(0.2, 0.0, 0.0), t_end=60.0) -> Cycle:
-    """The cycle :func:`stick_slip` settles on at ``(r, L)`` (1 s; cached per process). From ``x0 = [0.2, 0, 0]``
-    at L = 73.5 the period has settled to 1e-13 s within 60 s for r = 1.01 and 1.05 (other starts, [1, 0, 0],
-    [-0.3, 0.1, 0], [0, 2e-9, 2e-9], and 150-400 s give the same period and amplitude to 1e-13)."""
-    cyc = limit_cycle(stick_slip(r, L, list(x0), t_end))
+def settled_cycle(r, L, model="exact", x0=(0.2, 0.0, 0.0), t_end=60.0) -> Cycle:
+    """The cycle :func:`stick_slip` (``model="exact"``) or :func:`switch_model` (``"switch"``, eta = 1e-9) settles
+    on at ``(r, L)`` (1-2 s; cached per process). From ``x0 = [0.2, 0, 0]`` at L = 73.5 the period has settled to
+    1e-13 s within 60 s for r = 1.01 and 1.05 (other starts, [1, 0, 0], [-0.3, 0.1, 0], [0, 2e-9, 2e-9], and
+    150-400 s give the same period and amplitude to 1e-13)."""
+    run = (stick_slip if model == "exact" else switch_model)(r, L, list(x0), t_end)
+    cyc = limit_cycle(run)
     assert cyc.drift < 1e-10, cyc
     return cyc
 
 
-# How closely fricobs's runs may match :func:`settled_cycle` (both measured at r = 1.05 and 1.01, L = 73.5):
-# * the event treatment is the same exact model: the difference is the integrators' (the engine's rtol 1e-10,
-#   the oracle's 1e-12): measured 1e-10 s and 3e-12 rad; allowed 1e-8 s and 1e-10 rad.
-EXACT_PERIOD, EXACT_X1 = 1e-8, 1e-10
-# * the switch model (4.50)/(4.52) with eta = 1e-9 is another model: while xh crosses the band |xh| <= eta the
-#   compensation is Fs sgn(uc), not g(xh) sgn(xh) (2 eta / |xh'| = 2e-7 s per crossing at r = 1.05, where
-#   |xh'| = 9e-3 rad/s^2 at xh = 0, and longer at r = 1.01): measured 2.0e-7 s and 5.4e-9 rad at r = 1.05,
-#   4.6e-7 s and 5.1e-9 rad at r = 1.01; allowed 2e-6 s (3e-7 of the period) and 5e-8 rad.
-SWITCH_PERIOD, SWITCH_X1 = 2e-6, 5e-8
+# How closely fricobs's runs match :func:`settled_cycle` of the same model (measured at r = 1.05 and 1.01,
+# L = 73.5: the event treatment against "exact" 1e-10 s and 3e-12 rad; the switch treatment, its shooting and
+# its sweep rows against "switch" 3e-11 s and 8e-14 rad): the integrators' accuracy (the engine's rtol 1e-10,
+# the oracle's 1e-12, over one period of 7 s); allowed 1e-8 s and 1e-10 rad.
+PERIOD, X1 = 1e-8, 1e-10
+# How far the switch model (4.50)/(4.52) with eta = 1e-9 moves the exact model's cycle: while xh crosses its band
+# the compensation is Fs sgn(uc), not g(xh) sgn(xh), for 2 eta / |xh'| = 2e-7 s per crossing at r = 1.05 (where
+# |xh'| = 9e-3 rad/s^2 at xh = 0), longer at r = 1.01: measured 2.0e-7 s and 5.4e-9 rad at r = 1.05, 4.6e-7 s
+# and 5.1e-9 rad at r = 1.01; allowed 2e-6 s (3e-7 of the period) and 5e-8 rad.
+BAND_PERIOD, BAND_X1 = 2e-6, 5e-8

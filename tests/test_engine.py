@@ -172,10 +172,24 @@ def test_undercompensation_ends_on_the_equilibrium_line_inside_the_set(treatment
 
 
 def test_fig47_switch_model_keeps_oscillating():
+    """Fig. 4.7 (L = 35 < L_c): the first swing reaches x1 = -0.26861 rad, as in a plain solve_ivp integration of
+    the switch model with its band crossings as events (tests/oracles.py; that oracle integrates [x1, x2, xh],
+    loses e to rounding once it is tiny and then stops in the equilibrium set (4.38) for L < L_c, so it checks the
+    first swing only). fricobs follows e in error coordinates and the swing recurs: every 25 s window (about
+    four swings of 6.6 s) reaches the same extreme again, so the oscillation neither decays nor grows."""
     tr = run("observer.L=35", "simulation.x0=[0.001, 0.001, 0.002]", "simulation.t_end=150")
-    tail = tr.t > 100
-    assert np.max(np.abs(tr.x[tail, 1])) > 1e-3
-    assert np.max(np.abs(tr.x[tail, 0])) > 1e-3
+    x1, x2 = tr.x[:, 0], tr.x[:, 1]
+    first = tr.t < 4.5
+    ref = min(y[0] for t, _, y in oracles.switch_model(1.0, 35.0, [0.001, 0.001, 0.002], 4.5).events)
+    # the engine's rows sample the extreme (measured 4e-13 off the oracle's event-located one); allowed 1e-9 rad
+    assert ref == pytest.approx(-0.26861, abs=1e-5)
+    assert x1[first].min() == pytest.approx(ref, abs=1e-9)
+    windows = [(tr.t > a) & (tr.t <= a + 25) for a in (25, 50, 75, 100, 125)]
+    for w in windows:
+        assert x1[w].min() == pytest.approx(ref, abs=1e-9)  # measured 1e-12
+    # the largest speed per window, sampled by the rows: equal to 1e-4 relative (measured 9e-6), not decaying
+    speeds = np.array([np.abs(x2[w]).max() for w in windows])
+    assert speeds.min() > 0.5 and np.ptp(speeds) < 1e-4 * speeds.max()
 
 
 def test_fig47_exact_treatment_lands_on_zero_error_at_stick_exit():
@@ -184,9 +198,8 @@ def test_fig47_exact_treatment_lands_on_zero_error_at_stick_exit():
     tr = run(*EVENT, "observer.L=35", "simulation.x0=[0.001, 0.001, 0.002]", "simulation.t_end=20")
     stick = np.nonzero(tr.mode == modes.STICK)[0]
     assert stick.size
-    after = stick[-1] + 1 if stick[-1] + 1 < len(tr.t) else stick[-1]
     first_exit = np.nonzero(np.diff((tr.mode == modes.STICK).astype(int)) == -1)[0][0] + 1
-    assert np.all(tr.e[first_exit:] == 0.0) or np.max(np.abs(tr.e[after:])) < 1e-12
+    assert np.all(tr.e[first_exit:] == 0.0)  # exactly: e = 0 is invariant
     assert np.max(np.abs(tr.x[-1])) < 1e-9
 
 
@@ -286,28 +299,27 @@ def test_overcompensation_limit_cycle_is_classified_periodic(treatment):
     sets = ["compensation.r=1.05", "observer.L=73.5", "simulation.x0=[0, 2e-9, 2e-9]", "simulation.t_end=80"]
     tr = run(*treatment, *sets)
     st = classify(tr.t, tr.x, tr.e)
-    ref = oracles.settled_cycle(1.05, 73.5)  # 6.933003 s, 0.237474 rad
-    dt, dx = (oracles.EXACT_PERIOD, oracles.EXACT_X1) if treatment else (oracles.SWITCH_PERIOD, oracles.SWITCH_X1)
+    ref = oracles.settled_cycle(1.05, 73.5, "exact" if treatment else "switch")  # 6.933003 s, 0.237474 rad
     assert st.classification == "periodic"
-    assert st.period == pytest.approx(ref.period, abs=dt)
-    assert st.x1_max_abs == pytest.approx(ref.x1_max, abs=dx)
+    assert st.period == pytest.approx(ref.period, abs=oracles.PERIOD)
+    assert st.x1_max_abs == pytest.approx(ref.x1_max, abs=oracles.X1)
 
 
 def test_the_return_maps_fixed_point_is_the_cycle_of_an_independent_integration():
     """Newton on the return map of the section x2 = 0 (fricobs.analysis.continuation.nonsmooth, tolerances
     1e-12/1e-14) finds, without classifying a simulated tail, the stable cycle of the switch model at r = 1.05,
-    L = 73.5 that a plain solve_ivp integration of (4.4) with stick/slip events settles on (tests/oracles.py;
-    the switch model's band allows 2e-6 s, 5e-8 rad there)."""
+    L = 73.5 that a plain solve_ivp integration of (4.4) with the switch model's band crossings as events settles
+    on (tests/oracles.py, tolerances there)."""
     from fricobs import config
     from fricobs.analysis.continuation import nonsmooth
 
     cfg = config.load(None, ["observer.L=73.5"])
     z0 = nonsmooth.start_from_simulation(cfg, 1.05)
     cyc = nonsmooth.cycle(cfg, 1.05, z0, tol=1e-10)
-    ref = oracles.settled_cycle(1.05, 73.5)
+    ref = oracles.settled_cycle(1.05, 73.5, "switch")
     assert cyc.stable
-    assert cyc.period == pytest.approx(ref.period, abs=oracles.SWITCH_PERIOD)
-    assert cyc.x1_max == pytest.approx(ref.x1_max, abs=oracles.SWITCH_X1)
+    assert cyc.period == pytest.approx(ref.period, abs=oracles.PERIOD)
+    assert cyc.x1_max == pytest.approx(ref.x1_max, abs=oracles.X1)
 
 
 def test_error_accuracy_absolute_matches_relative_on_the_physical_state():

@@ -1,6 +1,6 @@
 """Stable limit cycles of the non-smooth loop for r > 1 by Poincare shooting (figures 5.9, 5.10),
-checked against long simulations (the attractor the engine settles on) and against the cycle of a plain
-solve_ivp integration of (4.4) with exact stick/slip events (tests/oracles.py, no fricobs kernel)."""
+checked against long simulations (the attractor the engine settles on) and against the cycles of plain
+solve_ivp integrations of (4.4) with events, switch and exact stick/slip (tests/oracles.py, no fricobs kernel)."""
 
 from __future__ import annotations
 
@@ -33,11 +33,13 @@ def test_shooting_cycle_is_the_attractor_a_long_simulation_settles_on(r):
     assert pt.period == pytest.approx(sim.steady.period, abs=1e-8)
     assert pt.x1_max == pytest.approx(sim.steady.x1_max_abs, abs=1e-10)
     assert pt.stable  # the simulation converges to it
-    # the independent reference: the exact stick/slip model by solve_ivp; the switch model's band eta = 1e-9
-    # moves the cycle by up to 2e-6 s and 5e-8 rad (measured 4.6e-7 s, 5.1e-9 rad at r = 1.01; tests/oracles.py)
-    ref = oracles.settled_cycle(r, 73.5)
-    assert pt.period == pytest.approx(ref.period, abs=oracles.SWITCH_PERIOD)
-    assert pt.x1_max == pytest.approx(ref.x1_max, abs=oracles.SWITCH_X1)
+    # the independent references (tests/oracles.py, plain solve_ivp with events): the switch model's cycle, and
+    # the exact stick/slip model's, which the band eta = 1e-9 moves by 4.6e-7 s, 5.1e-9 rad at r = 1.01
+    ref, exact = oracles.settled_cycle(r, 73.5, "switch"), oracles.settled_cycle(r, 73.5, "exact")
+    assert pt.period == pytest.approx(ref.period, abs=oracles.PERIOD)
+    assert pt.x1_max == pytest.approx(ref.x1_max, abs=oracles.X1)
+    assert pt.period == pytest.approx(exact.period, abs=oracles.BAND_PERIOD)
+    assert pt.x1_max == pytest.approx(exact.x1_max, abs=oracles.BAND_X1)
 
 
 def test_branch_reaches_far_closer_to_r_1_than_the_thesis_and_shrinks_to_zero():

@@ -218,12 +218,12 @@ def test_known_classifications(tmp_path):
     assert payload["output"] == str(out)
     rows = csv_rows(out.with_suffix(".csv"))
     assert [r["classification"] for r in rows] == ["rest_set"] * 3 + ["periodic"] * 3 + ["rest_origin"] * 3
-    # the r = 1.05 rows: the cycle of a plain solve_ivp integration of (4.4) with exact stick/slip events
-    # (tests/oracles.py), within what the switch model's band eta = 1e-9 moves it (2e-6 s, 5e-8 rad)
-    ref = oracles.settled_cycle(1.05, 73.5)
+    # the r = 1.05 rows: the cycle of a plain solve_ivp integration of (4.4) with the switch model's band
+    # crossings as events (tests/oracles.py, tolerances there)
+    ref = oracles.settled_cycle(1.05, 73.5, "switch")
     for r in rows[3:6]:
-        assert float(r["period"]) == pytest.approx(ref.period, abs=oracles.SWITCH_PERIOD)
-        assert float(r["x1_max_abs"]) == pytest.approx(ref.x1_max, abs=oracles.SWITCH_X1)
+        assert float(r["period"]) == pytest.approx(ref.period, abs=oracles.PERIOD)
+        assert float(r["x1_max_abs"]) == pytest.approx(ref.x1_max, abs=oracles.X1)
     assert all(r["period"] == "" for r in rows[:3] + rows[6:])
     assert {"index", "compensation.r", "observer.L", "x0_1", "x0_2", "x0_3", "status", "classification",
             "x1_final", "xh_final", "e_final", "x1_max_abs", "period", "steps", "message"} <= set(rows[0])
