@@ -307,3 +307,30 @@ PERIOD, X1 = 1e-8, 1e-10
 # |xh'| = 9e-3 rad/s^2 at xh = 0), longer at r = 1.01: measured 2.0e-7 s and 5.4e-9 rad at r = 1.05, 4.6e-7 s
 # and 5.1e-9 rad at r = 1.01; allowed 2e-6 s (3e-7 of the period) and 5e-8 rad.
 BAND_PERIOD, BAND_X1 = 2e-6, 5e-8
+
+
+def jacobian_full_observer(r, eps, l1, l2, ni=None, b_obs=None, **par):
+    """The Jacobian at the origin of the smooth loop (5.1) with the full-order observer ``xh1' = xh + l1 (x1 -
+    xh1)``, ``xh' = (uc - b_obs xh) / J + l2 (x1 - xh1)`` and, with ``ni``, integral action ``q' = x1``,
+    ``uc = -n1 x1 - n2 xh - ni q`` (docs/further.md); states ``[x1, x2, xh1, xh(, q)]``, f'(0) = 2 eps Fs / pi."""
+    p = {**THESIS, **par}
+    J, b, n1, n2, Fs = p["J"], p["b"], p["n1"], p["n2"], p["Fs"]
+    bo = b if b_obs is None else b_obs
+    fp = 2.0 * eps * Fs / math.pi
+    A = [[0.0, 1.0, 0.0, 0.0],
+         [-n1 / J, -(b + fp) / J, 0.0, (-n2 + r * fp) / J],
+         [l1, 0.0, -l1, 1.0],
+         [-n1 / J + l2, 0.0, -l2, (-n2 - bo) / J]]
+    if ni is not None:
+        A = [row + [0.0] for row in A]
+        A[1][4] = A[3][4] = -ni / J
+        A.append([1.0, 0.0, 0.0, 0.0, 0.0])
+    return np.array(A)
+
+
+def eig_hopf(jacobian, lo, hi):
+    """The r in [lo, hi] where the largest real part of the eigenvalues of the hand-written ``jacobian(r)`` changes
+    sign (numpy's eigvals, brentq to 1e-15). (A Hurwitz determinant is no use here: with the fast pole near
+    -1.3e5 1/s the order-4 determinant of the quintic of integral action loses every digit to cancellation.)"""
+    return brentq(lambda r: np.max(np.linalg.eigvals(jacobian(r)).real), lo, hi, xtol=1e-15,
+                  rtol=4 * np.finfo(float).eps)

@@ -15,6 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
+import oracles
 from fricobs import config, engine
 from fricobs import params as P
 from fricobs.analysis import stability as S
@@ -439,7 +440,8 @@ simulation: {t_end: 20}
 @pytest.mark.parametrize("ni", [None, 0.05])
 def test_continue_follows_a_composed_smooth_loop_to_its_fold(ni, tmp_path):
     """fricobs continue on the full-order observer loop (with and without integral action): the branch starts
-    at the Hopf value that stability finds from the eigenvalues (two numerical methods, 1e-8), passes a fold
+    at the Hopf value of the loop's Jacobian written by hand from docs/further.md's equations (tests/oracles.py:
+    numpy's eigenvalues, brentq; not fricobs's kernels or its stability analysis), passes a fold
     that shooting (integration of the composed field) confirms to 1e-9, and ends past r = 1.01 with every
     trivial multiplier within 1e-5 of 1. Measured: r_b = 1.052511, r_Fold = 1.00061976 (shooting 2e-16 apart);
     with ni = 0.05: 1.050777, 1.00059898."""
@@ -450,7 +452,11 @@ def test_continue_follows_a_composed_smooth_loop_to_its_fold(ni, tmp_path):
     assert out.returncode == 0, out.stderr
     res = json.loads(out.stdout)
     cfg = config.load(path, [s for s in sets if s != "--set"])
-    assert res["hopf"][0]["r"] == pytest.approx(S.loop_stability(cfg).r_hopf, abs=1e-8)
+    # the independent root: eigvals' backward error eps |A| = 3e-11 1/s over d Re(lambda)/dr = 18 1/s, and the
+    # central differences of fricobs's Jacobian (3.6e-12 relative) bound the difference near 1e-11; measured 4e-14
+    r_b = oracles.eig_hopf(lambda r: oracles.jacobian_full_observer(r, 1e4, 148.0, 10952.0, ni=ni), 1.0, 1.2)
+    assert res["hopf"][0]["r"] == pytest.approx(r_b, abs=1e-10)
+    assert S.loop_stability(cfg).r_hopf == pytest.approx(r_b, abs=1e-10)
     (fold,) = res["folds"]
     assert 1.0 < fold["r"] < 1.001 and abs(fold["shooting_r"] - fold["r"]) < 1e-9
     assert res["last_value"] >= 1.01 and res["max_trivial_multiplier_error"] < 1e-5
