@@ -11,7 +11,7 @@ check. Parameters are the thesis's (the average friction of Table 2.1, n1 = 0.4,
 * :func:`limit_cycle` reads the period and the amplitude of the cycle off the events of that run.
 * :func:`routh_hopf` finds the Hopf value ``r_b`` as the root of the Routh-Hurwitz determinant ``a b - c``
   of the characteristic polynomial of the Jacobian (5.2), coefficients from the matrix's trace, principal
-  minors and determinant (not from (5.3)-(5.6)), and the crossing frequency ``omega = sqrt(b)``.
+  minors and determinant (not from (5.3)-(5.6)), and the crossing frequency ``omega = sqrt(c / a)``.
 """
 
 from __future__ import annotations
@@ -281,8 +281,11 @@ def routh_hopf(L, eps, lo=0.5, hi=3.0, **par) -> Hopf:
         return (a * b - c) / (abs(a * b) + abs(c))
 
     r_b = brentq(hurwitz, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
-    a, b, _ = char_poly(jacobian_52(r_b, L, eps, **par))
-    return Hopf(r_b=r_b, omega=math.sqrt(b), real=-a)
+    a, _, c = char_poly(jacobian_52(r_b, L, eps, **par))
+    # at the root (lambda^2 + b)(lambda + a) = lambda^3 + a lambda^2 + b lambda + a b, so omega^2 = b = c / a; c / a
+    # is the well-conditioned form: b's minors cancel (f'(0)/J (b4 - r L), terms of 1e11 for omega^2 = 15 at
+    # eps = 1e6, L = 7350), while a = -trace and c = -det (LU, backward stable) have no cancellation
+    return Hopf(r_b=r_b, omega=math.sqrt(c / a), real=-a)
 
 
 @functools.cache

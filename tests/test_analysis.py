@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import oracles
 from conftest import ASYM_YAML, FIG413_YAML
 from fricobs import config
 from fricobs import params as P
@@ -50,14 +51,23 @@ DISAGREE = {(7.35, "b4L"), (735.0, "omega"), ((7.35, 1e6), "omega")}
 
 @pytest.mark.parametrize("row", TABLE_51, ids=[f"L{r[0]}-eps{r[1]:g}" for r in TABLE_51])
 def test_table_5_1(row):
+    """Every entry against an independent reference, then against the thesis's print: r_b, omega and lambda3 are
+    the Routh-Hurwitz root of (5.2)'s polynomial written from the matrix (tests/oracles.py), b4/L its closed form;
+    the DISAGREE entries are the reference's value and not the printed one."""
     L, eps, b4L, rb, omega, lam3 = row
     s = stability(cfg(*SMOOTH, f"friction.eps={eps}", f"observer.L={L}", "compensation.r=1"))
-    # printed to 5 decimals, sometimes rounded, sometimes truncated: one unit of the last digit
+    ref = oracles.routh_hopf(L, eps, lo=1.0000001, hi=3.0)
+    # r_b: brentq to 1e-15 on the Hurwitz determinant against (5.6) (measured 4e-16); omega = sqrt(c/a) and
+    # lambda3 = -a, from the trace and determinant (no cancellation; measured 2e-14 and 4e-16 relative)
+    assert s.r_hopf == pytest.approx(ref.r_b, abs=1e-13)
+    assert s.omega_hopf == pytest.approx(ref.omega, rel=1e-12)
+    assert s.lambda3_hopf == pytest.approx(ref.real, rel=1e-12)
+    assert s.b4_over_L == pytest.approx(1 + (0.0809 + 0.02) / (L * 0.026), rel=1e-12)  # b4/L = (LJ + b + n2)/(LJ)
+    # the print: 5 decimals, sometimes rounded, sometimes truncated: one unit of the last digit
     assert s.r_hopf == pytest.approx(rb, abs=1e-5)
     assert s.lambda3_hopf == pytest.approx(lam3, rel=1e-4)
     if (L, "b4L") in DISAGREE:
         assert abs(s.b4_over_L - b4L) > 1e-4
-        assert s.b4_over_L == pytest.approx(1 + (0.0809 + 0.02) / (L * 0.026), rel=1e-12)
     else:
         assert s.b4_over_L == pytest.approx(b4L, abs=1e-5)
     if (L, "omega") in DISAGREE or ((L, eps), "omega") in DISAGREE:
