@@ -44,7 +44,19 @@ def test_signal_while_solving_exits_with_its_code_and_leaves_the_old_file(tmp_pa
     # load the compiled kernels into the on-disk cache first, so the subprocess is solving when signalled
     engine.simulate(config.load(None, [a for a in LONG if a != "--set"][:1] + ["simulation.t_end=1"]))
     proc = start("simulate", "-o", str(out), "--json", *LONG, cwd=tmp_path)
-    time.sleep(4.0)  # imports, cache load, then deep in a 1e6 s run
+    # the readiness marker: the run streams into its temporary file chunk by chunk, so once that file has grown
+    # after its creation the command is solving (imports and cache load are over) and is deep in a 1e6 s run
+    tmp = tmp_path / f".r.h5.tmp-{proc.pid}"
+    deadline = time.monotonic() + 120.0
+    first = None
+    while True:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the run never started streaming"
+        size = tmp.stat().st_size if tmp.exists() else None
+        if size is not None and first is not None and size > first:
+            break
+        first = size if first is None else first
+        time.sleep(0.02)
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == code, stderr

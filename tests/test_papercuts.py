@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 
 from fricobs import report
@@ -24,21 +25,38 @@ def _record(monkeypatch):
     return labels
 
 
+def _wait_for(condition, what, timeout=30.0):
+    """Poll ``condition`` until it holds (a readiness marker, not a guessed duration); fail after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.01)
+
+
+def _timers():
+    return [t for t in threading.enumerate() if isinstance(t, threading.Timer)]
+
+
 def test_the_bar_says_compiling_until_the_run_reports_a_time(monkeypatch):
     """The first command after an install compiles for seconds before the run reports t: the bar says so
     instead of standing at t = 0, then turns into the simulation's bar."""
     labels = _record(monkeypatch)
     with report.progress_bar(10.0, delay=0.05) as update:
-        time.sleep(0.5)  # compiling: no time reported yet
+        _wait_for(lambda: labels, "the bar's timer to show it")  # compiling: no time reported yet
         update(1.0)
     assert labels[0] == report.COMPILING and labels[-1] == "simulating"
 
 
 def test_a_warm_run_shows_only_the_simulation(monkeypatch):
     labels = _record(monkeypatch)
-    with report.progress_bar(10.0, delay=0.05) as update:
-        update(0.0)  # the run started at once (kernels loaded from the cache)
-        time.sleep(0.3)
+    with report.progress_bar(10.0, delay=0.2) as update:
+        update(0.0)  # the run started at once (kernels loaded from the cache), before the delay: no bar yet
+        timers = _timers()
+        assert timers and not labels
+        for timer in timers:  # the delay's timer has fired, and shown nothing: the run had reported a time
+            timer.join(timeout=30.0)
+            assert not timer.is_alive()
+        assert not labels
         update(2.0)
     assert labels and set(labels) == {"simulating"}
 
