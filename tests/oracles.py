@@ -337,3 +337,28 @@ def eig_hopf(jacobian, lo, hi):
     -1.3e5 1/s the order-4 determinant of the quintic of integral action loses every digit to cancellation.)"""
     return brentq(lambda r: np.max(np.linalg.eigvals(jacobian(r)).real), lo, hi, xtol=1e-15,
                   rtol=4 * np.finfo(float).eps)
+
+
+def rest_bound(J, b_obs, L, n1, n2, r, sides, static):
+    """``max |x1*|`` over the equilibria (4.36)-(4.38) of the loop whose plant sticks below the static levels
+    ``static = (Fs+, Fs-)`` (Nm) while the compensation is ``r g(xh) sgn(xh)`` of the model's ``sides = ((Fs, Fc,
+    vs, beta) +, (...) -)``: at rest ``uc* = (b_obs + L J) xh`` and the plant holds while ``|uc* + r g(xh) sgn(xh)|
+    <= Fs_plant``; ``x1* = -(b_obs + L J + n2) xh / n1``. Per side the largest ``|xh|`` of that set: a scan of
+    20,001 points for the last sign change of ``(b_obs + L J) |xh| + r g(|xh|) - Fs_plant``, then brentq to 1e-15
+    relative. Written from the thesis's equilibrium conditions directly, with the drifted static level as given
+    (no equivalent loop with rescaled levels and r)."""
+    k = b_obs + L * J
+    worst = 0.0
+    for (Fs, Fc, vs, beta), level in zip(sides, static, strict=True):
+        def m(v, Fs=Fs, Fc=Fc, vs=vs, beta=beta, level=level):
+            return k * v + r * stribeck(v, Fs, Fc, vs, beta) - level
+
+        hi = (level + r * Fs) / k * 1.01  # m > 0 beyond: k v >= level + r Fs >= level - r g(v)
+        v = np.linspace(0.0, hi, 20_001)[1:]
+        ok = m(v) <= 0
+        if not ok.any():
+            continue
+        i = np.nonzero(ok)[0][-1]
+        top = brentq(m, v[i], v[i + 1], xtol=1e-300, rtol=4 * np.finfo(float).eps)
+        worst = max(worst, top)
+    return worst * (k + n2) / n1

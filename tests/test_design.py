@@ -3,7 +3,8 @@
 Oracles: brute force over random points of the box (the closed-form worst cases of analysis/design.py:
 over-compensation exactly when r > 1 - D, L_c at the corner Fs (1 + D), Fc (1 - D), the equilibrium-set
 bound at Fs (1 + D)); a second method for the bound (a dense scan of (5.10) in numpy, and
-equilibria.equilibrium_set with its brentq roots on the equivalent config); the recommendation against a
+equilibria.equilibrium_set with its brentq roots on the equivalent config) and an independent one (tests/oracles.py:
+the rest condition with the drifted static level as it is, no equivalent loop); the recommendation against a
 search of the grid's arrays; the verification sweep over the whole box (the plant drifted, the compensation at
 the nominal compensation.model), whose run must rest where the rest condition with the drifted static level holds
 and must also catch an over-compensating point.
@@ -17,6 +18,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import oracles
 from fricobs import config
 from fricobs.analysis import critical_gain as cg
 from fricobs.analysis import design as dz
@@ -27,6 +29,9 @@ from fricobs.sweep import spec as spec_mod
 
 cli = CliRunner()
 D = 0.1
+# Table 2.1's friction sides (Fs, Fc, vs, beta), Nm and rad/s: the averages and the two directions
+AVERAGE = (0.5429, 0.3939, 0.0753, 1.0)
+POSITIVE, NEGATIVE = (0.5735, 0.3990, 0.0688, 1.0), (0.5123, 0.3887, 0.0817, 1.0)
 
 
 def invoke(*args):
@@ -119,6 +124,13 @@ def test_diagonal_bound_equals_the_equilibrium_set_of_the_simulated_config(defau
     bound = float(dz.error_bound(default, 148.0, 0.8, 0.01, 0.9, 1 + D, 1 + D))
     assert dz.level_bound(default, rec, 1 + D) == pytest.approx(bound, rel=1e-9)
     assert dz.level_bound(default, rec, 1.0) < bound
+    # both reduce a drifted side to an equivalent loop (levels a Fs, a Fc, compensation r / a); the independent
+    # reference solves the rest condition with the drifted static level and the nominal compensation as they are
+    # (tests/oracles.py: scan and brentq to 1e-15; measured 5e-16 relative): allowed 1e-12
+    for a in (1 + D, 1.0):
+        ref = oracles.rest_bound(default.plant.J, default.observer_b(), 148.0, 0.8, 0.01, 0.9, (AVERAGE, AVERAGE),
+                                 (a * AVERAGE[0], a * AVERAGE[0]))
+        assert dz.level_bound(default, rec, a) == pytest.approx(ref, rel=1e-12)
 
 
 def test_recommendation_is_the_best_feasible_point(default):
@@ -212,6 +224,11 @@ def test_verification_runs_the_drifted_plant_against_the_nominal_compensation(as
     bound = dz.level_bound(asym, rec, level)
     assert abs(x1) <= bound + dz.BOUND_TOL
     assert bound == pytest.approx(float(dz.error_bound(asym, 120.0, 0.8, 0.01, 0.9, level[0], level[2])), rel=1e-9)
+    # the independent bound: the rest condition with each side's drifted static level and the nominal compensation,
+    # no equivalent loop (tests/oracles.py; measured 6e-16 relative)
+    ref = oracles.rest_bound(J, bo, 120.0, 0.8, 0.01, 0.9, (POSITIVE, NEGATIVE),
+                             (level[0] * POSITIVE[0], level[2] * NEGATIVE[0]))
+    assert bound == pytest.approx(ref, rel=1e-12)
 
 
 def test_event_treatment_is_verified_on_the_diagonal(default):
