@@ -5,8 +5,12 @@ the next; blank and comment lines are skipped). Each page's examples run in orde
 in a fresh folder (``tmp_path``) that holds a copy of the repository's ``configs/`` and a ``.venv``
 link to the environment running the tests, so that ``.venv/bin/fricobs`` resolves; an example may
 use the files an earlier example of the same page wrote. Each must exit 0, or the code its
-trailing comment states as ``# -> exit N``. A pipe into ``jq`` runs with ``pipefail``; without jq
-installed, the part before the pipe runs and its output must be one JSON object.
+trailing comment states as ``# -> exit N``. What a page shows of an example's output is checked
+too: every piece in backticks after the ``->`` of its trailing comment (``# -> `true` ``,
+``# -> exit 2: `needs eps` ``) must appear in what it prints (stdout and stderr, runs of blanks
+counted as one), so that a value or message the page quotes cannot drift from the program's. A pipe
+into ``jq`` runs with ``pipefail``; without jq installed, the part before the pipe runs, its output
+must be one JSON object, and the pieces are looked for in it.
 
 Not every example can run in a test's time: ``SKIP`` lists the ones that never run here (``make``
 targets, servers), ``QUICK`` the ones that have a stated quick variant and ``SLOW`` the ones that need
@@ -80,6 +84,7 @@ SLOW = {
 }
 
 EXIT = re.compile(r"#\s*->\s*exit\s+(\d+)")
+SHOWS = re.compile(r"`([^`]+)`")
 JQ_PIPE = re.compile(r"\|\s*jq\b")
 
 
@@ -98,6 +103,13 @@ class Example:
     def expected(self) -> int:
         m = EXIT.search(self.text[len(strip_comment(self.text)):])
         return int(m.group(1)) if m else 0
+
+    @property
+    def shows(self) -> list[str]:
+        """The pieces of output the trailing comment quotes: backticked, after its ``->``."""
+        comment = self.text[len(strip_comment(self.text)):]
+        _, arrow, after = comment.partition("->")
+        return SHOWS.findall(after) if arrow else []
 
     @property
     def where(self) -> str:
@@ -171,6 +183,7 @@ def _run(ex: Example, command: str, folder: Path, timeout: float) -> str | None:
         return f"{ex.where}: {command}\n  did not finish in {timeout:g} s"
     problem = None
     code = 128 - proc.returncode if proc.returncode < 0 else proc.returncode  # killed by a signal: as a shell says
+    printed = " ".join((proc.stdout + "\n" + proc.stderr).split())
     if code != ex.expected:
         problem = f"exit {code}, expected {ex.expected}"
     elif check_json and ex.expected == 0:
@@ -178,6 +191,10 @@ def _run(ex: Example, command: str, folder: Path, timeout: float) -> str | None:
             json.loads(proc.stdout)
         except ValueError as exc:
             problem = f"stdout is not one JSON object ({exc})"
+    if problem is None:
+        absent = [piece for piece in ex.shows if " ".join(piece.split()) not in printed]
+        if absent:
+            problem = f"the page shows {absent} of its output, which does not print them"
     if problem is None:
         return None
     return (f"{ex.where}: {command}\n  {problem}\n  stdout: {proc.stdout[-1500:]}\n"
@@ -234,6 +251,16 @@ def test_parsing():
     ex = Example(ROOT / "README.md", 1, ".venv/bin/fricobs simulate -o x.txt   # -> exit 2: not an .h5 name")
     assert ex.command == ".venv/bin/fricobs simulate -o x.txt" and ex.expected == 2
     assert Example(ROOT / "README.md", 1, "ls results  # shows exit 2 files").expected == 0
+    shown = Example(ROOT / "README.md", 1, "fricobs x | jq .a   # -> exit 2: `needs  eps`, then `b` (note)")
+    assert shown.expected == 2 and shown.shows == ["needs  eps", "b"]
+    assert Example(ROOT / "README.md", 1, "echo '`a`'  # prints `a`").shows == []
+
+
+def test_shown_output_is_checked(tmp_path):
+    ex = Example(ROOT / "README.md", 1, "echo 'L_c = 72.99'; echo 'note' >&2   # -> `L_c =   72.99`, `note`")
+    assert _run(ex, ex.text, tmp_path, timeout=10) is None
+    wrong = Example(ROOT / "README.md", 1, "echo 'L_c = 73.00'   # -> `L_c = 72.99`")
+    assert "does not print them" in _run(wrong, wrong.text, tmp_path, timeout=10)
 
 
 def test_without_jq_the_json_is_checked(tmp_path, monkeypatch):
