@@ -10,18 +10,60 @@ A small flat API for notebooks and scripts (the command line is :mod:`fricobs.cl
     run.trajectory.state("xh")                   # a state by name (run.trajectory.states lists them)
     fricobs.save(run, "results/L35.h5")          # the HDF5 file `fricobs simulate` writes
     data = fricobs.read("results/L35.h5")        # groups, datasets and attributes as dicts
+    gain = fricobs.critical_gain(cfg)            # every command is a call too (fricobs.api)
+    gain.L_c, gain.to_dict()                     # its numbers, and the object `--json` prints
 
-Each function imports what it needs when it is called, so ``import fricobs`` stays cheap.
+Every command of the command line is a call here with the same defaults and checks, returning a typed
+result whose ``to_dict()`` is the command's ``--json`` object (:mod:`fricobs.api`; the list is in
+docs/python.md). Each function imports what it needs when it is called, so ``import fricobs`` stays cheap.
 """
 
 from __future__ import annotations
 
+import os
+import sys
+import types
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .api import (
+    compare,
+    continue_branch,
+    critical_gain,
+    design,
+    equilibrium_set,
+    fold_curve,
+    gain_map,
+    identify,
+    identify_virtual,
+    lyapunov_regions,
+    reproduce,
+    simulate,
+    stability,
+    sweep,
+    thesis_report,
+)
+from .errors import RunError, UserError
+
+if TYPE_CHECKING:
+    from .config import Config
+    from .experiment import Experiment
+
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load_config", "override", "run", "save", "read"]
+COMMANDS = ("critical_gain", "simulate", "equilibrium_set", "gain_map", "stability", "lyapunov_regions",
+            "continue_branch", "fold_curve", "sweep", "identify", "identify_virtual", "design", "compare",
+            "reproduce", "thesis_report")
+"""The commands as calls (:mod:`fricobs.api`)."""
+
+__all__ = ["__version__", "load_config", "override", "run", "save", "read", "UserError", "RunError",
+           "critical_gain", "simulate", "equilibrium_set", "gain_map", "stability", "lyapunov_regions",
+           "continue_branch", "fold_curve", "sweep", "identify", "identify_virtual", "design", "compare",
+           "reproduce", "thesis_report"]
 
 
-def load_config(path=None, values: dict | None = None):
+def load_config(path: str | os.PathLike[str] | None = None, values: Mapping[str, Any] | None = None) -> Config:
     """The validated config at ``path`` (None: the packaged default, thesis figure 4.13), with the dotted
     keys of ``values`` set as ``--set`` would (``{"compensation.r": 0.9}``). Bad input raises
     :class:`fricobs.errors.UserError` with the message the command line prints."""
@@ -31,14 +73,14 @@ def load_config(path=None, values: dict | None = None):
     return config.override(cfg, values) if values else cfg
 
 
-def override(cfg, values: dict):
+def override(cfg: Config, values: Mapping[str, Any]) -> Config:
     """A copy of ``cfg`` with the dotted keys of ``values`` set, validated."""
     from . import config
 
     return config.override(cfg, values)
 
 
-def run(cfg, tail: float | None = None):
+def run(cfg: Config, tail: float | None = None) -> Experiment:
     """Simulate ``cfg`` and classify its last ``tail`` seconds (default: the second half).
 
     Returns a :class:`fricobs.experiment.Experiment`: ``trajectory`` (``t``, ``x`` with ``states``,
@@ -50,16 +92,30 @@ def run(cfg, tail: float | None = None):
     return experiment.run(cfg, tail=tail)
 
 
-def save(run, path, command: str = "fricobs.save"):
+def save(run: Experiment, path: str | os.PathLike[str], command: str = "fricobs.save") -> Path:
     """Write a finished :func:`run` to ``path`` (HDF5, atomically), as ``fricobs simulate -o`` does."""
     from . import results
 
     return results.write_simulation(path, run.trajectory, run.config, run.summary, command)
 
 
-def read(path) -> dict:
+def read(path: str | os.PathLike[str]) -> dict:
     """A result file as plain dicts: ``attrs`` (root attributes) and ``groups`` (each with ``attrs``,
     ``data`` and, where it holds states, ``layout``)."""
     from . import results
 
     return results.read(path)
+
+
+class _Package(types.ModuleType):
+    """``fricobs.sweep`` and ``fricobs.identify`` are the calls, though subpackages have those names: importing
+    a subpackage (``from fricobs.sweep import spec``) binds its name on the package, which would replace the
+    call; here it does not (``sys.modules["fricobs.sweep"]`` is the subpackage)."""
+
+    def __setattr__(self, name: str, value) -> None:
+        if name in COMMANDS and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

@@ -8,10 +8,10 @@ from typing import Annotated, Optional
 
 import typer
 
-from .. import report
+from .. import api, report
 from .._files import check_output
 from ..errors import UserError
-from .options import ConfigArg, JsonOpt, SetOpt, app, command, load_config
+from .options import ConfigArg, JsonOpt, SetOpt, app, command, command_line, load_config
 
 
 @app.command()
@@ -49,23 +49,13 @@ def validate(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = Fal
 def critical_gain(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
     """Critical observer gain L_c (3.13) per side and overall, and the config's L against it (an arm: the bound
     for several joints over its positions, docs/arms.md)."""
-    conf = load_config(cfg, set_)
-    if conf.plant.arm:
-        from ..analysis.arm_gain import critical_gain as compute_arm
-
-        res = compute_arm(conf)
-        if json_out:
-            report.print_json(res.as_dict())
-        else:
-            report.arm_gain_table(res, conf)
-        return
-    from ..analysis.critical_gain import critical_gain as compute
-
-    res = compute(conf)
+    res = api.critical_gain(cfg, set_ or [])
     if json_out:
-        report.print_json(res.as_dict())
+        report.print_json(res.to_dict())
+    elif res.config.plant.arm:
+        report.arm_gain_table(res.analysis, res.config)
     else:
-        report.critical_gain_table(res, conf)
+        report.critical_gain_table(res.analysis, res.config)
 
 
 @app.command()
@@ -80,28 +70,13 @@ def simulate(
                                         "beside the result (same stem, .png).")] = False,
 ):
     """Simulate the closed loop; write HDF5 and print a summary."""
-    from .. import experiment, results
-
     conf = load_config(cfg, set_)
-    out_path = check_output(output or Path("results") / f"{conf.name}.h5", (".h5", ".hdf5"), inputs=(cfg,))
-    if plot_:
-        check_output(out_path.with_suffix(".png"), (".png",), inputs=(cfg,), what="--plot")
-    command_line = "fricobs " + " ".join(sys.argv[1:])
-    # the trajectory streams into the result's temporary file chunk by chunk (memory stays bounded by a
-    # chunk and the classification's window); renamed into place only when the run and the file are done
-    with results.SimulationWriter(out_path, conf, command_line) as sink:
-        with report.progress_bar(conf.simulation.t_end, enabled=not json_out) as progress:
-            run = experiment.run(conf, progress=progress, sink=sink)
-        path = sink.finish(run.trajectory, run.summary)
-    payload = run.as_json(str(path))
-    if plot_:  # drawn from the written file (every row), not from the run's kept window
-        from .. import plots
-
-        payload["figure"] = str(plots.plot(path, "joints" if conf.plant.arm else "states",
-                                           path.with_suffix(".png")).output)
+    with report.progress_bar(conf.simulation.t_end, enabled=not json_out) as progress:
+        res = api.simulate(conf, output=output, plot=plot_, progress=progress, command=command_line())
     if json_out:
-        report.print_json(payload)
+        report.print_json(res.to_dict())
     else:
+        payload = res.data
         report.simulation_table(payload, conf)
         if plot_:
             report.out.print(f"figure: {payload['figure']}", markup=False, soft_wrap=True)

@@ -7,8 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from .. import report
-from .._files import check_output
+from .. import api, report
 from .._format import fmt
 from ..sweep import compare as compare_mod
 from .options import JsonOpt, app, command
@@ -35,27 +34,13 @@ def compare(
 ):
     """Compare two sweeps point by point (matched by swept values and initial state): classes, metrics, points
     of one only; exit 0 when they agree, 4 when they differ."""
-    from ..errors import UserError
-    from ..sweep import junit as junit_mod
-
-    for name, value in (("--rtol", rtol), ("--atol", atol)):
-        if not value >= 0 or value == float("inf"):
-            raise UserError(f"{name}: expected a finite number >= 0, got {value!r}")
-    if junit is not None:
-        check_output(junit, (".xml",), inputs=(a, b), what="--junit")
-    result = compare_mod.compare(compare_mod.load(a), compare_mod.load(b), rtol, atol, allow_missing)
-    if junit is not None:
-        junit_mod.write(junit, f"fricobs compare {a.name} {b.name}",
-                        junit_mod.comparison_cases(result, "fricobs.compare"))
-    payload = result.as_json()
-    if junit is not None:
-        payload["junit"] = str(junit)
+    res = api.compare(a, b, rtol=rtol, atol=atol, allow_missing=allow_missing, junit=junit)
     if json_out:
-        report.print_json(payload)
+        report.print_json(res.to_dict())
     else:
-        _print(result)
-    if not result.agree:
-        raise typer.Exit(4)
+        _print(res.comparison)
+    if res.exit_code:
+        raise typer.Exit(res.exit_code)
 
 
 def _point(index_a: int, index_b: int, values: dict) -> str:

@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
+import contextlib
 from typing import Annotated, Optional
 
 import typer
 
-from .. import report
-from .._files import check_output
+from .. import api, report
 from .._format import fmt
-from ..errors import RunError, UserError
-from .options import ConfigArg, JsonOpt, OutOpt, SetOpt, app, command, load_config
+from .options import ConfigArg, JsonOpt, OutOpt, SetOpt, app, command, command_line
 
 ParamOpt = Annotated[str, typer.Option("--param", help="Continuation parameter: compensation.r, observer.L, "
                                                         "controller.n2 or friction.eps.")]
@@ -27,19 +24,6 @@ RangeOpt = Annotated[Optional[str], typer.Option("--range", help="Stop when the 
 FoldCurveOpt = Annotated[Optional[str], typer.Option(
     "--fold-curve", help="Follow the fold r_Fold (and the Hopf value r_b) as this second parameter varies: "
                          "observer.L, controller.n2 or friction.eps.", show_default=False)]
-
-
-def _parse_range(text: str | None):
-    if text is None:
-        return None
-    lo, sep, hi = text.partition(":")
-    try:
-        bounds = (float(lo), float(hi))
-    except ValueError:
-        raise UserError(f"--range {text!r}: expected LO:HI, e.g. --range 0.99:1.06") from None
-    if not sep or not bounds[0] < bounds[1]:
-        raise UserError(f"--range {text!r}: expected LO:HI with LO < HI")
-    return bounds
 
 
 @app.command("continue")
@@ -64,80 +48,39 @@ def continue_(
 ):
     """Periodic orbits of the smooth loop (5.1) by collocation and pseudo-arclength: Floquet stability, folds
     (LPC), Hopf points (figure 5.2, Table 5.2)."""
-    from .. import results
-    from ..analysis.continuation import branch as B
     from ..analysis.continuation import driver
 
     driver.check_parameter(param)
     if fold_curve is not None:
         _fold_curve(cfg, set_, fold_curve, param, start, range_, fold_steps, output, json_out)
         return
-    if start not in driver.STARTS:
-        raise UserError(f"--from {start!r}: expected one of {', '.join(driver.STARTS)}")
-    if max_points < 3 or intervals < 8 or stride < 1:
-        raise UserError("--max-points must be at least 3, --intervals at least 8, --orbit-stride at least 1")
-    conf = load_config(cfg, set_, one_link="continue")
-    out_path = check_output(output or Path("results") / f"{conf.name}-branch.h5", (".h5", ".hdf5"), inputs=(cfg,))
-    if conf.friction.model == "nonsmooth":
-        # figures 5.9, 5.10: the stable cycles for r > 1 by shooting (no smooth field to collocate)
-        from ..analysis.continuation import nonsmooth
+    with contextlib.ExitStack() as bars:
+        shown = []
 
-        if param != "compensation.r":
-            raise UserError(f"--param {param}: the non-smooth branch is followed in compensation.r only")
-        r0 = conf.compensation.r if conf.compensation.r > 1.0 else 1.05
-        with report.continuation_progress_bar(40, param, enabled=not json_out) as progress:
-            res = nonsmooth.run(conf, r_start=r0, progress=progress)
-    else:
-        settings = driver.default_stop(param, start, B.Settings(max_points=max_points, bounds=_parse_range(range_),
-                                                                intervals=intervals))
-        with report.continuation_progress_bar(max_points, param, enabled=not json_out) as progress:
-            res = driver.run(conf, param, start, settings, confirm=shooting, progress=progress)
-    groups, attrs = res.tables(stride)
-    path = results.write_branch(out_path, conf, groups, attrs, "fricobs " + " ".join(sys.argv[1:]))
-    from .. import plots
+        def progress(points: int, value: float, total: int) -> None:
+            if not shown:  # the bar's length is known at the first point (a non-smooth branch has its own)
+                shown.append(bars.enter_context(report.continuation_progress_bar(total, param,
+                                                                                  enabled=not json_out)))
+            if shown[0] is not None:
+                shown[0](points, value)
 
-    figure = str(plots.plot(path, kind="branch").output)
-    payload = {**res.summary(str(path)), "figure": figure}
+        res = api.continue_branch(cfg, set_ or [], param=param, start=start, max_points=max_points, range=range_,
+                                  intervals=intervals, orbit_stride=stride, shooting=shooting, output=output,
+                                  progress=progress, command=command_line())
     if json_out:
-        report.print_json(payload)
+        report.print_json(res.to_dict())
     else:
-        report.continuation_table(payload, conf)
+        report.continuation_table(res.data, res.config)
 
 
 def _fold_curve(cfg, set_, second, param, start, range_, steps, output, json_out) -> None:
     """``fricobs continue --fold-curve KEY``: r_Fold and r_b against a second parameter."""
-    from .. import plots, results
-    from ..analysis.continuation import fold_curve as FC
-    from ..analysis.stability import smooth_loop
-
-    if second not in FC.SECOND:
-        raise UserError(f"--fold-curve {second!r}: expected one of {', '.join(FC.SECOND)}")
-    if param != "compensation.r" or start != "hopf":
-        raise UserError("--fold-curve follows the fold in compensation.r from the Hopf point: leave out --param "
-                        "and --from")
-    if steps < 1:
-        raise UserError("--fold-steps must be at least 1")
-    conf = load_config(cfg, set_, one_link="continue --fold-curve")
-    if not smooth_loop(conf):
-        raise UserError(f"{conf.source}: friction.model: the fold curve needs a smooth loop: the smooth friction "
-                        "model (3.1) (friction.model: smooth and eps), or LuGre with compensation.law: smooth")
-    bounds = _parse_range(range_)
-    out_path = check_output(output or Path("results") / f"{conf.name}-fold-curve.h5", (".h5", ".hdf5"),
-                            inputs=(cfg,))
-    try:
-        curve = FC.follow(conf, second, bounds, steps)
-    except ValueError as exc:
-        raise UserError(f"--range {range_}: {exc}") from None
-    except FC.FoldNotFound as exc:
-        raise RunError(str(exc)) from None
-    groups, attrs = curve.tables()
-    path = results.write_fold_curve(out_path, conf, groups, attrs, "fricobs " + " ".join(sys.argv[1:]))
-    figure = str(plots.plot(path, kind="fold_curve").output)
-    payload = {**curve.summary(str(path)), "figure": figure}
+    res = api._fold_curve(cfg, set_ or [], second, param, start, range_, steps, output, command_line())
     if json_out:
-        report.print_json(payload)
+        report.print_json(res.to_dict())
         return
-    table = report.Table(title=f"fricobs continue --fold-curve {second}: {conf.name}")
+    payload, path = res.data, res.output
+    table = report.Table(title=f"fricobs continue --fold-curve {second}: {res.config.name}")
     table.add_column(second, justify="right")
     table.add_column("r_Fold", justify="right")
     table.add_column("max x1 at the fold [rad]", justify="right")
@@ -149,4 +92,4 @@ def _fold_curve(cfg, set_, second, param, start, range_, steps, output, json_out
     report.out.print(table)
     for m in payload["messages"]:
         report.out.print(m)
-    report.out.print(f"{path} ({payload['points']} folds, {payload['wall_s']:.3g} s); figure {figure}")
+    report.out.print(f"{path} ({payload['points']} folds, {payload['wall_s']:.3g} s); figure {payload['figure']}")

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import functools
 import signal
+import sys
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
 import typer.core
 
-from .. import __version__, report
-from .. import config as config_mod
+from .. import __version__, api, report
 from .._files import Interrupted, interrupt_cause
 from ..errors import RunError, UserError
 
@@ -115,19 +115,15 @@ def install_signal_handlers() -> None:
     signal.signal(signal.SIGTERM, _terminate)
 
 
-ARM_COMMANDS = ("validate", "critical-gain", "stability", "simulate", "sweep", "plot", "report", "compare")
-"""The commands that take an arm (plant.kind: chain or urdf); the analyses of the one-link loop do not."""
-
-
 def load_config(cfg: Optional[Path], sets: Optional[list[str]], one_link: Optional[str] = None):
     """Load and validate a config; ``one_link``: the name of a command that covers the one-link loop only, which
     refuses an arm with one message (exit 2)."""
-    conf = config_mod.load(cfg, sets or [])
-    if one_link is not None and conf.plant.arm:
-        raise UserError(f"{conf.source}: plant.kind: {one_link} covers the one-link loop (plant.kind: link) only; "
-                        f"for an arm ({conf.plant.kind} of {len(conf.joint_names)} joints) use "
-                        f"{', '.join(ARM_COMMANDS)}")
-    return conf
+    return api.load(cfg, sets or [], one_link=one_link)
+
+
+def command_line() -> str:
+    """The command line as typed, recorded in the files a command writes."""
+    return "fricobs " + " ".join(sys.argv[1:])
 
 
 def _version(value: bool):

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from .. import api
 from .. import report as out_report
-from ..errors import RunError, UserError
+from ..errors import RunError
 from .options import JsonOpt, app, command
 
 OutDir = Annotated[Path, typer.Option("--out", help="Results folder (chapters go to OUT/chapterN/).")]
@@ -43,32 +43,18 @@ def reproduce(
     """Run one thesis chapter into OUT/chapterN/: configs/thesis runs, figures, REPORT.md.
 
     Exit 1 when a row is unexplained (fricobs disagrees without a reason) or its check failed."""
-    from ..thesis import chapters, runner
-
-    try:
-        ch = chapters.get(chapter)
-    except KeyError:
-        raise UserError(f"--chapter {chapter}: expected one of {', '.join(map(str, chapters.NUMBERS))}") from None
-    t0 = time.perf_counter()
-
     def notify(msg):
         if not json_out:
             out_report.err.print(msg, markup=False, soft_wrap=True)
 
-    notify(f"chapter {chapter}: {ch.title}{' (quick)' if quick else ''}")
-    res = runner.run_chapter(ch, out, quick=quick, force=force, workers=workers, notify=notify)
-    data = res.as_dict()
-    wall = time.perf_counter() - t0
-    payload = {"chapter": chapter, "report": str(res.folder / "REPORT.md"), "counts": data["counts"],
-               "rows": len(res.rows), "wall_s": wall, "cached": sum(r["cached"] for r in res.runs),
-               "runs": len(res.runs)}
-    from ..thesis.report import failure_message, summary_line
-
+    res = api.reproduce(chapter, out=out, quick=quick, force=force, workers=workers, notify=notify)
     if not json_out:
-        out_report.out.print(f"chapter {chapter}: {summary_line(data['counts'])}", markup=False, soft_wrap=True)
-        out_report.out.print(f"report: {payload['report']}; run time {wall:.1f} s ({payload['cached']} of "
-                             f"{payload['runs']} runs cached)", markup=False, soft_wrap=True)
-    _fail_on_unexplained(failure_message([data]), payload, json_out)
+        from ..thesis.report import summary_line
+
+        out_report.out.print(f"chapter {chapter}: {summary_line(res.counts)}", markup=False, soft_wrap=True)
+        out_report.out.print(f"report: {res.report}; run time {res.wall_s:.1f} s ({res.cached} of "
+                             f"{res.runs} runs cached)", markup=False, soft_wrap=True)
+    _fail_on_unexplained(res.failure, res.data, json_out)
 
 
 @app.command("report")
@@ -77,14 +63,10 @@ def report_cmd(out: OutDir = Path("results"), json_out: JsonOpt = False):
     """Assemble OUT/chapterN/ into OUT/REPORT.md and a self-contained OUT/REPORT.html.
 
     Exit 1 when a row of any chapter is unexplained or an error (the report is written first)."""
-    from ..thesis import report as thesis_report
-
-    try:
-        md, page, totals = thesis_report.assemble(out)
-    except FileNotFoundError as exc:
-        raise UserError(str(exc)) from None
-    payload = {"markdown": str(md), "html": str(page), "counts": totals}
+    res = api.thesis_report(out)
     if not json_out:
-        out_report.out.print(f"{thesis_report.summary_line(totals)}", markup=False, soft_wrap=True)
-        out_report.out.print(f"written {md} and {page}", markup=False, soft_wrap=True)
-    _fail_on_unexplained(thesis_report.failure_message(thesis_report.load_chapters(out)), payload, json_out)
+        from ..thesis.report import summary_line
+
+        out_report.out.print(f"{summary_line(res.counts)}", markup=False, soft_wrap=True)
+        out_report.out.print(f"written {res.markdown} and {res.html}", markup=False, soft_wrap=True)
+    _fail_on_unexplained(res.failure, res.data, json_out)

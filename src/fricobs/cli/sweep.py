@@ -2,35 +2,14 @@
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import sys
 from collections import Counter
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
 
-from .. import report
-from .._files import check_output
-from ..errors import UserError
-from .options import ConfigArg, JsonOpt, SetOpt, app, command, ignore_further_signals
-
-DRY_RUN_SHOWN = 5
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM stops a sweep like Ctrl-C: the journal stays intact, exit 130."""
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+from .. import api, report
+from .options import ConfigArg, JsonOpt, SetOpt, app, command, command_line, ignore_further_signals
 
 
 @app.command()
@@ -68,92 +47,47 @@ def sweep(
 ):
     """Run a family of experiments (a sweep: section and/or --axis); write HDF5, CSV and a Markdown summary;
     check the section's expectations (exit 4 when one is violated)."""
-    from .. import config as config_mod
-    from ..sweep import expect, runner
-    from ..sweep import junit as junit_mod
-    from ..sweep import spec as spec_mod
-
-    if resume and fresh:
-        raise UserError("--resume and --fresh exclude each other")
-    base, sections = config_mod.load_with_sections(cfg, set_ or [], ("sweep",))
-    extra = [spec_mod.parse_axis_option(a) for a in axis or []]
-    spec = spec_mod.parse(sections["sweep"], base, extra, zip_=True if zip_ else None, tail=tail)
-    spec_mod.validate(base, spec)
-    out_path = output or Path("results") / f"{base.name}-sweep.h5"
-    if out_path.suffix not in (".h5", ".hdf5"):
-        raise UserError(f"-o {out_path}: expected an .h5 file name")
-    if junit is not None:
-        check_output(junit, (".xml",), inputs=(cfg, out_path), what="--junit")
-    if dry_run:
-        return _dry_run(base, spec, out_path, json_out)
-    command_line = "fricobs " + " ".join(sys.argv[1:])
-    csv_path, md_path = out_path.with_suffix(".csv"), out_path.with_suffix(".md")
-    checked = []  # the expectations' outcomes, one per rule
-
-    def consolidate(table):
-        from .. import results
-
-        checked[:] = expect.check(spec.expect, table.data, table.axes, len(table.states))
-        results.write_sweep(out_path, base, table.columns, table.arrays(), table.wall_s, table.file_attrs(spec, base),
-                            command_line)
-        table.write_csv(csv_path)
-        table.write_markdown(md_path, f"fricobs sweep: {out_path.name} ({base.name}, {len(table)} points)",
-                             checked if spec.expect else None)
-        if junit is not None:
-            failed = [(table.data["index"][i], table.data["message"][i]) for i, s in enumerate(table.data["status"])
-                      if s == "failed"]
-            cases = junit_mod.expectation_cases(checked, f"fricobs.sweep.{base.name}", failed)
-            junit_mod.write(junit, f"fricobs sweep {out_path.name}", cases, sum(table.wall_s))
+    from ..sweep import runner
 
     def notify(msg):
         report.err.print(msg, markup=False, soft_wrap=True)
 
     try:
-        with _sigterm_as_interrupt(), report.sweep_progress_bar(enabled=not json_out) as progress:
-            outcome = runner.run(base, spec, out_path, workers=workers, scheduler=scheduler, resume=resume,
-                                 fresh=fresh, progress=progress, notify=notify, consolidate=consolidate)
+        with report.sweep_progress_bar(enabled=not json_out and not dry_run) as progress:
+            res = api.sweep(cfg, set_ or [], axes=axis or [], zip=zip_, tail=tail, output=output, workers=workers,
+                            scheduler=scheduler, resume=resume, fresh=fresh, junit=junit, dry_run=dry_run,
+                            progress=progress, notify=notify, command=command_line())
     except runner.Interrupted as exc:
         ignore_further_signals()
         if json_out:
             report.print_json({**exc.outcome.as_json(), "interrupted": True})
         report.print_errors([str(exc)])
         raise typer.Exit(exc.exit_code) from None
-    payload = {**outcome.as_json(), "csv": str(csv_path), "markdown": str(md_path)}
-    if spec.expect:
-        payload["expectations"] = expect.summary(checked)
-    if junit is not None:
-        payload["junit"] = str(junit)
+    if dry_run:
+        return _dry_run(res, json_out)
     if json_out:
-        report.print_json(payload)
+        report.print_json(res.to_dict())
     else:
-        report.sweep_summary(payload, Counter(outcome.table.data["classification"]))
-        if spec.expect:
-            broken = sum(1 for o in checked if o.violated)
-            report.err.print(f"expectations: {len(checked)} rules checked, {broken} violated", markup=False)
-    violations = expect.messages(checked)
-    if outcome.failed:
-        report.print_errors([f"{outcome.failed} of {outcome.points} points failed (see {md_path})"] + violations)
-        raise typer.Exit(3)
-    if violations:
-        broken = [o.rule.label for o in checked if o.violated]
-        report.print_errors(violations + [f"{len(broken)} of {len(checked)} expectations violated "
-                                          f"({', '.join(broken)}; see {md_path})"])
-        raise typer.Exit(4)
+        report.sweep_summary(res.data, Counter(res.table.data["classification"]))
+        if res.spec.expect:
+            broken = sum(1 for o in res.checked if o.violated)
+            report.err.print(f"expectations: {len(res.checked)} rules checked, {broken} violated", markup=False)
+    if res.exit_code:
+        report.print_errors(res.problems)
+        raise typer.Exit(res.exit_code)
 
 
-def _dry_run(base, spec, out_path: Path, json_out: bool):
-    points = spec.points(base)
-    first = [{"index": i, **p} for i, p in enumerate(points[:DRY_RUN_SHOWN])]
+def _dry_run(plan: api.SweepPlan, json_out: bool):
     if json_out:
-        report.print_json({"output": str(out_path), "points": len(points), "axes": spec.keys,
-                           "initial_conditions": len(spec.ics(base)), "first": first})
+        report.print_json(plan.to_dict())
         return
+    spec = plan.spec
     sizes = " x ".join(f"{a.key} ({len(a.values)})" for a in spec.axes) or "no axes"
     how = "zipped" if spec.zip else "product"
-    report.out.print(f"{len(points)} points: {sizes} [{how}] x {len(spec.ics(base))} initial states -> {out_path}",
-                     markup=False, soft_wrap=True)
-    for p in first:
+    report.out.print(f"{plan.points} points: {sizes} [{how}] x {plan.initial_conditions} initial states -> "
+                     f"{plan.output}", markup=False, soft_wrap=True)
+    for p in plan.data["first"]:
         text = ", ".join(f"{k}={v!r}" for k, v in p.items() if k != "index")
         report.out.print(f"  {p['index']}: {text}", markup=False, soft_wrap=True)
-    if len(points) > DRY_RUN_SHOWN:
-        report.out.print(f"  ... and {len(points) - DRY_RUN_SHOWN} more", markup=False)
+    if plan.points > api.DRY_RUN_SHOWN:
+        report.out.print(f"  ... and {plan.points - api.DRY_RUN_SHOWN} more", markup=False)
