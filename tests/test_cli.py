@@ -424,7 +424,9 @@ def test_console_script_output_and_exit_code_survive_the_fast_exit(tmp_path):
 
     out = subprocess.run([sys.executable, "-m", "fricobs", "critical-gain", "--json"], capture_output=True, text=True,
                          cwd=tmp_path, timeout=300)
-    assert out.returncode == 0 and json.loads(out.stdout)["L_c"] > 0
+    # the packaged default's L_c is (3.13) with beta = 1: ((Fs - Fc) / vs - b) / J of Table 2.1's averages
+    L_c = ((0.5429 - 0.3939) / 0.0753 - 0.0809) / 0.026
+    assert out.returncode == 0 and json.loads(out.stdout)["L_c"] == pytest.approx(L_c, rel=1e-12)
     bad = subprocess.run([sys.executable, "-m", "fricobs", "validate", str(tmp_path / "missing.yaml")],
                          capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert bad.returncode == 2 and "no such config file" in bad.stderr

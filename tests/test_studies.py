@@ -4,8 +4,10 @@ hand-made outcomes, the number formatter, and a smoke test of the reduced studie
 
 from __future__ import annotations
 
+import csv
 import math
 
+import h5py
 import numpy as np
 import pytest
 
@@ -176,7 +178,14 @@ def test_quick_study_writes_the_report_with_its_sections(tmp_path):
     for name in ("jaggedness.png", "xh-time.png", "fig-6.3-6.5-projection.png", "fig-6.6.png", "fig-6.7.png",
                  "fig-6.8.png", "bifurcation-r.png", "bifurcation-r.csv", "bifurcation-r.h5"):
         assert (tmp_path / name).is_file(), name
-        assert f"{name}" in text or name.endswith((".h5", ".csv")), name
+        assert f"{name}" in text, name  # the report names every file it wrote, the sweep's tables too
+    # the sweep's tables are the sweep's: a CSV row per HDF5 point, with its classification
+    with (tmp_path / "bifurcation-r.csv").open() as fh:
+        table = list(csv.DictReader(fh))
+    with h5py.File(tmp_path / "bifurcation-r.h5", "r") as f:
+        assert f.attrs["kind"] == "sweep"
+        assert list(f["sweep/classification"].asstr()[()]) == [row["classification"] for row in table]
+    assert table and {"compensation.r", "classification"} <= set(table[0])
     summary = text.split("## Thesis against virtual experiment")[1].split("\n## ")[0]
     rows = [line for line in summary.splitlines() if line.startswith("| ") and "thesis observation" not in line]
     assert len(rows) == 5  # jaggedness, oscillation at r = 1 and r > 1, equilibrium sets, bifurcation
