@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -421,7 +422,107 @@ def test_further_study_quick_writes_an_answer_per_question(tmp_path):
     assert text.count("**Answer.**") == 4
     for name in ("lugre", "observers", "conjecture", "integral"):
         assert (tmp_path / f"{name}.png").stat().st_size > 0 and f"({name}.png)" in text
-    assert "in all" in text or "of" in text  # the conjecture's verdict is stated either way
+    check_verdicts_against_tables(text)
+
+
+RESTS = ("rest_origin", "rest_set")
+
+
+def _section(text: str, start: str) -> tuple[str, str]:
+    """The answer and the body of the report's section whose title starts with ``start``."""
+    body = text.split(f"\n## {start}")[1].split("\n## ")[0]
+    return body.split("**Answer.** ")[1].split("\n")[0], body
+
+
+def _tables(body: str) -> list[list[list[str]]]:
+    """The Markdown tables of ``body``: rows of cells (header first, the separator row left out)."""
+    tables, rows = [], []
+    for line in [*body.splitlines(), ""]:
+        if line.startswith("|"):
+            cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]]
+            if not all(set(c) <= {"-"} for c in cells):
+                rows.append(cells)
+        elif rows:
+            tables.append(rows)
+            rows = []
+    return tables
+
+
+def _num(cell: str) -> float:
+    return math.nan if cell.strip() == "-" else float(cell)
+
+
+def _close(printed: str, value: float, digits: int) -> bool:
+    """``printed`` is ``value`` shown to ``digits`` significant digits (within half a unit of the last, and the
+    table's own rounding to one more digit)."""
+    if printed == "-" or not math.isfinite(value):
+        return printed == "-" and not math.isfinite(value)
+    unit = 10.0 ** (math.floor(math.log10(abs(value))) - digits + 1)
+    return abs(float(printed) - value) <= 0.6 * unit
+
+
+def check_verdicts_against_tables(text: str) -> None:
+    """Every number and count a verdict of the further study states, recomputed from the tables beside it."""
+    # 1. LuGre: which sigma0 rest at every r < 1, and the over-compensation cycle's periods
+    answer, body = _section(text, "Does the design rule")
+    classes, cycle = _tables(body)[:2]
+    rs = [float(h.split("= ")[1]) for h in classes[0][1:]]
+    grid = {row[0]: [c.split(" (")[0] for c in row[1:]] for row in classes[1:]}
+    sigmas = [k for k in grid if k != "exact (event)"]
+    holds = [float(k) for k in sigmas if all(c in RESTS for r, c in zip(rs, grid[k], strict=True) if r < 1.0)]
+    if holds:
+        assert float(re.search(r"sigma0 >= (\S+) at every r < 1", answer).group(1)) == min(holds), answer
+        assert all(float(k) in holds for k in sigmas if float(k) >= min(holds))
+    else:
+        assert answer.startswith("No: the LuGre loop does not rest below r = 1"), answer
+    if 1.0 in rs:
+        at_one = [grid[k][rs.index(1.0)] for k in sigmas]
+        hunting = sum(c not in RESTS for c in at_one)
+        assert (f"for {hunting} of {len(at_one)} sigma0" in answer) == (hunting > 0), answer
+    periods = re.search(r"period (\S+) s at sigma0 = \S+, (\S+) s at \S+, exact (\S+) s\)", answer).groups()
+    table_periods = [_num(row[2]) for row in (cycle[1], cycle[-2], cycle[-1])]
+    for printed, value, digits in zip(periods, table_periods, (4, 5, 5), strict=True):
+        assert _close(printed, value, min(digits, 5)) or (printed == "-" and math.isnan(value)), (printed, value)
+    # 2. observers: the jaggedness ratios, with and without quantization and noise
+    answer, body = _section(text, "Full-order against reduced-order")
+    jag = _tables(body)[0]
+    noisy = [_num(row[4]) for row in jag[1:] if row[1] != "0 / 0"]
+    clean = [_num(row[4]) for row in jag[1:] if row[1] == "0 / 0"]
+    lo, hi = re.search(r"estimate is (\S+)-(\S+) times less jagged", answer).groups()
+    assert _close(lo, min(noisy), 2) and _close(hi, max(noisy), 2), (answer, noisy)
+    if clean:
+        lo, hi = re.search(r"ratio (\S+)-(\S+): the roughness", answer).groups()
+        assert _close(lo, min(clean), 2) and _close(hi, max(clean), 2), (answer, clean)
+    # 3. the conjecture: every run's pair of letters, E with S and e with s
+    answer, body = _section(text, "Does 'observer error")
+    runs = {}
+    for r_line, tab in zip(re.findall(r"^r = (\S+):$", body, flags=re.M), _tables(body), strict=True):
+        runs[float(r_line)] = [w for row in tab[1:] for cell in row[1:] for w in cell.split() if not w.startswith("(")]
+    every = [w for ws in runs.values() for w in ws]
+    assert every and set(every) <= {"ES", "Es", "eS", "es"}
+    if set(every) <= {"ES", "es"}:
+        assert answer.startswith(f"Yes on this grid: in all {len(every)} runs"), answer
+    else:
+        assert not answer.startswith("Yes"), answer
+    if "below r = 1 neither" in answer:
+        assert all(w == "es" for r, ws in runs.items() if r < 1.0 for w in ws)
+    # 4. integral action: the hunting runs below r = 1, their periods, and the rests at r = 1
+    answer, body = _section(text, "Integral action")
+    rows = _tables(body)[0][1:]
+    under = [row for row in rows if float(row[1]) < 1.0]
+    hunting = [row for row in under if row[6] != "-"]
+    if hunting:
+        assert f"hunts around x1 = 0 in {len(hunting)} of {len(under)} runs" in answer, answer
+        lo, hi = re.search(r"with periods (\S+) to (\S+) s", answer).groups()
+        periods = [_num(row[6]) for row in hunting]
+        assert _close(lo, min(periods), 3) and _close(hi, max(periods), 3), (answer, periods)
+        worse = sum(_num(row[5]) > float(row[3].split("(")[1].rstrip(")")) for row in hunting)
+        assert f"exceeds the PD loop's rest error in {worse} of those {len(hunting)}" in answer, answer
+        exact_one = [row for row in rows if float(row[1]) == 1.0 and row[0].startswith("switch")]
+        rested = sum(row[4] in RESTS for row in exact_one)
+        assert f"rests at the origin ({rested} of {len(exact_one)} gains)" in answer, answer
+    else:
+        assert answer.startswith("No hunting cycle was found"), answer
 
 
 # ---------------------------------------------------------------- continuation of a composed smooth loop
