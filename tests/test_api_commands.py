@@ -10,6 +10,8 @@ Small configs and coarse grids keep the file to about a minute.
 from __future__ import annotations
 
 import json
+import re
+import shutil
 import subprocess
 import sys
 from importlib import resources
@@ -349,12 +351,27 @@ def test_every_command_has_its_call():
 
 
 def test_the_calls_keep_their_names_beside_the_subpackages():
-    """``fricobs.sweep`` and ``fricobs.identify`` stay the calls when their subpackages are imported."""
-    from fricobs.identify import fit  # noqa: F401
-    from fricobs.sweep import spec  # noqa: F401
+    """``fricobs.sweep`` and ``fricobs.identify`` stay the calls when their subpackages are imported, and reach
+    those subpackages' modules as attributes."""
+    import fricobs.sweep.spec as spec
+    from fricobs.identify import fit
 
-    assert fricobs.sweep is api.sweep and fricobs.identify is api.identify
+    assert fricobs.sweep.__wrapped__ is api.sweep and fricobs.identify.__wrapped__ is api.identify
+    assert fricobs.sweep.spec is spec and fricobs.identify.fit is fit
     assert sys.modules["fricobs.sweep"].__name__ == "fricobs.sweep"
+    assert fricobs.sweep.__doc__ == api.sweep.__doc__
+
+
+def test_the_python_pages_code_runs_as_written(in_tmp):
+    """Every ``python`` block of docs/python.md, in order, as one session (in a folder with the configs)."""
+    page = (CONFIGS.parent / "docs" / "python.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", page, re.S)
+    assert len(blocks) >= 3
+    shutil.copytree(CONFIGS, in_tmp / "configs")
+    scope: dict = {}
+    for block in blocks:
+        exec(compile(block, "docs/python.md", "exec"), scope)  # noqa: S102
+    assert scope["sw"].exit_code == 0 and scope["gain"].to_dict()["L_c"] == scope["gain"].L_c
 
 
 def test_the_calls_import_no_command_line():

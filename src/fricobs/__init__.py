@@ -20,6 +20,8 @@ docs/python.md). Each function imports what it needs when it is called, so ``imp
 
 from __future__ import annotations
 
+import functools
+import importlib
 import os
 import sys
 import types
@@ -27,6 +29,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from . import api
 from .api import (
     compare,
     continue_branch,
@@ -35,13 +38,11 @@ from .api import (
     equilibrium_set,
     fold_curve,
     gain_map,
-    identify,
     identify_virtual,
     lyapunov_regions,
     reproduce,
     simulate,
     stability,
-    sweep,
     thesis_report,
 )
 from .errors import RunError, UserError
@@ -107,10 +108,38 @@ def read(path: str | os.PathLike[str]) -> dict:
     return results.read(path)
 
 
+class _CallAndPackage:
+    """``fricobs.sweep`` and ``fricobs.identify``: the call, which is also the subpackage of its name for
+    attribute access (``fricobs.sweep(...)`` runs a sweep, ``fricobs.sweep.spec`` is the module
+    ``fricobs.sweep.spec``; ``import fricobs.sweep.spec as spec`` works as usual)."""
+
+    def __init__(self, call, package: str):
+        functools.update_wrapper(self, call)
+        self._package = package
+
+    def __call__(self, *args, **kwargs):
+        return self.__wrapped__(*args, **kwargs)
+
+    def __getattr__(self, name: str):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(importlib.import_module(self._package), name)
+
+    def __repr__(self) -> str:
+        return f"<fricobs call {self.__name__} (and package {self._package})>"
+
+
+if TYPE_CHECKING:
+    from .api import identify, sweep
+else:
+    sweep = _CallAndPackage(api.sweep, "fricobs.sweep")
+    identify = _CallAndPackage(api.identify, "fricobs.identify")
+
+
 class _Package(types.ModuleType):
-    """``fricobs.sweep`` and ``fricobs.identify`` are the calls, though subpackages have those names: importing
-    a subpackage (``from fricobs.sweep import spec``) binds its name on the package, which would replace the
-    call; here it does not (``sys.modules["fricobs.sweep"]`` is the subpackage)."""
+    """Importing a subpackage binds its name on the package (``from fricobs.sweep import spec`` sets
+    ``fricobs.sweep``), which would replace the call of that name; here it does not
+    (``sys.modules["fricobs.sweep"]`` is the subpackage, and the call reaches it)."""
 
     def __setattr__(self, name: str, value) -> None:
         if name in COMMANDS and isinstance(value, types.ModuleType):
