@@ -12,6 +12,8 @@ A small flat API for notebooks and scripts (the command line is :mod:`fricobs.cl
     data = fricobs.read("results/L35.h5")        # groups, datasets and attributes as dicts
     gain = fricobs.critical_gain(cfg)            # every command is a call too (fricobs.api)
     gain.L_c, gain.to_dict()                     # its numbers, and the object `--json` prints
+    ds = fricobs.to_dataset(run)                 # an xarray.Dataset (pip install 'fricobs[notebook]')
+    ds = fricobs.open("results/L35.h5")          # any result file as xarray / pandas types (fricobs.frames)
 
 Every command of the command line is a call here with the same defaults and checks, returning a typed
 result whose ``to_dict()`` is the command's ``--json`` object (:mod:`fricobs.api`; the list is in
@@ -58,7 +60,8 @@ COMMANDS = ("critical_gain", "simulate", "equilibrium_set", "gain_map", "stabili
             "reproduce", "thesis_report")
 """The commands as calls (:mod:`fricobs.api`)."""
 
-__all__ = ["__version__", "load_config", "override", "run", "save", "read", "UserError", "RunError",
+__all__ = ["__version__", "load_config", "override", "run", "save", "read", "open", "to_dataset", "to_frame",
+           "UserError", "RunError",
            "critical_gain", "simulate", "equilibrium_set", "gain_map", "stability", "lyapunov_regions",
            "continue_branch", "fold_curve", "sweep", "identify", "identify_virtual", "design", "compare",
            "reproduce", "thesis_report"]
@@ -81,16 +84,21 @@ def override(cfg: Config, values: Mapping[str, Any]) -> Config:
     return config.override(cfg, values)
 
 
-def run(cfg: Config, tail: float | None = None) -> Experiment:
+def run(cfg: Config, tail: float | None = None, progress=None) -> Experiment:
     """Simulate ``cfg`` and classify its last ``tail`` seconds (default: the second half).
 
     Returns a :class:`fricobs.experiment.Experiment`: ``trajectory`` (``t``, ``x`` with ``states``,
     ``e``, torques, modes, solver counters; ``state(name)``), ``steady`` (classification, final states,
-    period) and ``summary``. A failed run raises :class:`fricobs.errors.RunError`.
+    period) and ``summary``. A failed run raises :class:`fricobs.errors.RunError`. ``progress``: a
+    callback ``progress(t)`` with the simulated time, or True for a bar (in the notebook in Jupyter, else
+    on stderr; :mod:`fricobs.progress`).
     """
     from . import experiment
+    from .api import _shown
 
-    return experiment.run(cfg, tail=tail)
+    t_end = cfg.simulation.t_end
+    with _shown(progress, "run", t_end, lambda bar: lambda t: bar.update(min(t, t_end), text=f"t = {t:.4g} s")) as cb:
+        return experiment.run(cfg, tail=tail, progress=cb)
 
 
 def save(run: Experiment, path: str | os.PathLike[str], command: str = "fricobs.save") -> Path:
@@ -106,6 +114,30 @@ def read(path: str | os.PathLike[str]) -> dict:
     from . import results
 
     return results.read(path)
+
+
+def open(path: str | os.PathLike[str], *, lazy: bool | None = None):
+    """Any result file as xarray / pandas types (:func:`fricobs.frames.open`; ``pip install 'fricobs[notebook]'``):
+    a simulation as an ``xarray.Dataset``, a sweep as a ``pandas.DataFrame``, a branch as a
+    :class:`~fricobs.frames.ResultFile` of its tables; large trajectories lazily (``lazy``)."""
+    from . import frames
+
+    return frames.open(path, lazy=lazy)
+
+
+def to_dataset(obj, *, lazy: bool | None = None):
+    """A run (:func:`run`), trajectory or :class:`~fricobs.api.SimulationResult` as an ``xarray.Dataset``
+    (:func:`fricobs.frames.to_dataset`)."""
+    from . import frames
+
+    return frames.to_dataset(obj, lazy=lazy)
+
+
+def to_frame(obj):
+    """A sweep or a branch as a ``pandas.DataFrame`` with typed columns (:func:`fricobs.frames.to_frame`)."""
+    from . import frames
+
+    return frames.to_frame(obj)
 
 
 class _CallAndPackage:

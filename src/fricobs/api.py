@@ -85,6 +85,15 @@ class Result:
         """Exactly the JSON object the command prints with ``--json`` (a fresh copy)."""
         return _plain(self.data)
 
+    def open(self, lazy: bool | None = None):
+        """The result file the call wrote (``output``) as xarray / pandas types (:func:`fricobs.open`; needs
+        ``fricobs[notebook]``)."""
+        from . import frames
+
+        if not self.data.get("output"):
+            raise UserError(f"{type(self).__name__}: this call wrote no result file to open")
+        return frames.open(self.data["output"], lazy=lazy)
+
     @classmethod
     def _of(cls, data: dict, **objects: Any):
         named = {f.name for f in fields(cls)} - {"data"} - set(objects)
@@ -131,6 +140,13 @@ class SimulationResult(Result):
     figure: str | None
     config: Config = field(repr=False)
     experiment: Experiment = field(repr=False)  # trajectory: the first row and the classification's window only
+
+    def to_dataset(self, lazy: bool | None = None):
+        """The whole trajectory as an ``xarray.Dataset``, read from ``output`` (:func:`fricobs.frames.to_dataset`;
+        ``lazy`` as :func:`fricobs.open`; needs ``fricobs[notebook]``)."""
+        from . import frames
+
+        return frames.to_dataset(self, lazy=lazy)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -222,6 +238,13 @@ class BranchResult(Result):
     config: Config = field(repr=False)
     analysis: Any = field(repr=False)  # analysis.continuation's Result (or the non-smooth branch's)
 
+    def to_frame(self):
+        """The branch as a ``pandas.DataFrame``, one row per point (:func:`fricobs.frames.to_frame`; needs
+        ``fricobs[notebook]``)."""
+        from . import frames
+
+        return frames.to_frame(self)
+
 
 @dataclass(frozen=True, kw_only=True)
 class FoldCurveResult(Result):
@@ -279,6 +302,13 @@ class SweepResult(Result):
     spec: Any = field(repr=False)  # sweep.spec.Spec
     table: Any = field(repr=False)  # sweep.table.Table: every point's row
     checked: list = field(repr=False)  # sweep.expect outcomes, one per sweep.expect rule
+
+    def to_frame(self):
+        """The sweep table as a ``pandas.DataFrame`` with typed columns (:func:`fricobs.frames.to_frame`; needs
+        ``fricobs[notebook]``)."""
+        from . import frames
+
+        return frames.to_frame(self)
 
     @property
     def problems(self) -> list[str]:
@@ -560,6 +590,23 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+@contextlib.contextmanager
+def _shown(progress: Any, label: str, total: float | None, feed: Callable) -> Iterator[Any]:
+    """The callback of a call's ``progress``: a callable as it is, None or False none, True a bar
+    (:mod:`fricobs.progress`: the notebook's in Jupyter, else rich's on stderr) fed by ``feed(bar)``."""
+    if progress is True:
+        from . import progress as progress_mod
+
+        with progress_mod.bar(label, total) as bar:
+            yield feed(bar)
+    elif progress is None or progress is False:
+        yield None
+    elif callable(progress):
+        yield progress
+    else:
+        raise UserError(f"progress={progress!r}: expected a callable, True (a progress bar) or None")
+
+
 # ------------------------------------------------------------------ one experiment
 
 
@@ -576,11 +623,13 @@ def critical_gain(cfg: ConfigLike = None, values: Values = None) -> CriticalGain
 
 
 def simulate(cfg: ConfigLike = None, values: Values = None, *, output: PathLike | None = None, plot: bool = False,
-             progress: Callable[[float], None] | None = None, command: str | None = None) -> SimulationResult:
+             progress: Callable[[float], None] | bool | None = None,
+             command: str | None = None) -> SimulationResult:
     """Simulate the closed loop into an HDF5 file (``fricobs simulate``; default ``results/<config name>.h5``).
 
     ``plot``: also draw the ``states`` figure (an arm: ``joints``) beside it. ``progress(t)`` is called with
-    the simulated time as the run advances (from the run's worker thread). The result's ``experiment`` keeps
+    the simulated time as the run advances (from the run's worker thread); ``progress=True`` shows a bar
+    (:mod:`fricobs.progress`: in the notebook in Jupyter, else on stderr). The result's ``experiment`` keeps
     the first row and the classification's window of the trajectory; :func:`fricobs.run` keeps all of it in
     memory, :func:`fricobs.read` reads the file.
     """
@@ -594,8 +643,11 @@ def simulate(cfg: ConfigLike = None, values: Values = None, *, output: PathLike 
         check_output(out_path.with_suffix(".png"), (".png",), inputs=inputs, what="--plot")
     # the trajectory streams into the result's temporary file chunk by chunk (memory stays bounded by a
     # chunk and the classification's window); renamed into place only when the run and the file are done
-    with results.SimulationWriter(out_path, conf, _command("simulate", command)) as sink:
-        run = experiment.run(conf, progress=progress, sink=sink)
+    t_end = conf.simulation.t_end
+    with _shown(progress, "simulate", t_end,
+                lambda bar: lambda t: bar.update(min(t, t_end), text=f"t = {t:.4g} s")) as report, \
+            results.SimulationWriter(out_path, conf, _command("simulate", command)) as sink:
+        run = experiment.run(conf, progress=report, sink=sink)
         path = sink.finish(run.trajectory, run.summary)
     payload = run.as_json(str(path))
     if plot:  # drawn from the written file (every row), not from the run's kept window
@@ -763,7 +815,7 @@ def _parse_range(text: str | tuple[float, float] | None) -> tuple[float, float] 
 def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str = "compensation.r",
                     start: str = "hopf", max_points: int = 150, range: str | tuple[float, float] | None = None,
                     intervals: int = 64, orbit_stride: int = 5, shooting: bool = True,
-                    output: PathLike | None = None, progress: Callable[[int, float, int], None] | None = None,
+                    output: PathLike | None = None, progress: Callable[[int, float, int], None] | bool | None = None,
                     command: str | None = None) -> BranchResult:
     """A branch of limit cycles (thesis section 5.1; ``fricobs continue``), written to ``output`` (default
     ``results/<config name>-branch.h5``) with its ``branch`` figure.
@@ -772,11 +824,9 @@ def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str
     ``friction.eps``), ``start`` (``--from``: ``hopf`` or ``simulation``), ``max_points`` (at least 3),
     ``range`` (``"LO:HI"`` or ``(lo, hi)``), ``intervals`` (at least 8), ``orbit_stride`` (at least 1),
     ``shooting``. ``progress(points, value, total)`` is called per branch point (``total``: ``max_points``,
-    or 40 for a non-smooth branch). See :func:`fold_curve` for ``--fold-curve``.
+    or 40 for a non-smooth branch); ``progress=True`` shows a bar. See :func:`fold_curve` for ``--fold-curve``.
     """
-    from . import results
     from ._files import check_output
-    from .analysis.continuation import branch as B
     from .analysis.continuation import driver
 
     driver.check_parameter(param)
@@ -788,6 +838,22 @@ def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str
     out_path = check_output(output or Path("results") / f"{conf.name}-branch.h5", (".h5", ".hdf5"),
                             inputs=_inputs(cfg, conf))
 
+    nonsmooth_loop = conf.friction.model == "nonsmooth"
+    if nonsmooth_loop and param != "compensation.r":
+        raise UserError(f"--param {param}: the non-smooth branch is followed in compensation.r only")
+    bounds = None if nonsmooth_loop else _parse_range(range)
+    with _shown(progress, "continue", NONSMOOTH_BRANCH_POINTS if nonsmooth_loop else max_points,
+                lambda bar: lambda points, value, total: bar.update(points, total, f"{param} = {value:.9g}")) as report:
+        return _continue(conf, param, start, max_points, bounds, intervals, orbit_stride, shooting, out_path, report,
+                         command)
+
+
+def _continue(conf, param, start, max_points, bounds, intervals, orbit_stride, shooting, out_path, progress,
+              command) -> BranchResult:
+    from . import results
+    from .analysis.continuation import branch as B
+    from .analysis.continuation import driver
+
     def reporting(total: int):
         return None if progress is None else (lambda points, value: progress(points, value, total))
 
@@ -795,12 +861,10 @@ def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str
         # figures 5.9, 5.10: the stable cycles for r > 1 by shooting (no smooth field to collocate)
         from .analysis.continuation import nonsmooth
 
-        if param != "compensation.r":
-            raise UserError(f"--param {param}: the non-smooth branch is followed in compensation.r only")
         r0 = conf.compensation.r if conf.compensation.r > 1.0 else 1.05
         res = nonsmooth.run(conf, r_start=r0, progress=reporting(NONSMOOTH_BRANCH_POINTS))
     else:
-        settings = driver.default_stop(param, start, B.Settings(max_points=max_points, bounds=_parse_range(range),
+        settings = driver.default_stop(param, start, B.Settings(max_points=max_points, bounds=bounds,
                                                                 intervals=intervals))
         res = driver.run(conf, param, start, settings, confirm=shooting, progress=reporting(max_points))
     groups, attrs = res.tables(orbit_stride)
@@ -888,7 +952,7 @@ def _axes(axes: AxesArg, base: Config) -> list:
 def sweep(cfg: ConfigLike = ..., values: Values = ..., *, axes: AxesArg = ..., spec: Mapping | None = ...,
           zip: bool = ..., tail: float | None = ..., output: PathLike | None = ..., workers: int | None = ...,
           scheduler: str | None = ..., resume: bool = ..., fresh: bool = ..., junit: PathLike | None = ...,
-          dry_run: Literal[False] = ..., progress: Callable[[int, int], None] | None = ...,
+          dry_run: Literal[False] = ..., progress: Callable[[int, int], None] | bool | None = ...,
           notify: Callable[[str], None] | None = ..., command: str | None = ...) -> SweepResult: ...
 
 
@@ -896,14 +960,15 @@ def sweep(cfg: ConfigLike = ..., values: Values = ..., *, axes: AxesArg = ..., s
 def sweep(cfg: ConfigLike = ..., values: Values = ..., *, axes: AxesArg = ..., spec: Mapping | None = ...,
           zip: bool = ..., tail: float | None = ..., output: PathLike | None = ..., workers: int | None = ...,
           scheduler: str | None = ..., resume: bool = ..., fresh: bool = ..., junit: PathLike | None = ...,
-          dry_run: Literal[True], progress: Callable[[int, int], None] | None = ...,
+          dry_run: Literal[True], progress: Callable[[int, int], None] | bool | None = ...,
           notify: Callable[[str], None] | None = ..., command: str | None = ...) -> SweepPlan: ...
 
 
 def sweep(cfg: ConfigLike = None, values: Values = None, *, axes: AxesArg = (), spec: Mapping | None = None,
           zip: bool = False, tail: float | None = None, output: PathLike | None = None,
           workers: int | None = None, scheduler: str | None = None, resume: bool = False, fresh: bool = False,
-          junit: PathLike | None = None, dry_run: bool = False, progress: Callable[[int, int], None] | None = None,
+          junit: PathLike | None = None, dry_run: bool = False,
+          progress: Callable[[int, int], None] | bool | None = None,
           notify: Callable[[str], None] | None = None, command: str | None = None) -> SweepResult | SweepPlan:
     """A family of experiments (``fricobs sweep``): the config's ``sweep:`` section (or ``spec``, a section as a
     mapping) and/or ``axes``, which replace equal keys. Writes ``output`` (default
@@ -911,7 +976,8 @@ def sweep(cfg: ConfigLike = None, values: Values = None, *, axes: AxesArg = (), 
 
     ``zip``: pair the axes; ``tail``: seconds for the steady-state metrics; ``workers`` (default all cores, 1
     in-process), ``scheduler`` (``tcp://HOST:PORT`` or ``local``: Dask), ``resume`` / ``fresh`` (an unfinished
-    sweep's journal), ``junit`` (a JUnit XML report). ``progress(done, total)`` is called as points finish,
+    sweep's journal), ``junit`` (a JUnit XML report). ``progress(done, total)`` is called as points finish
+    (``progress=True``: a bar),
     ``notify(message)`` with what the command prints on stderr. ``dry_run``: validate and return a
     :class:`SweepPlan`, run nothing. Failed points and violated expectations are in the result
     (``exit_code``, ``problems``); Ctrl-C (and SIGTERM) raises :class:`fricobs.sweep.runner.Interrupted`
@@ -959,9 +1025,10 @@ def sweep(cfg: ConfigLike = None, values: Values = None, *, axes: AxesArg = (), 
             cases = junit_mod.expectation_cases(checked, f"fricobs.sweep.{base.name}", failed)
             junit_mod.write(junit_path, f"fricobs sweep {out_path.name}", cases, sum(table.wall_s))
 
-    with _sigterm_as_interrupt():
+    with _sigterm_as_interrupt(), _shown(progress, "sweep", None,
+                                         lambda bar: lambda done, total: bar.update(done, total)) as report:
         outcome = runner.run(base, sp, out_path, workers=workers, scheduler=scheduler, resume=resume, fresh=fresh,
-                             progress=progress, notify=notify, consolidate=consolidate)
+                             progress=report, notify=notify, consolidate=consolidate)
     payload = {**outcome.as_json(), "csv": str(csv_path), "markdown": str(md_path)}
     if sp.expect:
         payload["expectations"] = expect.summary(checked)
@@ -1103,15 +1170,15 @@ def identify_virtual(cfg: ConfigLike = None, values: Values = None, *, output: P
 
 def design(cfg: ConfigLike = None, values: Values = None, *, drift: float = 0.1, axes: AxesArg = (),
            verify: int = 0, seed: int = 0, workers: int | None = None, output: PathLike | None = None,
-           progress: Callable[[int, int], None] | None = None, command: str | None = None) -> DesignResult:
+           progress: Callable[[int, int], None] | bool | None = None, command: str | None = None) -> DesignResult:
     """A robust choice of L, n1, n2, r when the friction levels may differ from the config's by a factor in
     [1 - drift, 1 + drift] (``fricobs design``): per grid point (``axes`` as in :func:`sweep`, keys
     ``observer.L``, ``controller.n1``, ``controller.n2``, ``compensation.r``; defaults around the config) the
     worst-case L_c, possible limit cycles and the worst-case error bound (5.10). Writes ``output`` (default
     ``results/<config name>-design.h5``) and the chart beside it. ``verify``: simulate the recommendation at
     that many drifted friction levels (seeded by ``seed``; a sweep of ``workers`` processes reporting to
-    ``progress(done, total)``). No recommendation or a failed verification: ``exit_code`` 1 and ``problems``;
-    Ctrl-C during the verification raises :class:`VerificationInterrupted`."""
+    ``progress(done, total)``, or True: a bar). No recommendation or a failed verification: ``exit_code`` 1 and
+    ``problems``; Ctrl-C during the verification raises :class:`VerificationInterrupted`."""
     from . import plots, results
     from ._files import check_output
     from .analysis import design as dz
@@ -1164,8 +1231,9 @@ def _verify(conf, res, n: int, seed: int, workers, out_path: Path, progress, com
         table.write_csv(sweep_path.with_suffix(".csv"))
 
     try:
-        with _sigterm_as_interrupt():
-            outcome = runner.run(base, spec, sweep_path, workers=workers, fresh=True, progress=progress,
+        with _sigterm_as_interrupt(), _shown(progress, "design: verify", None,
+                                             lambda bar: lambda done, total: bar.update(done, total)) as report:
+            outcome = runner.run(base, spec, sweep_path, workers=workers, fresh=True, progress=report,
                                  consolidate=consolidate)
     except runner.Interrupted as exc:  # the design file is written; the verification is not
         raise VerificationInterrupted(exc.outcome, out_path) from None
@@ -1206,10 +1274,12 @@ def compare(a: PathLike, b: PathLike, *, rtol: float | None = None, atol: float 
 
 
 def reproduce(chapter: int, *, out: PathLike = "results", quick: bool = False, force: bool = False,
-              workers: int = 1, notify: Callable[[str], None] | None = None) -> ReproduceResult:
+              workers: int = 1, notify: Callable[[str], None] | None = None,
+              progress: Callable[[int, int], None] | bool | None = None) -> ReproduceResult:
     """One thesis chapter (2 to 6) into ``out/chapterN/``: its runs from ``configs/thesis/``, figures and
     REPORT.md (``fricobs reproduce``; ``quick``: shorter runs, ``force``: recompute cached runs, ``workers``:
-    sweep processes). ``notify(message)`` is called per run with what the command prints. Rows that are
+    sweep processes). ``notify(message)`` is called per run with what the command prints, ``progress(done, total)``
+    with the chapter's runs done (``progress=True``: a bar). Rows that are
     unexplained or failed are in ``failure`` (``exit_code`` 1), after the report is written."""
     from .thesis import chapters, runner
     from .thesis.report import failure_message
@@ -1221,7 +1291,20 @@ def reproduce(chapter: int, *, out: PathLike = "results", quick: bool = False, f
     t0 = time.perf_counter()
     say = notify or (lambda msg: None)
     say(f"chapter {chapter}: {ch.title}{' (quick)' if quick else ''}")
-    res = runner.run_chapter(ch, Path(out), quick=quick, force=force, workers=workers, notify=say)
+    total = len(ch.runs)
+    with _shown(progress, f"reproduce chapter {chapter}", total,
+                lambda bar: lambda done, total: bar.update(done, total)) as report:
+        done = [0]
+
+        def per_run(message: str) -> None:  # run_chapter says one line per run (run, cached or skipped)
+            say(message)
+            done[0] += 1
+            if report is not None:
+                report(min(done[0], total), total)
+
+        if report is not None:
+            report(0, total)
+        res = runner.run_chapter(ch, Path(out), quick=quick, force=force, workers=workers, notify=per_run)
     data = res.as_dict()
     wall = time.perf_counter() - t0
     payload = {"chapter": chapter, "report": str(res.folder / "REPORT.md"), "counts": data["counts"],

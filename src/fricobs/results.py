@@ -470,3 +470,46 @@ def write_fold_curve(path, cfg, groups: dict[str, dict[str, np.ndarray]], attrs:
     """
 
     return write_groups(path, cfg, "fold_curve", groups, attrs, command)
+
+LAZY_BYTES = 64 << 20
+"""Datasets at least this large (uncompressed) are read lazily by :func:`open_groups` when ``lazy`` is None."""
+
+
+def open_groups(path: str | Path, lazy: bool | None = None):
+    """A result file's content for :func:`fricobs.open` (:mod:`fricobs.frames`): ``(attrs, groups, close)``.
+
+    ``attrs`` are the root attributes (:func:`read_attrs`); ``groups`` maps each group to ``{"attrs": ...,
+    "data": {name: array}, "dataset_attrs": {name: attrs}}`` with text datasets as ``str`` object arrays. A
+    numeric dataset is a ``dask.array`` over the open file (nothing read yet; chunks as stored) when ``lazy``
+    is True, or None and it holds at least :data:`LAZY_BYTES`; otherwise it is read. ``close()`` closes the
+    file (a no-op when nothing was left lazy)."""
+    f = h5py.File(path, "r")
+    kept = False
+    try:
+        attrs = read_attrs(f)
+        groups = {}
+        for name, item in f.items():
+            if not isinstance(item, h5py.Group):
+                continue
+            data, dattrs = {}, {}
+            for key, d in item.items():
+                if not isinstance(d, h5py.Dataset):
+                    continue
+                dattrs[key] = read_attrs(d)
+                if d.dtype.kind in ("O", "S", "U"):
+                    data[key] = np.asarray(d.asstr()[()], dtype=object) if d.shape else d.asstr()[()]
+                elif d.shape and (lazy or (lazy is None and d.size * d.dtype.itemsize >= LAZY_BYTES)):
+                    import dask.array as da
+
+                    data[key] = da.from_array(d, chunks=d.chunks or "auto", lock=True, name=f"{name}/{key}-{id(f)}")
+                    kept = True
+                else:
+                    data[key] = d[()]
+            groups[name] = {"attrs": read_attrs(item), "data": data, "dataset_attrs": dattrs}
+    except BaseException:
+        f.close()
+        raise
+    if not kept:
+        f.close()
+        return attrs, groups, lambda: None
+    return attrs, groups, f.close
