@@ -471,6 +471,7 @@ def write_fold_curve(path, cfg, groups: dict[str, dict[str, np.ndarray]], attrs:
 
     return write_groups(path, cfg, "fold_curve", groups, attrs, command)
 
+
 LAZY_BYTES = 64 << 20
 """Datasets at least this large (uncompressed) are read lazily by :func:`open_groups` when ``lazy`` is None."""
 
