@@ -283,11 +283,13 @@ with results.SimulationWriter(sys.argv[1] + "/warm.h5", short, "test") as sink: 
 cfg = config.load(None, [*sets, "simulation.t_end=" + sys.argv[2]])
 base = peak_mb()
 with results.SimulationWriter(sys.argv[1] + "/stream.h5", cfg, "test") as sink:
-    run = experiment.run(cfg, tail=20.0, sink=sink)
+    run = experiment.run(cfg, sink=sink)  # the default window: the run's second half, read back from the file
     sink.finish(run.trajectory, run.summary)
 streamed = peak_mb()
 kept = len(run.trajectory.t)
-run = experiment.run(cfg, tail=20.0)  # the control: the same run held in memory
+summary = run.summary
+run = experiment.run(cfg)  # the control: the same run held in memory
+assert run.summary == summary, (run.summary, summary)
 results.write_simulation(sys.argv[1] + "/memory.h5", run.trajectory, cfg, run.summary, "test")
 print(sink.rows, kept, len(run.trajectory.t), streamed - base, peak_mb() - base)
 """
@@ -296,9 +298,10 @@ print(sink.rows, kept, len(run.trajectory.t), streamed - base, peak_mb() - base)
 def test_a_long_streamed_event_run_keeps_its_memory_bounded(tmp_path):
     """Peak RSS of a real process: the streamed run (every step kept, 1600 s: about 360 000 rows, 29 MB of
     columns) grows the peak by less than 30 % of the trajectory's size, while the same run in memory grows
-    it by more than the trajectory (so the measurement sees a trajectory-sized allocation). The bound is
-    the chunk, the writer's pending HDF5 chunk and the 20 s window, independent of the run's length:
-    bench/streaming.py measures 1e5 s."""
+    it by more than the trajectory (so the measurement sees a trajectory-sized allocation). The window is the
+    default, the run's second half: the classification reads it back from the file a block at a time, so the
+    bound is the chunk, the writer's pending HDF5 chunk and a block read back, independent of the run's
+    length and the window's; the summary is the in-memory run's. bench/streaming.py measures 1e5 s."""
     import subprocess
     import sys
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from . import engine
-from .analysis.steady_state import SteadyState, classify, classify_arm
+from .analysis import steady_state
+from .analysis.steady_state import SteadyState
 
 
 @dataclass
@@ -33,7 +34,7 @@ class Experiment:
         }
 
     def as_json(self, output: str | None = None) -> dict:
-        """The ``simulate --json`` object (DESIGN.md section 4, contract keys first)."""
+        """The ``simulate --json`` object (docs/commands.md, 'fricobs simulate': the contract keys first)."""
         traj, steady = self.trajectory, self.steady
         return {
             "output": output,
@@ -49,6 +50,8 @@ class Experiment:
             "classification": steady.classification,
             "steady_state_error": steady.steady_state_error,
             "period": steady.period,
+            "reason": steady.reason,
+            "tail_suggested": steady.tail_suggested,
             "transitions": traj.transitions,
             "coordinates": traj.coordinates,
             "rtol": traj.rtol,
@@ -66,19 +69,33 @@ def run(cfg, progress=None, tail: float | None = None, detail: bool = True, sink
 
     ``sink`` (e.g. :class:`fricobs.results.SimulationWriter`): every row of the run goes to it
     block by block, and the trajectory keeps only the first row and the classification's window
-    (full torques and modes); the summary is the same as without a sink.
+    (full torques and modes); a sink with ``blocks(t_from)`` (the result file's rows read back a block at
+    a time) is the classification's source instead, and the trajectory keeps only its first and last rows.
+    The summary is the same either way.
 
     Raises :class:`fricobs.errors.RunError` when the solver fails and
     :class:`fricobs.errors.UserError` for settings the engine refuses.
     """
     t_end = cfg.simulation.t_end
-    window = 0.5 * t_end if tail is None else min(float(tail), t_end)
-    # without detail only the classification's window is needed: rows before it are not stored;
-    # with a sink they are written there and not kept
-    keep_from = None if detail and sink is None else t_end - window
+    # a sink that reads its rows back (fricobs.results.SimulationWriter) is the classification's source: the
+    # trajectory then keeps only its first and last rows, and memory one block, whatever the run's length;
+    # without one, only the classification's window is kept when the rows are not wanted (detail=False)
+    reread = sink is not None and hasattr(sink, "blocks")
+    if reread:
+        keep_from = t_end
+    else:
+        keep_from = None if detail and sink is None else t_end - steady_state.window(0.0, t_end, tail)
     traj = engine.simulate(cfg, progress=progress, detail=detail, keep_from=keep_from, sink=sink)
-    grid = bool(cfg.simulation.output_dt)
+    t_first, t_last = float(traj.t[0]), float(traj.t[-1])
+    t_from = t_last - steady_state.window(t_first, t_last, tail)
+    if reread:
+        def blocks():
+            return sink.blocks(t_from)
+    else:
+        def blocks():
+            return ((traj.t, traj.x, traj.e),)
     if cfg.plant.arm:
-        return Experiment(cfg, traj, classify_arm(traj.t, traj.x, traj.e, traj.layout, cfg.q_ref(), tail=tail,
-                                                  grid=grid))
-    return Experiment(cfg, traj, classify(traj.t, traj.x, traj.e, tail=tail, grid=grid, layout=traj.layout))
+        steady = steady_state.classify_arm_blocks(blocks, t_from, t_last, traj.layout, cfg.q_ref(), t_first)
+    else:
+        steady = steady_state.classify_blocks(blocks, t_from, t_last, traj.layout, t_first)
+    return Experiment(cfg, traj, steady)

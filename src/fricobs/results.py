@@ -1,4 +1,4 @@
-"""HDF5 results: the one module that uses h5py (DESIGN.md section 5).
+"""HDF5 results: the one module that uses h5py (the layout: docs/hdf5.md).
 
 Files are written under a temporary name in the target folder and renamed
 when complete, so a crash never leaves a truncated file under the final name.
@@ -88,7 +88,7 @@ def write_simulation(path, traj, cfg, summary: dict, command: str) -> Path:
 
 
 def _state_attrs(d, layout) -> None:
-    """The ``states`` of a state dataset (DESIGN.md section 8: the names, in order; ``columns`` is the
+    """The ``states`` of a state dataset (docs/model.md, 'State layout': the names, in order; ``columns`` is the
     older name of the same list) and its units."""
     d.attrs["states"] = json.dumps(list(layout.names))
     d.attrs["columns"] = d.attrs["states"]
@@ -213,6 +213,34 @@ class SimulationWriter:
             self._append("samples", tuple(SAMPLE_UNITS), block)
             self.samples += len(block["t"])
 
+    READ_ROWS = ROWS_PER_CHUNK  # rows per block read back (blocks): one HDF5 chunk
+
+    def blocks(self, t_from: float):
+        """The trajectory's rows from ``t_from`` on as ``(t, x, e)`` blocks: those in the file, read
+        :data:`READ_ROWS` at a time (the first found by bisection on ``t``), then those still pending. For the
+        steady-state classification of a streamed run (:func:`fricobs.experiment.run`), which reads them twice."""
+        with self._lock:
+            g = self._file["trajectory"]
+            written = self._groups["trajectory"][0]
+            pending = list(self._groups["trajectory"][1])
+            lo, hi = 0, written
+            if written:
+                t = g["t"]
+                while lo < hi:  # the first row at or after t_from
+                    mid = (lo + hi) // 2
+                    if t[mid] < t_from:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+            starts = range(lo, written, self.READ_ROWS)
+        for start in starts:
+            with self._lock:
+                stop = min(start + self.READ_ROWS, written)
+                block = tuple(g[name][start:stop] for name in ("t", "x", "e"))
+            yield block
+        for b in pending:
+            yield b["t"], b["x"], b["e"]
+
     def _append(self, group: str, names, block: dict) -> None:
         """Queue ``block``'s columns ``names`` for ``group`` and write its whole chunks (the lock is held)."""
         if self._file is None:
@@ -290,8 +318,9 @@ SAMPLE_UNITS = {"t": "s", "x": None, "y": "rad", "u": "Nm", "u_applied": "Nm", "
 
 
 def _write_samples(g, samples: dict | None, settings: dict, layout) -> None:
-    """Group ``samples`` of a sampled-data run (DESIGN.md section 7): one row per t_k (``samples`` None: the
-    datasets are there already, streamed by :meth:`SimulationWriter.write_samples`; only attributes)."""
+    """Group ``samples`` of a sampled-data run (docs/model.md, 'The sampled-data loop'; docs/hdf5.md): one row
+    per t_k (``samples`` None: the datasets are there already, streamed by
+    :meth:`SimulationWriter.write_samples`; only attributes)."""
     for name, unit in SAMPLE_UNITS.items():
         if samples is None:
             d = g[name]
@@ -388,7 +417,7 @@ def read_dataset_attrs(path: str | Path, group: str) -> dict[str, dict]:
 
 def write_sweep(path, cfg, columns: list[str], arrays: dict[str, np.ndarray], wall_s, attrs: dict,
                 command: str) -> Path:
-    """A sweep (DESIGN.md section 5): one row per point, the base config and spec as provenance.
+    """A sweep (docs/hdf5.md, 'Sweep'; docs/sweeps.md): one row per point, the base config and spec as provenance.
 
     Root attributes as every result (``config_yaml`` is the base config, without
     the ``sweep`` section); group ``sweep``: one dataset per column of the sweep

@@ -1,4 +1,4 @@
-"""The sweep table: one row per point (DESIGN.md section 5, contract), as CSV and Markdown.
+"""The sweep table: one row per point (docs/sweeps.md, 'What a sweep writes'), as CSV and Markdown.
 
 Columns: ``index``, every swept key by its dotted name, ``ic`` (the initial
 state's number), ``x0_1``, ``x0_2``, ``x0_3``, ``status`` (``done`` |
@@ -6,7 +6,8 @@ state's number), ``x0_1``, ``x0_2``, ``x0_3``, ``status`` (``done`` |
 | ``unresolved`` | ``failed``), ``x1_final``, ``xh_final``, ``e_final``,
 ``x1_max_abs`` (over the tail), ``steady_state_error``, ``period`` (empty unless
 periodic), ``<name>_final`` of every other state (``x2_final``; ``z_final``, ``xh1_final``,
-``q_final``, ``ua_final`` with further blocks), ``steps``, ``rhs_evals`` (-1 for a failed point) and ``message`` (the
+``q_final``, ``ua_final`` with further blocks), ``steps``, ``rhs_evals`` (-1 for a failed point), ``reason`` and
+``tail_suggested`` (why a point is unresolved, and the tail that would resolve it; empty otherwise) and ``message`` (the
 solver's, for a failed point). Everything in the table is a function of the
 points' configs alone, so it is identical for any executor, worker count,
 order of completion or interruption; the per-point wall time, which is not,
@@ -27,13 +28,13 @@ import numpy as np
 from .._files import atomic_path
 from ..model import loop
 from .spec import Spec
-from .worker import CLASSES, COUNTERS, METRICS, state_columns
+from .worker import CLASSES, COUNTERS, EXPLAINED, METRICS, state_columns
 
 
 def ic_columns(n: int) -> tuple[str, ...]:
     """``ic`` (the initial state's number) and ``x0_1 .. x0_n``: the initial state as the config lists it."""
     return ("ic", *(f"x0_{k + 1}" for k in range(n)))
-RESULT_COLUMNS = ("status", "classification", *METRICS, *COUNTERS, "message")
+RESULT_COLUMNS = ("status", "classification", *METRICS, *COUNTERS, *EXPLAINED, "message")
 
 
 @dataclass

@@ -23,9 +23,12 @@ METRICS = ("x1_final", "xh_final", "e_final", "x1_max_abs", "steady_state_error"
 
 def state_columns(layout) -> tuple[str, ...]:
     """``<name>_final`` of every state the metrics do not already give (x2, and z, xh1, q, ua of further
-    blocks): the final state by name (DESIGN.md section 8)."""
+    blocks): the final state by name (docs/model.md, 'State layout')."""
     return tuple(f"{n}_final" for n in layout.names if f"{n}_final" not in METRICS)
 COUNTERS = ("steps", "rhs_evals")
+EXPLAINED = ("reason", "tail_suggested")
+"""Why a point is ``unresolved`` and the tail that would resolve it (empty otherwise; not compared by
+``fricobs compare``, so tables written before these columns existed still compare)."""
 CLASSES = ("rest_origin", "rest_set", "periodic", "unresolved", "failed")
 """The classes a sweep point can get (the table's ``classification`` column)."""
 
@@ -48,8 +51,8 @@ def run_point(base, index: int, overrides: dict, tail: float | None) -> dict:
         run = experiment.run(config.override(base, overrides), tail=tail, detail=False)
     except (RunError, UserError) as exc:
         return {"index": index, "status": "failed", "classification": "failed",
-                **{k: math.nan for k in METRICS}, **{k: -1 for k in COUNTERS},
-                "message": str(exc).replace("\n", "; "), "wall_s": time.perf_counter() - t0}
+                **{k: math.nan for k in METRICS}, **{k: -1 for k in COUNTERS}, "reason": "",
+                "tail_suggested": math.nan, "message": str(exc).replace("\n", "; "), "wall_s": time.perf_counter() - t0}
     st, traj = run.steady, run.trajectory
     row = {"index": index, "status": "done", "classification": st.classification}
     for k in METRICS:
@@ -58,7 +61,8 @@ def run_point(base, index: int, overrides: dict, tail: float | None) -> dict:
     for name in traj.layout.names:
         if f"{name}_final" not in METRICS:
             row[f"{name}_final"] = traj.layout.final(traj.x, name)
-    row.update(steps=int(traj.stats["steps"]), rhs_evals=int(traj.stats["rhs_evals"]), message="",
+    row.update(steps=int(traj.stats["steps"]), rhs_evals=int(traj.stats["rhs_evals"]), reason=st.reason or "",
+               tail_suggested=math.nan if st.tail_suggested is None else float(st.tail_suggested), message="",
                wall_s=float(traj.wall_s))
     return row
 

@@ -167,8 +167,7 @@ class Outputs:
             group = results.read(path)["groups"]["trajectory"]
             tr, layout = group["data"], results.layout_of(group)
             cfg = self.cfg(name, i)
-            steady = classify(tr["t"], tr["x"], tr["e"], tail=self.tail(name), grid=bool(cfg.simulation.output_dt),
-                              layout=layout)
+            steady = classify(tr["t"], tr["x"], tr["e"], tail=self.tail(name), layout=layout)
             return Sim(tr["t"], tr["x"], tr["e"], tr["log10_abs_e"], tr["u"], tr["mode"], cfg, steady, path, layout)
 
         return self._memoized(("sim", name, i), make)
