@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Arms of several joints (DESIGN.md section 9) against a plain pinocchio + ``scipy.integrate.solve_ivp`` script.
+"""Arms of several joints (docs/arms.md, 'The loop') against a plain pinocchio + ``scipy.integrate.solve_ivp`` script.
 
 Two cases, each a fricobs config and the same closed loop written as a robotics user would write it: pinocchio
 for the dynamics (``aba`` for the plant at ``x2`` and for the observer's model at ``xh``,
@@ -752,9 +752,9 @@ def main(argv=None) -> int:
                                           else "") + ").", ""]
     quick = " (--quick: t_end shortened on both sides, fewer repeats)" if args.quick else ""
     lines += [f"## The two arms{quick}", "",
-              "Both sides integrate the same closed loop (DESIGN.md section 9) from the same config at its rtol and "
-              "atol, with the same algorithm (fricobs `method: auto`; scipy the same family, its finite-difference "
-              "Jacobian for Radau as fricobs's radau5). fricobs: `wall_s` (the integration), best of "
+              "Both sides integrate the same closed loop (docs/arms.md, 'The loop') from the same config at its "
+              "rtol and atol, with the same algorithm (fricobs `method: auto`; scipy the same family, its "
+              "finite-difference Jacobian for Radau as fricobs's radau5). fricobs: `wall_s` (the integration), best of "
               f"{repeats_fr} after a warm-up. scipy: the `solve_ivp` call, best of {repeats_sp}. Errors: max |x - "
               "x_ref| over the states [x1, x2, xh] at the check times of the output grid (`simulation.output_dt` / "
               "`t_eval`). Two peers: the loop as written, with the estimate xh as a state, and the same script with "

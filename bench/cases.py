@@ -3,7 +3,7 @@
 Each case is one fricobs config (YAML text, as a user would write it) plus
 the same experiment as a hand-written pure-Python right-hand side for
 ``scipy.integrate.solve_ivp`` in estimate coordinates ``[x1, x2, xh]``
-(DESIGN.md section 2), the way a scipy user would write it: scalar ``math``
+(docs/model.md, 'The thesis's loop'), the way a scipy user would write it: scalar ``math``
 functions on Python floats, a Python list returned, no numpy per element.
 """
 
@@ -95,7 +95,7 @@ TWO_OVER_PI = 2.0 / math.pi
 def make_scipy_problem(case: Case):
     """``(fun, jac)`` for ``solve_ivp``: plain Python, estimate coordinates ``[x1, x2, xh]``.
 
-    The model of DESIGN.md section 2 with symmetric friction (one ``b`` for
+    The model of docs/model.md ('The thesis's loop') with symmetric friction (one ``b`` for
     plant and observer)::
 
         uc = -n1 x1 - n2 xh,  u = uc + r fc

@@ -254,7 +254,7 @@ def render(info, date, args, budget, total, comp, sum_lines, sections, cost_line
 
 
 NOTES = """\
-* scipy script: `bench/cases.py::make_scipy_problem`, the model of DESIGN.md section 2 in estimate
+* scipy script: `bench/cases.py::make_scipy_problem`, the model of docs/model.md ('The thesis's loop') in estimate
   coordinates `[x1, x2, xh]`, plain Python on floats (`math.atan`, `math.exp`, a list returned), the switch
   model as (4.50)/(4.52) with `|u| <= Fs`. Radau, BDF and LSODA get the analytic Jacobian (also plain
   Python); RK45 and DOP853 need none. `t_eval` is not used (every step is stored, as fricobs does).

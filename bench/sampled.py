@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Sampled-data benchmark: the digital loop of DESIGN.md section 7 against a plain scipy script.
+"""Sampled-data benchmark: the digital loop of docs/model.md ('The sampled-data loop') against a plain scipy script.
 
 ``.venv/bin/python bench/sampled.py`` runs the packaged default config (non-smooth friction,
 symmetric Table 2.1 averages, L = 74, r = 1, x0 = [1, 0, 0], rtol 1e-10, atol 1e-12) for 20 s
@@ -13,7 +13,7 @@ fricobs: :func:`fricobs.engine.simulate`, time = ``traj.wall_s`` (integration on
 ``--repeat`` runs after a warm-up call (compilation reported apart).
 
 scipy: a hand-written script of the same discrete loop: at each sample the controller and observer
-update of DESIGN.md section 7 in Python, then one ``solve_ivp`` call (RK45, rtol 1e-10, atol 1e-12)
+update of docs/model.md ('The sampled-data loop') in Python, then one ``solve_ivp`` call (RK45, rtol 1e-10, atol 1e-12)
 per sample interval on a pure-Python right-hand side of the plant with the torque held; for the
 event treatment, slip phases end at ``x2 = 0`` by a terminal event, after which the held torque
 decides between stick (the plant stays until the next sample) and slip the other way. Time = the
@@ -63,7 +63,8 @@ def make_config(treatment: str):
 
 
 def scipy_loop(cfg, treatment: str) -> dict:
-    """The sampled loop of DESIGN.md section 7 in plain Python + ``solve_ivp`` (RK45), one call per interval."""
+    """The sampled loop of docs/model.md ('The sampled-data loop') in plain Python + ``solve_ivp`` (RK45), one
+    call per interval."""
     fr, ctl, obs, sim = cfg.friction, cfg.controller, cfg.observer, cfg.simulation
     J, n1, n2, L, r = cfg.plant.J, ctl.n1, ctl.n2, obs.L, cfg.compensation.r
     Fs, Fc, vs, b = fr.Fs, fr.Fc, fr.vs, fr.b
@@ -180,8 +181,9 @@ def main(argv=None) -> int:
              f"{int(T_END * RATE)} sample intervals. fricobs {fricobs.__version__}: `engine.simulate`, integration "
              f"wall time, best of {args.repeat} after a warm-up. scipy {scipy.__version__}: one `solve_ivp` (RK45, "
              "same tolerances) per interval (and per slip phase for the event treatment) on a pure-Python plant "
-             "right-hand side with the torque held, the discrete controller/observer update of DESIGN.md "
-             f"section 7 in Python. Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+             "right-hand side with the torque held, the discrete controller/observer update of docs/model.md "
+             "('The sampled-data loop') in Python. "
+             f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
              f"Python {platform.python_version()}.", "",
              "| treatment | fricobs [s] | compile [s] | steps | rhs evals | scipy loop [s] | solve_ivp calls | "
              "scipy rhs evals | speed-up | max diff x1, x2, xh | same samples |",

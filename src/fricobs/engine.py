@@ -720,7 +720,7 @@ class _ArmRun(_Continuous):
 
 def _simulate_arm(cfg, method: str, progress=None, detail: bool = True, keep_from: float | None = None,
                   sink=None) -> Trajectory:
-    """An arm's loop (DESIGN.md section 9): the compiled integrators on :mod:`fricobs.model.arm`, in chunks of
+    """An arm's loop (docs/arms.md, 'The loop'): the compiled integrators on :mod:`fricobs.model.arm`, in chunks of
     :data:`CHUNK_SPAN` as the one-link loop; ``e``, the torques and the modes have one column per joint."""
     from .model import robot
 
@@ -985,10 +985,11 @@ class _Samples:
 
 def _simulate_sampled(cfg, method, treatment, progress=None, detail: bool = True, keep_from: float | None = None,
                       sink=None) -> Trajectory:
-    """Sampled-data loop (DESIGN.md section 7) via :mod:`fricobs.integrate.sampled`, in chunks of samples
-    (:data:`SAMPLED_CHUNK_SAMPLES`). With a ``sink`` each chunk's dense rows go to ``sink.write`` and its
-    samples to ``sink.write_samples`` (a sink without it: the samples are all kept) and are dropped, keeping
-    the first row (sample) and those from ``keep_from`` on. The chunks are the same with and without a sink."""
+    """Sampled-data loop (docs/model.md, 'The sampled-data loop') via :mod:`fricobs.integrate.sampled`, in
+    chunks of samples (:data:`SAMPLED_CHUNK_SAMPLES`). With a ``sink`` each chunk's dense rows go to
+    ``sink.write`` and its samples to ``sink.write_samples`` (a sink without it: the samples are all kept) and
+    are dropped, keeping the first row (sample) and those from ``keep_from`` on. The chunks are the same with
+    and without a sink."""
     from .integrate import sampled
     sim, smp = cfg.simulation, cfg.sampling
     record = P.from_config(cfg)

@@ -1,4 +1,4 @@
-"""Parameter sweeps (DESIGN.md sections 4 and 5): spec, journal, executors, runner.
+"""Parameter sweeps (docs/sweeps.md, docs/commands.md): spec, journal, executors, runner.
 
 * :mod:`.spec`: the ``sweep:`` section and ``--axis`` options, expanded into points and validated;
 * :mod:`.worker`: one point (config override, run, steady state) and batches of them;

@@ -1,4 +1,4 @@
-"""Sweep specs: parse, validate and expand into points (DESIGN.md section 5, contract).
+"""Sweep specs: parse, validate and expand into points (docs/sweeps.md, 'The spec').
 
 A sweep is a base config plus a ``sweep:`` section (or ``--axis`` options)::
 
