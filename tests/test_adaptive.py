@@ -221,6 +221,7 @@ def test_result_file_holds_estimates_and_true_levels(tmp_path):
 # ----------------------------------------------------------------------------------- the digital loop
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 def test_sampled_drifting_adaptive_loop_equals_a_hand_written_one():
     """The digital loop (docs/model.md, 'The sampled-data loop', Euler observer) with a drifting plant and the
     adaptation discretized at the sample rate (docs/adaptive.md), written here sample by sample from the equations,
@@ -306,6 +307,7 @@ def test_design_recommends_an_adaptive_alternative():
     assert adapted.compensation.adapt.lower == pytest.approx(0.9)
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 def test_quick_study_answers_each_question(tmp_path):
     """``make adaptive`` in its quick form: REPORT.md with one answer per question, each with a number, and the
     warm-up answer read off its own table (the adaptive run within the band, the fixed r = 1 run not)."""
@@ -336,6 +338,7 @@ def _one_link_chain(text: str, *sets: str):
     return link, load(yaml.safe_dump(data), *sets)
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 def test_one_link_chain_drifts_and_adapts_as_the_link():
     """The arm's drift (each joint's levels written into its record per evaluation) and adaptation (per joint,
     default gain by the rule with M_ii) on a one-link chain are the one-link loop's: the arm kernels (rigid-body

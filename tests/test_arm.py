@@ -328,6 +328,7 @@ def test_sampled_one_link_chain_is_the_euler_loop(extra, tol):
     assert np.max(np.abs(a.samples["u"] - b.samples["u"].ravel())) < 100 * tol
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 def test_sampled_arm_equals_a_scipy_loop_over_the_samples():
     """The sample recursion written out in numpy with pinocchio, the arm between samples by scipy's DOP853."""
     from scipy.integrate import solve_ivp

@@ -175,6 +175,7 @@ def test_model_of_another_shape_rests_where_the_rest_condition_holds(default, mo
     assert abs(xh) <= outer * (1 + 1e-9) and outer > 0
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 def test_sampled_loop_compensates_with_the_model(default):
     """The digital controller: a model equal to the plant's gives the same bits; the scaled model at r = 1 the
     run at r = a (to rounding: the levels are multiplied before, not after, the curve)."""

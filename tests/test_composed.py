@@ -116,6 +116,7 @@ def test_analyses_of_the_thesis_loop_say_so():
     assert out.returncode == 2 and "the plant feels ua" in out.stderr and "simulate or sweep" in out.stderr
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 def test_the_actuator_runs_through_simulate_sweep_and_plot(tmp_path):
     sets = ["--set", "actuator.tau=0.005", "--set", "simulation.x0=[1, 0, 0, 0]", "--set", "simulation.t_end=4"]
     res = json.loads(fricobs("simulate", *sets, "--json", "-o", str(tmp_path / "a.h5")).stdout)

@@ -224,7 +224,13 @@ LONG_PAGES = [p for p in PAGES if any(ex.command in QUICK or ex.command in SLOW 
 SHORT_PAGES = [p for p in PAGES if p not in LONG_PAGES]
 
 
-@pytest.mark.parametrize("page", SHORT_PAGES, ids=[p.name for p in SHORT_PAGES])
+# pages whose examples take a minute or more on a fresh clone (each example a process that loads its kernels):
+# make test-slow runs them (CI runs both), so that make test stays within 5 minutes
+HEAVY_PAGES = {"commands.md", "further.md", "identify-and-design.md", "arms.md", "troubleshooting.md"}
+
+
+@pytest.mark.parametrize("page", [pytest.param(p, marks=pytest.mark.slow) if p.name in HEAVY_PAGES else p
+                                  for p in SHORT_PAGES], ids=[p.name for p in SHORT_PAGES])
 def test_examples_run(page, tmp_path):
     _run_page(page, _session(tmp_path), as_written=False)
 
@@ -233,6 +239,10 @@ def test_examples_run(page, tmp_path):
 @pytest.mark.parametrize("page", LONG_PAGES, ids=[p.name for p in LONG_PAGES])
 def test_page_as_written(page, tmp_path):
     _run_page(page, _session(tmp_path), as_written=True)
+
+
+def test_heavy_pages_are_pages_that_run_whole():
+    assert HEAVY_PAGES <= {p.name for p in SHORT_PAGES}
 
 
 def test_lists_name_existing_examples():

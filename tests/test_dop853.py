@@ -54,6 +54,7 @@ def test_plant_in_slip_matches_the_closed_form(tol):
     np.testing.assert_allclose(ys, exact_slip(ts), rtol=20 * tol, atol=20 * tol)
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 def test_takes_far_fewer_steps_than_dopri5_at_tight_tolerance():
     """The reason it exists: at rtol 1e-12 an 8th-order pair needs several times fewer steps
     than the 5th-order one on a smooth, non-stiff solution (van der Pol, eps = 1)."""

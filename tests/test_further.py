@@ -290,6 +290,7 @@ def combined(tmp_path_factory):
     return d
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 def test_combined_loop_through_the_commands(combined):
     cfg = combined / "combined.yaml"
     v = fricobs("validate", str(cfg), "--json")
@@ -391,6 +392,7 @@ def test_sampled_integral_state_is_the_sum_of_the_measurements():
     np.testing.assert_allclose(q, 0.1 + np.concatenate([[0.0], np.cumsum(y[:-1]) / 500.0]), rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 @pytest.mark.parametrize("blocks", ["lugre", "all"])
 def test_sampled_lugre_runs_and_writes_every_state(blocks, tmp_path):
     ov = {**LUGRE, "friction.sigma0": 1e4, "sampling.rate": 1000.0, "sampling.quantization": 3.835e-5,

@@ -147,6 +147,7 @@ def reduced56(tmp_path_factory):
     return out, results
 
 
+@pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
 @pytest.mark.parametrize("number", [5, 6])
 def test_no_row_of_chapters_5_and_6_is_pending(reduced56, number):
     out, results = reduced56
