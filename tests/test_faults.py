@@ -52,7 +52,10 @@ def test_signal_while_solving_exits_with_its_code_and_leaves_the_old_file(tmp_pa
     while True:
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "the run never started streaming"
-        size = tmp.stat().st_size if tmp.exists() else None
+        try:  # (a probe of the output's folder may create and remove a file of that name first)
+            size = tmp.stat().st_size
+        except FileNotFoundError:
+            size = None
         if size is not None and first is not None and size > first:
             break
         first = size if first is None else first

@@ -92,6 +92,12 @@ class ProcessPool:
                 proc.terminate()
         for proc in processes:
             proc.join(5)
+        # let the pool's manager thread see its workers gone and close its wakeup pipe now: left running, it
+        # races the interpreter's exit hook that writes to that pipe (a rare "Bad file descriptor" traceback
+        # after an interrupted sweep)
+        manager = getattr(self.pool, "_executor_manager_thread", None)
+        if manager is not None:
+            manager.join(5)
 
 
 class Dask:
