@@ -247,9 +247,7 @@ def to_dataset(obj, *, lazy: bool | None = None) -> xarray.Dataset:
     returns (an ``Experiment``: trajectory, config and summary), a bare ``Trajectory`` (no config or summary
     attributes), a :class:`~fricobs.api.SimulationResult` (read from its ``output``, which holds every row;
     ``lazy`` as :func:`open`) or a simulation's result file."""
-    from .api import SimulationResult
-
-    if isinstance(obj, SimulationResult):
+    if hasattr(obj, "output") and hasattr(obj, "to_dict"):  # a SimulationResult (duck-typed: the API imports this)
         return open(obj.output, lazy=lazy)
     if isinstance(obj, (str, os.PathLike)):
         return open(obj, lazy=lazy)
@@ -335,8 +333,6 @@ def to_frame(obj) -> pandas.DataFrame:
     """A sweep or a branch as a ``pandas.DataFrame`` with typed columns (see the module's text): ``obj`` is a
     :class:`~fricobs.api.SweepResult`, a sweep table (:class:`fricobs.sweep.table.Table`), a
     :class:`~fricobs.api.BranchResult` (its ``branch`` table, one row per point) or a sweep's result file."""
-    from .api import BranchResult, SweepResult
-
     if isinstance(obj, (str, os.PathLike)):
         got = open(obj)
         if isinstance(got, ResultFile) and "branch" in got:
@@ -345,9 +341,11 @@ def to_frame(obj) -> pandas.DataFrame:
         if not isinstance(got, pd.DataFrame):
             raise UserError(f"{obj}: a {got.attrs.get('kind')} file is not a table; use fricobs.open")
         return got
-    if isinstance(obj, SweepResult):
+    # the API's results, duck-typed (fricobs.api imports this module): a SweepResult holds its table and
+    # spec, a BranchResult its analysis
+    if hasattr(obj, "table") and hasattr(obj, "spec") and hasattr(obj, "config"):
         return _sweep_frame(_root_attrs(obj.config, "sweep"), _sweep_group(obj.table, obj.spec, obj.config))
-    if isinstance(obj, BranchResult):
+    if hasattr(obj, "analysis") and hasattr(obj.analysis, "tables"):
         groups, attrs = obj.analysis.tables()
         return _frame(_root_attrs(obj.config, "branch"), _memory_groups(groups, attrs)["branch"])
     if hasattr(obj, "columns") and hasattr(obj, "arrays"):
