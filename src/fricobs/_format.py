@@ -1,8 +1,25 @@
-"""Numbers as text: the one formatter of values in rich tables, Markdown reports and the studies' prose."""
+"""Numbers as text: the one formatter of values in rich tables, Markdown reports and the studies' prose, and
+the one conversion of results into the JSON the commands print."""
 
 from __future__ import annotations
 
+import json
 import math
+from typing import Any
+
+
+def plain(value: Any) -> Any:
+    """``value`` as the JSON the commands print: non-finite floats become None, numpy values Python ones,
+    tuples lists, keys strings (a fresh copy: changing it leaves ``value`` alone)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k if isinstance(k, str) else json.dumps(plain(k)): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if hasattr(value, "tolist") and callable(value.tolist):  # numpy scalars and arrays
+        return plain(value.tolist())
+    return value
 
 
 def fmt(value, digits: int = 6, *, decimals: int | None = None, unit: str = "", missing: str | None = None) -> str:

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Union, overload
 
+from ._format import plain as _plain
 from .errors import RunError, UserError
 
 if TYPE_CHECKING:
@@ -58,20 +59,6 @@ NONSMOOTH_BRANCH_POINTS = 40
 
 
 # ------------------------------------------------------------------ results
-
-
-def _plain(value: Any) -> Any:
-    """``value`` as the JSON the command prints: non-finite floats become None, numpy values Python ones,
-    tuples lists, keys strings (a fresh copy: changing it leaves the result alone)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k if isinstance(k, str) else json.dumps(_plain(k)): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if hasattr(value, "tolist") and callable(value.tolist):  # numpy scalars and arrays
-        return _plain(value.tolist())
-    return value
 
 
 @dataclass(frozen=True, kw_only=True)

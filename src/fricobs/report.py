@@ -7,12 +7,11 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import sys
 import threading
 import time
 
-from ._format import fmt
+from ._format import fmt, plain
 
 
 class _Console:
@@ -54,20 +53,8 @@ def Table(*args, **kwargs):  # noqa: N802  (stands in for rich's class)
     return RichTable(*args, **kwargs)
 
 
-def _clean(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if hasattr(value, "item") and callable(value.item):  # numpy scalars
-        return _clean(value.item())
-    return value
-
-
 def print_json(obj: dict) -> None:
-    sys.stdout.write(json.dumps(_clean(obj), indent=2) + "\n")
+    sys.stdout.write(json.dumps(plain(obj), indent=2) + "\n")
     sys.stdout.flush()
 
 
