@@ -309,3 +309,61 @@ def test_issue_20_done_when(tmp_path, monkeypatch):
     assert ver["ok"] and ver["points"] == 800
     assert ver["oscillating"] == ver["unresolved"] == ver["failed"] == ver["above_bound"] == 0
     assert payload["recommended"]["r"] == pytest.approx(1 - D) and payload["recommended"]["L_margin"] > 0
+
+
+VERIFY_AXES = ("--axis", "observer.L=100,150", "--axis", "controller.n1=0.8", "--axis", "controller.n2=0.01")
+
+
+def test_an_interrupted_verification_resumes_from_its_journal_to_the_same_table(tmp_path, monkeypatch):
+    """design --verify is a journalled sweep: Ctrl-C after some runs (raised here from the progress callback, as
+    the signal would surface in the main thread) leaves them in the journal; --resume runs only the rest, and
+    the table equals an uninterrupted verification's column for column."""
+    import fricobs
+
+    monkeypatch.chdir(tmp_path)
+    axes = [a for a in VERIFY_AXES if a != "--axis"]
+    whole = fricobs.design(None, drift=D, axes=axes, verify=3, workers=1, output="whole.h5")
+    assert whole.exit_code == 0
+
+    def stop_after_five(done, total):
+        if done >= 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(fricobs.api.VerificationInterrupted, match="--resume"):
+        fricobs.design(None, drift=D, axes=axes, verify=3, workers=1, output="d.h5", progress=stop_after_five)
+    res = invoke("design", "--drift", D, *VERIFY_AXES, "--verify", 3, "-j", 1, "-o", "d.h5", "--resume", "--json")
+    assert res.exit_code == 0, res.output
+    ver = json.loads(res.stdout)["verification"]
+    assert 5 <= ver["resumed"] < ver["points"] == 12 and ver["loop"] == "continuous"
+    a, b = (np.genfromtxt(tmp_path / name, delimiter=",", names=True, dtype=None, encoding="utf-8")
+            for name in ("whole-verify.csv", "d-verify.csv"))
+    for column in ("classification", "x1_final", "xh_final", "e_final", "steps"):
+        assert list(a[column]) == list(b[column]), column
+
+
+def test_sampled_verification_runs_the_digital_loop_and_the_default_leaves_it_out(tmp_path, monkeypatch):
+    from fricobs import results
+
+    monkeypatch.chdir(tmp_path)
+    digital = ("--set", "sampling.rate=1000")
+    res = invoke("design", "--drift", D, *VERIFY_AXES, *digital, "--verify", 1, "-j", 1, "-o", "s.h5", "--sampled",
+                 "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["verification"]["loop"] == "sampled"
+    assert "sampling:" in results.read("s-verify.h5")["attrs"]["config_yaml"]
+    res = invoke("design", "--drift", D, *VERIFY_AXES, *digital, "--verify", 1, "-j", 1, "-o", "c.h5", "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["verification"]["loop"] == "continuous"
+    assert "sampling:" not in results.read("c-verify.h5")["attrs"]["config_yaml"]
+
+
+@pytest.mark.parametrize("args,piece", [
+    (("--sampled", "--verify", "1"), "--sampled: the config has no sampling: section"),
+    (("--resume",), "--resume: settings of the verification; add --verify N"),
+    (("--scheduler", "local", "--sampled"), "--sampled, --scheduler: settings of the verification"),
+])
+def test_verification_options_without_what_they_need_exit_2(tmp_path, monkeypatch, args, piece):
+    monkeypatch.chdir(tmp_path)
+    res = invoke("design", *args)
+    assert res.exit_code == 2, res.output
+    assert piece in res.stderr, res.stderr

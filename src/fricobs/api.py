@@ -364,8 +364,8 @@ class VerificationInterrupted(Exception):
         self.outcome = outcome
         self.design_output = design_output
         super().__init__(f"verification interrupted after {outcome.done} of {outcome.points} runs; the design "
-                         f"({design_output}) is written, the verification is not: run the command again to verify "
-                         "(it starts over)")
+                         f"({design_output}) is written, the verification's finished runs are in its journal: run "
+                         "the same command with --resume to finish it")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -1156,16 +1156,21 @@ def identify_virtual(cfg: ConfigLike = None, values: Values = None, *, output: P
 
 
 def design(cfg: ConfigLike = None, values: Values = None, *, drift: float = 0.1, axes: AxesArg = (),
-           verify: int = 0, seed: int = 0, workers: int | None = None, output: PathLike | None = None,
+           verify: int = 0, seed: int = 0, workers: int | None = None, scheduler: str | None = None,
+           resume: bool = False, sampled: bool = False, output: PathLike | None = None,
            progress: Callable[[int, int], None] | bool | None = None, command: str | None = None) -> DesignResult:
     """A robust choice of L, n1, n2, r when the friction levels may differ from the config's by a factor in
     [1 - drift, 1 + drift] (``fricobs design``): per grid point (``axes`` as in :func:`sweep`, keys
     ``observer.L``, ``controller.n1``, ``controller.n2``, ``compensation.r``; defaults around the config) the
     worst-case L_c, possible limit cycles and the worst-case error bound (5.10). Writes ``output`` (default
     ``results/<config name>-design.h5``) and the chart beside it. ``verify``: simulate the recommendation at
-    that many drifted friction levels (seeded by ``seed``; a sweep of ``workers`` processes reporting to
-    ``progress(done, total)``, or True: a bar). No recommendation or a failed verification: ``exit_code`` 1 and
-    ``problems``; Ctrl-C during the verification raises :class:`VerificationInterrupted`."""
+    that many drifted friction levels (seeded by ``seed``): a sweep (``OUTPUT-verify.h5``, journalled) on
+    ``workers`` processes or a Dask ``scheduler`` as :func:`sweep` runs, reporting to ``progress(done, total)``
+    (or True: a bar); ``resume`` finishes an interrupted verification from its journal. The verification runs
+    the continuous loop the design analyses; ``sampled``: the digital loop of the config's ``sampling:``
+    section instead (without ``sampled`` that section is left out). No recommendation or a failed
+    verification: ``exit_code`` 1 and ``problems``; Ctrl-C during the verification raises
+    :class:`VerificationInterrupted`."""
     from . import plots, results
     from ._files import check_output
     from .analysis import design as dz
@@ -1174,6 +1179,12 @@ def design(cfg: ConfigLike = None, values: Values = None, *, drift: float = 0.1,
     dz.check_drift(drift)
     if verify < 0:
         raise UserError(f"--verify {verify}: expected a number of friction levels >= 0")
+    if (sampled or resume or scheduler) and not verify:
+        given = [f for f, on in (("--sampled", sampled), ("--resume", resume), ("--scheduler", scheduler)) if on]
+        raise UserError(f"{', '.join(given)}: settings of the verification; add --verify N")
+    if sampled and conf.sampling is None:
+        raise UserError(f"{conf.source}: --sampled: the config has no sampling: section to verify on (add one, "
+                        "e.g. sampling: {rate: 1000}, or leave out --sampled)")
     grid_axes = [(a.key, a.values) for a in _axes(axes, conf)]
     dz.check_axes(grid_axes)
     out_path = check_output(output or Path("results") / f"{conf.name}-design.h5", (".h5", ".hdf5"),
@@ -1192,11 +1203,14 @@ def design(cfg: ConfigLike = None, values: Values = None, *, drift: float = 0.1,
     if res.recommended is not None:
         payload["figure"] = str(plots.plot(path, kind="design").output)
     if verify and res.recommended is not None:
-        payload["verification"] = _verify(conf, res, verify, seed, workers, out_path, progress, command_line)
+        payload["verification"] = _verify(conf, res, verify, seed, out_path, progress, command_line,
+                                          workers=workers, scheduler=scheduler, resume=resume, sampled=sampled)
     return DesignResult._of(payload, config=conf, analysis=res)
 
 
-def _verify(conf, res, n: int, seed: int, workers, out_path: Path, progress, command_line: str) -> dict:
+def _verify(conf, res, n: int, seed: int, out_path: Path, progress, command_line: str, *, workers, scheduler,
+            resume: bool, sampled: bool) -> dict:
+    from . import config as config_mod
     from . import results
     from .analysis import design as dz
     from .sweep import runner
@@ -1204,6 +1218,8 @@ def _verify(conf, res, n: int, seed: int, workers, out_path: Path, progress, com
 
     rec = res.recommended
     base = dz.verification_config(conf, rec)
+    if not sampled and base.sampling is not None:  # the continuous loop, as the design analyses it
+        base = config_mod.override(base, {"sampling": None})
     levels = dz.diagonal_levels(res.drift, n, seed)
     axes, factors = dz.verify_points(conf, rec, levels)
     spec = spec_mod.Spec([spec_mod.Axis(k, v, f"--verify ({k})") for k, v in axes], zip=True,
@@ -1220,13 +1236,14 @@ def _verify(conf, res, n: int, seed: int, workers, out_path: Path, progress, com
     try:
         with _sigterm_as_interrupt(), _shown(progress, "design: verify", None,
                                              lambda bar: lambda done, total: bar.update(done, total)) as report:
-            outcome = runner.run(base, spec, sweep_path, workers=workers, fresh=True, progress=report,
-                                 consolidate=consolidate)
+            outcome = runner.run(base, spec, sweep_path, workers=workers, scheduler=scheduler, resume=resume,
+                                 fresh=not resume, progress=report, consolidate=consolidate)
     except runner.Interrupted as exc:  # the design file is written; the verification is not
         raise VerificationInterrupted(exc.outcome, out_path) from None
     ver = dz.check_table(conf, rec, factors, outcome.table)
     return {"output": str(sweep_path), "csv": str(sweep_path.with_suffix(".csv")), **ver.as_dict(),
-            "levels": len(factors), "initial_states": len(spec.ics(base)), "wall_s": outcome.wall_s}
+            "levels": len(factors), "initial_states": len(spec.ics(base)), "resumed": outcome.resumed,
+            "loop": "sampled" if base.sampling is not None else "continuous", "wall_s": outcome.wall_s}
 
 
 # ------------------------------------------------------------------ comparison and the thesis

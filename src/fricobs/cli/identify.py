@@ -110,6 +110,13 @@ def design(
     seed: Annotated[int, typer.Option("--seed", help="Seed of the verification's friction levels.")] = 0,
     workers: Annotated[Optional[int], typer.Option("--workers", "-j", help="Worker processes of the verification "
                                                    "sweep (default: all cores).", show_default=False)] = None,
+    scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="Run the verification on a Dask cluster: "
+                                                     "tcp://HOST:PORT or local (as sweep).",
+                                                     show_default=False)] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Finish an interrupted verification from its "
+                                         "journal.")] = False,
+    sampled: Annotated[bool, typer.Option("--sampled", help="Verify on the digital loop of the config's sampling: "
+                                          "section (default: the continuous loop the design analyses).")] = False,
     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="HDF5 of the grid (default "
                                                    "results/<config name>-design.h5); the chart beside it.",
                                                    show_default=False)] = None,
@@ -120,7 +127,8 @@ def design(
     try:
         with report.sweep_progress_bar(enabled=not json_out) as progress:
             res = api.design(cfg, set_ or [], drift=drift, axes=axis or [], verify=verify, seed=seed,
-                             workers=workers, output=output, progress=progress, command=command_line())
+                             workers=workers, scheduler=scheduler, resume=resume, sampled=sampled, output=output,
+                             progress=progress, command=command_line())
     except api.VerificationInterrupted as exc:  # the design file is written; the verification is not
         ignore_further_signals()
         report.print_errors([str(exc)])
