@@ -31,9 +31,11 @@ run: $(VENV)/.installed
 ## all but the tests marked slow (the long documentation examples as written, a few long branches)
 ## test-slow: the tests marked slow (CI runs both: .ci/run)
 TEST_WORKERS ?= auto
+# --dist loadfile: a file's tests share a worker, so that on a fresh clone the two workers compile fewer of the
+# same kernels (most of a fresh clone's test time is numba compiling them once)
 # one BLAS thread per process: the suite runs a worker per core, and threaded BLAS on top of them turns small
 # matrix products into milliseconds of contention (an expm of a 3 x 3 matrix took 1 ms)
-PYTEST = OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
+PYTEST = OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 test: $(VENV)/.installed-dev
 	$(PYTEST) -m "not slow"
 

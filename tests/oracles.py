@@ -43,6 +43,14 @@ class Run:
     y: np.ndarray  # [x1, x2, xh] at t
 
 
+def stribeck_branch(v, s, Fs, Fc, vs, beta):
+    """The Stribeck curve (2.2) without its viscous part, on the branch of sign ``s``, continued analytically
+    across v = 0 for beta = 1 (so a phase's field is smooth where the integrator's stages overshoot the surface
+    before the event)."""
+    z = s * v / vs
+    return Fc + (Fs - Fc) * (np.exp(-z) if beta == 1.0 else np.exp(-(abs(z) ** beta)))
+
+
 def stick_slip(r, L, x0, t_end, rtol=1e-12, atol=1e-14, **par):
     """The loop (4.4) with exact stick and slip from ``x0 = [x1, x2, xh]`` to ``t_end``, by DOP853 per phase."""
     p = {**THESIS, **par}
@@ -50,10 +58,7 @@ def stick_slip(r, L, x0, t_end, rtol=1e-12, atol=1e-14, **par):
     b1, b4 = n1 / J, (L * J + b + n2) / J
 
     def g_branch(v, s):
-        # the Stribeck curve of the branch of sign s, continued analytically across v = 0 (beta = 1), so the
-        # field of a phase is smooth where the integrator's stages overshoot the surface before the event
-        z = s * v / vs
-        return Fc + (Fs - Fc) * (np.exp(-z) if beta == 1.0 else np.exp(-(abs(z) ** beta)))
+        return stribeck_branch(v, s, Fs, Fc, vs, beta)
 
     def torque(x1, xh, sh):
         uc = -n1 * x1 - n2 * xh
@@ -144,8 +149,7 @@ def switch_model(r, L, x0, t_end, eta=1e-9, rtol=1e-12, atol=1e-14, **par):
     b1, b4 = n1 / J, (L * J + b + n2) / J
 
     def g_branch(v, s):
-        z = s * v / vs
-        return Fc + (Fs - Fc) * (np.exp(-z) if beta == 1.0 else np.exp(-(abs(z) ** beta)))
+        return stribeck_branch(v, s, Fs, Fc, vs, beta)
 
     def side(v):  # -1 below the band, 0 in it, 1 above
         return 1 if v > eta else (-1 if v < -eta else 0)
