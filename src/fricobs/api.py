@@ -617,8 +617,8 @@ def simulate(cfg: ConfigLike = None, values: Values = None, *, output: PathLike 
     ``plot``: also draw the ``states`` figure (an arm: ``joints``) beside it. ``progress(t)`` is called with
     the simulated time as the run advances (from the run's worker thread); ``progress=True`` shows a bar
     (:mod:`fricobs.progress`: in the notebook in Jupyter, else on stderr). The result's ``experiment`` keeps
-    the first row and the classification's window of the trajectory; :func:`fricobs.run` keeps all of it in
-    memory, :func:`fricobs.read` reads the file.
+    the trajectory's first and last rows (the rest streamed into the file, the classification read back from
+    it); :func:`fricobs.run` keeps all of it in memory, :func:`fricobs.read` reads the file.
     """
     from . import experiment, results
     from ._files import check_output
