@@ -58,8 +58,10 @@ bench-peers: $(VENV)/.installed-dev
 	command -v gfortran >/dev/null || (apt-get update && apt-get install -y gfortran)
 	$(BIN)/python -m pip install --quiet bifpy
 
+## lint: ruff on the sources and tests, mypy on the public API (the files and settings of [tool.mypy] in pyproject.toml)
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests
+	$(BIN)/mypy
 
 ## chapter2 ... chapter6: reproduce one thesis chapter into results/chapterN/ (REPORT.md, figures);
 ## reruns reuse results whose config has not changed (QUICK=1: the reduced run of the test suite)

@@ -29,7 +29,7 @@ import sys
 import types
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 from . import api
 from .api import (
@@ -73,15 +73,21 @@ def load_config(path: str | os.PathLike[str] | None = None, values: Mapping[str,
     :class:`fricobs.errors.UserError` with the message the command line prints."""
     from . import config
 
-    cfg = config.load(path)
-    return config.override(cfg, values) if values else cfg
+    cfg = config.load(api._fs(path))
+    return config.override(cfg, _values(values)) if values else cfg
 
 
 def override(cfg: Config, values: Mapping[str, Any]) -> Config:
     """A copy of ``cfg`` with the dotted keys of ``values`` set, validated."""
     from . import config
 
-    return config.override(cfg, values)
+    return config.override(cfg, _values(values))
+
+
+def _values(values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` as :func:`fricobs.config.override` is annotated: it only reads the mapping, so any mapping is
+    passed on as it is (a cast for the type checker only)."""
+    return cast("dict[str, Any]", values)
 
 
 def run(cfg: Config, tail: float | None = None, progress=None) -> Experiment:
@@ -113,7 +119,7 @@ def read(path: str | os.PathLike[str]) -> dict:
     ``data`` and, where it holds states, ``layout``)."""
     from . import results
 
-    return results.read(path)
+    return results.read(path)  # type: ignore[arg-type]  # h5py.File opens any os.PathLike
 
 
 def open(path: str | os.PathLike[str], *, lazy: bool | None = None):

@@ -27,12 +27,18 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, Union, overload
+from typing import TYPE_CHECKING, Any, Literal, Union, cast, overload
 
 from ._format import plain as _plain
 from .errors import RunError, UserError
 
 if TYPE_CHECKING:
+    from typing_extensions import TypeIs
+
+    from .analysis.arm_gain import ArmCriticalGain
+    from .analysis.continuation.driver import Result as BranchAnalysis
+    from .analysis.continuation.nonsmooth import NonsmoothResult
+    from .analysis.critical_gain import CriticalGain
     from .config import Config
     from .experiment import Experiment
 
@@ -44,6 +50,12 @@ Values = Mapping[str, Any] | Sequence[str] | None
 """Dotted overrides: ``{"compensation.r": 0.9}`` (Python values) or ``["compensation.r=0.9"]`` (``--set``)."""
 
 PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _fs(path: PathLike | None) -> str | Path | None:
+    """``path`` as the internal readers and writers are annotated (``str | Path``): they open it with ``Path(path)``
+    or ``h5py``, which take any ``os.PathLike``, so it is passed on as it is (a cast for the type checker only)."""
+    return cast("str | Path | None", path)
 
 ARM_COMMANDS = ("validate", "critical-gain", "stability", "simulate", "sweep", "plot", "report", "compare")
 """The commands that take an arm (plant.kind: chain or urdf); the analyses of the one-link loop do not."""
@@ -481,7 +493,7 @@ def _split_values(values: Values) -> tuple[list[str], dict[str, Any]]:
     return list(values), {}
 
 
-def _is_config(cfg: Any) -> bool:
+def _is_config(cfg: Any) -> TypeIs[Config]:
     from .config import Config
 
     return isinstance(cfg, Config)
@@ -497,7 +509,7 @@ def load(cfg: ConfigLike = None, values: Values = None, one_link: str | None = N
         conf = cfg
         mapping = {**_parse_sets(strings), **mapping}
     else:
-        conf = config_mod.load(cfg, strings)
+        conf = config_mod.load(_fs(cfg), strings)
     if mapping:
         conf = config_mod.override(conf, mapping)
     if one_link is not None and conf.plant.arm:
@@ -516,7 +528,7 @@ def _load_sweep(cfg: ConfigLike, values: Values, section: Mapping | None):
         conf, found = cfg, config_mod.Section("sweep", None, cfg.source, {}, set())
         mapping = {**_parse_sets(strings), **mapping}
     else:
-        conf, sections = config_mod.load_with_sections(cfg, strings, ("sweep",))
+        conf, sections = config_mod.load_with_sections(_fs(cfg), strings, ("sweep",))
         found = sections["sweep"]
     if section is not None:
         found = config_mod.Section("sweep", _plain(dict(section)), found.source, {}, set())
@@ -601,11 +613,15 @@ def critical_gain(cfg: ConfigLike = None, values: Values = None) -> CriticalGain
     """The critical observer gain L_c (3.13) per friction side and overall, the config's L against it
     (``fricobs critical-gain``). An arm: the bound for several joints over its positions."""
     conf = load(cfg, values)
+    res: CriticalGain | ArmCriticalGain
     if conf.plant.arm:
-        from .analysis.arm_gain import critical_gain as compute
+        from .analysis.arm_gain import critical_gain as arm_critical_gain
+
+        res = arm_critical_gain(conf)
     else:
         from .analysis.critical_gain import critical_gain as compute
-    res = compute(conf)
+
+        res = compute(conf)
     return CriticalGainResult._of(res.as_dict(), config=conf, analysis=res)
 
 
@@ -625,7 +641,7 @@ def simulate(cfg: ConfigLike = None, values: Values = None, *, output: PathLike 
 
     conf = load(cfg, values)
     inputs = _inputs(cfg, conf)
-    out_path = check_output(output or Path("results") / f"{conf.name}.h5", (".h5", ".hdf5"), inputs=inputs)
+    out_path = check_output(_fs(output) or Path("results") / f"{conf.name}.h5", (".h5", ".hdf5"), inputs=inputs)
     if plot:
         check_output(out_path.with_suffix(".png"), (".png",), inputs=inputs, what="--plot")
     # the trajectory streams into the result's temporary file chunk by chunk (memory stays bounded by a
@@ -692,7 +708,7 @@ def gain_map(cfg: ConfigLike = None, values: Values = None, *,
     parsed = [_parse_map_axis(a if isinstance(a, str) else f"{a[0]}={a[1]}:{a[2]}:{a[3]}") for a in axes]
     if parsed[0][0] == parsed[1][0]:
         raise UserError(f"--map: the two axes must be different keys, got {parsed[0][0]} twice")
-    out_path = check_output(output or Path("results") / f"{conf.name}-gain-map.h5", (".h5", ".hdf5"),
+    out_path = check_output(_fs(output) or Path("results") / f"{conf.name}-gain-map.h5", (".h5", ".hdf5"),
                             inputs=_inputs(cfg, conf))
     grid = gain_map_mod.compute(conf, parsed)
     path = results.write_gain_map(out_path, conf, grid.axes, grid.x1_max, grid.extra, _command("gain_map", command))
@@ -723,7 +739,7 @@ def stability(cfg: ConfigLike = None, values: Values = None) -> StabilityResult:
 
         res = arm_stability(conf)
         return StabilityResult._of({"linearizable": True, **res.as_dict()}, config=conf, analysis=res)
-    empty = {"eigenvalues": [], "stable": None, "routh": None, "r_hopf": None, "omega_hopf": None,
+    empty: dict[str, Any] = {"eigenvalues": [], "stable": None, "routh": None, "r_hopf": None, "omega_hopf": None,
              "lambda3_hopf": None}
     if not is_thesis_loop(conf) and not smooth_loop(conf):
         return StabilityResult._of({"linearizable": False, "message": NOT_LINEARIZED, **empty}, config=conf,
@@ -767,7 +783,7 @@ def lyapunov_regions(cfg: ConfigLike = None, values: Values = None, *, L: str | 
         raise UserError(f"--range {half_width}: expected a positive, finite half width in rad/s")
     if not 11 <= points <= 4001:
         raise UserError(f"--points {points}: expected 11 to 4001 grid points per axis")
-    out_path = check_output(output or Path("results") / f"{conf.name}-lyapunov.h5", (".h5", ".hdf5"),
+    out_path = check_output(_fs(output) or Path("results") / f"{conf.name}-lyapunov.h5", (".h5", ".hdf5"),
                             inputs=_inputs(cfg, conf))
     res = regions(conf, L_values, half_width, points)
     extra = {"L_empty_grid": res.L_empty_grid, "L_empty_analytic": res.L_empty_analytic, "bound": res.bound,
@@ -822,7 +838,7 @@ def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str
     if max_points < 3 or intervals < 8 or orbit_stride < 1:
         raise UserError("--max-points must be at least 3, --intervals at least 8, --orbit-stride at least 1")
     conf = load(cfg, values, one_link="continue")
-    out_path = check_output(output or Path("results") / f"{conf.name}-branch.h5", (".h5", ".hdf5"),
+    out_path = check_output(_fs(output) or Path("results") / f"{conf.name}-branch.h5", (".h5", ".hdf5"),
                             inputs=_inputs(cfg, conf))
 
     nonsmooth_loop = conf.friction.model == "nonsmooth"
@@ -844,6 +860,7 @@ def _continue(conf, param, start, max_points, bounds, intervals, orbit_stride, s
     def reporting(total: int):
         return None if progress is None else (lambda points, value: progress(points, value, total))
 
+    res: BranchAnalysis | NonsmoothResult
     if conf.friction.model == "nonsmooth":
         # figures 5.9, 5.10: the stable cycles for r > 1 by shooting (no smooth field to collocate)
         from .analysis.continuation import nonsmooth
@@ -890,7 +907,7 @@ def _fold_curve(cfg, values, second, param, start, range_, steps, output, comman
         raise UserError(f"{conf.source}: friction.model: the fold curve needs a smooth loop: the smooth friction "
                         "model (3.1) (friction.model: smooth and eps), or LuGre with compensation.law: smooth")
     bounds = _parse_range(range_)
-    out_path = check_output(output or Path("results") / f"{conf.name}-fold-curve.h5", (".h5", ".hdf5"),
+    out_path = check_output(_fs(output) or Path("results") / f"{conf.name}-fold-curve.h5", (".h5", ".hdf5"),
                             inputs=_inputs(cfg, conf))
     try:
         curve = FC.follow(conf, second, bounds, steps)
@@ -1109,6 +1126,7 @@ def identify(cfg: ConfigLike = None, values: Values = None, *, steady: PathLike 
     if plot:
         from . import plots, results
 
+        assert h5 is not None  # set above whenever plot is
         groups, attrs = _curve_groups(ident)
         attrs["fit"] = {"rms_residual": ident.rms_residual, "average": ident.average(), **ident.source}
         groups["fit"] = {}
@@ -1187,7 +1205,7 @@ def design(cfg: ConfigLike = None, values: Values = None, *, drift: float = 0.1,
                         "e.g. sampling: {rate: 1000}, or leave out --sampled)")
     grid_axes = [(a.key, a.values) for a in _axes(axes, conf)]
     dz.check_axes(grid_axes)
-    out_path = check_output(output or Path("results") / f"{conf.name}-design.h5", (".h5", ".hdf5"),
+    out_path = check_output(_fs(output) or Path("results") / f"{conf.name}-design.h5", (".h5", ".hdf5"),
                             inputs=_inputs(cfg, conf))
     res = dz.design(conf, drift, grid_axes)
     keys = [k for k, _ in res.axes]
