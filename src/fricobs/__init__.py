@@ -27,7 +27,7 @@ import importlib
 import os
 import sys
 import types
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
@@ -50,8 +50,13 @@ from .api import (
 from .errors import RunError, UserError
 
 if TYPE_CHECKING:
+    import pandas
+    import xarray
+
+    from .api import BranchResult, SimulationResult, SweepResult
     from .config import Config
     from .experiment import Experiment
+    from .frames import ResultFile
 
 __version__ = "0.1.0"
 
@@ -90,7 +95,8 @@ def _values(values: Mapping[str, Any]) -> dict[str, Any]:
     return cast("dict[str, Any]", values)
 
 
-def run(cfg: Config, tail: float | None = None, progress=None) -> Experiment:
+def run(cfg: Config, tail: float | None = None,
+        progress: Callable[[float], None] | bool | None = None) -> Experiment:
     """Simulate ``cfg`` and classify its last ``tail`` seconds (default: the second half).
 
     Returns a :class:`fricobs.experiment.Experiment`: ``trajectory`` (``t``, ``x`` with ``states``,
@@ -122,7 +128,7 @@ def read(path: str | os.PathLike[str]) -> dict:
     return results.read(path)  # type: ignore[arg-type]  # h5py.File opens any os.PathLike
 
 
-def open(path: str | os.PathLike[str], *, lazy: bool | None = None):
+def open(path: str | os.PathLike[str], *, lazy: bool | None = None) -> xarray.Dataset | pandas.DataFrame | ResultFile:
     """Any result file as xarray / pandas types (:func:`fricobs.frames.open`; ``pip install 'fricobs[notebook]'``):
     a simulation as an ``xarray.Dataset``, a sweep as a ``pandas.DataFrame``, a branch as a
     :class:`~fricobs.frames.ResultFile` of its tables; large trajectories lazily (``lazy``)."""
@@ -131,7 +137,7 @@ def open(path: str | os.PathLike[str], *, lazy: bool | None = None):
     return frames.open(path, lazy=lazy)
 
 
-def to_dataset(obj, *, lazy: bool | None = None):
+def to_dataset(obj: Experiment | SimulationResult | Any, *, lazy: bool | None = None) -> xarray.Dataset:
     """A run (:func:`run`), trajectory or :class:`~fricobs.api.SimulationResult` as an ``xarray.Dataset``
     (:func:`fricobs.frames.to_dataset`)."""
     from . import frames
@@ -139,7 +145,7 @@ def to_dataset(obj, *, lazy: bool | None = None):
     return frames.to_dataset(obj, lazy=lazy)
 
 
-def to_frame(obj):
+def to_frame(obj: SweepResult | BranchResult | Any) -> pandas.DataFrame:
     """A sweep or a branch as a ``pandas.DataFrame`` with typed columns (:func:`fricobs.frames.to_frame`)."""
     from . import frames
 
