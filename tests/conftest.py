@@ -60,8 +60,9 @@ def pytest_collection_modifyitems(config, items):
     """Tests that share a module-scoped fixture run in one xdist worker under ``--dist loadgroup``:
     otherwise every worker would compute the fixture (a reduced thesis chapter takes a minute) again.
     (``make test`` runs with ``--dist loadfile``, which keeps every file in one worker, so that the
-    workers compile fewer of the same kernels on a fresh clone: 10.8 against 12.3 minutes measured.) Fixtures used together by one test join one group (union-find), so a
-    group is the smallest set of tests that must share a worker."""
+    workers compile fewer of the same kernels on a fresh clone: 10.8 against 12.3 minutes measured.)
+    Fixtures used together by one test join one group (union-find), so a group is the smallest set of
+    tests that must share a worker."""
     parent: dict[str, str] = {}
 
     def root(key):
