@@ -131,6 +131,32 @@ def test_simulate_refuses_a_bad_output_name_before_running(capsys):
     quiet(capsys)
 
 
+def test_validate(capsys, in_tmp):
+    res = fricobs.validate(None, {"observer.L": 80})
+    quiet(capsys)
+    assert isinstance(res, api.ValidationResult) and res.valid and res.kind == "simulation"
+    assert res.points is None and res.config.observer.L == 80.0 and res.data["config"]["observer"]["L"] == 80
+    same(res, "validate", "--set", "observer.L=80")
+    (in_tmp / "expect.yaml").write_text(EXPECT_YAML)
+    res = fricobs.validate("expect.yaml")
+    assert res.kind == "sweep" and res.points >= 2 and res.data["sweep"]["axes"]
+    same(res, "validate", "expect.yaml")
+    refused(fricobs.validate, "validate", "--set", "observer.L=-1", given=(None, ["observer.L=-1"]))
+
+
+def test_plot(capsys, in_tmp):
+    fricobs.simulate(None, {"simulation.t_end": 1}, output="r/a.h5")
+    res = fricobs.plot("r/a.h5", kind="states", output="r/a.svg")
+    quiet(capsys)
+    assert isinstance(res, api.PlotResult) and res.kind == "states" and Path(res.figure).stat().st_size > 1000
+    same(res, "plot", "r/a.h5", "--kind", "states", "-o", "r/a.svg")
+    listed = fricobs.plot("r/a.h5", list_kinds=True)
+    assert listed.default == listed.kinds[0] and "states" in listed.kinds and listed.figure is None
+    assert [k for k, _ in listed.described] == listed.kinds
+    same(listed, "plot", "r/a.h5", "--list-kinds")
+    refused(fricobs.plot, "plot", given=())
+
+
 # -------------------------------------------------------------- analyses
 
 
@@ -334,16 +360,16 @@ def test_reproduce_and_report(capsys):
 
 
 def test_every_command_has_its_call():
-    """Every command of the command line but validate and plot (issue 33's list) is a call of the flat
-    namespace, typed, listed in ``__all__``."""
-    calls = {"critical-gain": "critical_gain", "simulate": "simulate", "equilibrium-set": "equilibrium_set",
+    """Every command of the command line is a call of the flat namespace, typed, listed in ``__all__``."""
+    calls = {"validate": "validate", "plot": "plot",
+             "critical-gain": "critical_gain", "simulate": "simulate", "equilibrium-set": "equilibrium_set",
              "stability": "stability", "lyapunov-regions": "lyapunov_regions", "continue": "continue_branch",
              "sweep": "sweep", "identify": "identify", "design": "design", "compare": "compare",
              "reproduce": "reproduce", "report": "thesis_report"}
     import typer.main
 
     names = set(typer.main.get_command(app).commands)
-    assert names - set(calls) == {"validate", "plot"}
+    assert names == set(calls)
     for name in calls.values():
         assert callable(getattr(fricobs, name)) and name in fricobs.__all__
         assert getattr(fricobs, name).__annotations__["return"]

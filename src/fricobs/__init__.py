@@ -42,10 +42,12 @@ from .api import (
     gain_map,
     identify_virtual,
     lyapunov_regions,
+    plot,
     reproduce,
     simulate,
     stability,
     thesis_report,
+    validate,
 )
 from .errors import RunError, UserError
 
@@ -60,13 +62,13 @@ if TYPE_CHECKING:
 
 __version__ = "0.1.0"
 
-COMMANDS = ("critical_gain", "simulate", "equilibrium_set", "gain_map", "stability", "lyapunov_regions",
+COMMANDS = ("validate", "critical_gain", "simulate", "equilibrium_set", "gain_map", "stability", "lyapunov_regions",
             "continue_branch", "fold_curve", "sweep", "identify", "identify_virtual", "design", "compare",
-            "reproduce", "thesis_report")
+            "reproduce", "thesis_report", "plot")
 """The commands as calls (:mod:`fricobs.api`)."""
 
 __all__ = ["__version__", "load_config", "override", "run", "save", "read", "open", "to_dataset", "to_frame",
-           "UserError", "RunError",
+           "UserError", "RunError", "validate", "plot",
            "critical_gain", "simulate", "equilibrium_set", "gain_map", "stability", "lyapunov_regions",
            "continue_branch", "fold_curve", "sweep", "identify", "identify_virtual", "design", "compare",
            "reproduce", "thesis_report"]

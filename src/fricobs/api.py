@@ -609,6 +609,78 @@ def _shown(progress: Any, label: str, total: float | None, feed: Callable) -> It
 # ------------------------------------------------------------------ one experiment
 
 
+@dataclass(frozen=True, kw_only=True)
+class ValidationResult(Result):
+    """``fricobs validate``: a valid config (and its ``sweep:`` section, every point): ``kind`` (``simulation`` or
+    ``sweep``), the sweep's ``points``; ``data["config"]`` the fully resolved config as the JSON shows it. An
+    invalid one raises :class:`UserError` (its ``details``: the errors the JSON lists)."""
+
+    valid: bool
+    errors: list
+    kind: str
+    points: int | None
+    config: Config = field(repr=False)
+
+
+def validate(cfg: ConfigLike = None, values: Values = None) -> ValidationResult:
+    """Validate a config and its ``sweep:`` section, every point, as ``fricobs sweep --dry-run`` does
+    (``fricobs validate``)."""
+    conf, found = _load_sweep(cfg, values, None)
+    extra: dict[str, Any] = {}
+    if found.data is not None:
+        from .sweep import spec as spec_mod
+
+        spec = spec_mod.parse(found, conf)
+        spec_mod.validate(conf, spec)
+        extra = {"points": len(spec.points(conf)), "sweep": spec.canonical(conf)}
+    kind = "sweep" if extra else "simulation"
+    return ValidationResult._of({"valid": True, "errors": [], "kind": kind, **extra, "config": conf.resolved()},
+                                config=conf)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlotResult(Result):
+    """``fricobs plot``: the ``figure`` of ``kind`` drawn from ``input`` (a result file, or several), or with
+    ``list_kinds`` the figure ``kinds`` valid for it (``default``: its main figure; ``described``: each kind with
+    its one-line text)."""
+
+    input: Any
+    kind: str | None
+    figure: str | None
+    kinds: list | None
+    default: str | None
+    described: list | None = field(repr=False, default=None)
+
+
+def plot(results: PathLike | Sequence[PathLike] | None = None, *, kind: str | None = None,
+         output: PathLike | None = None, list_kinds: bool = False) -> PlotResult:
+    """Draw a figure of a result file (``fricobs plot``; matplotlib, no display needed): ``kind`` (default the
+    file's main figure), ``output`` (default beside the result, same stem, .png); several simulation results:
+    one ``projection`` figure; ``list_kinds``: the kinds valid for the file (all kinds without one)."""
+    from . import plots
+    from ._files import check_output
+
+    paths: list[str | Path] = [] if results is None else [Path(results)] if isinstance(results, (str, os.PathLike)) \
+        else [Path(r) for r in results]
+    output = None if output is None else Path(output)
+    if len(paths) > 1:
+        if list_kinds:
+            raise UserError("plot --list-kinds: give at most one result file")
+        res = plots.plot_many(paths, kind or "projection", output)
+        return PlotResult._of({"input": [str(r) for r in paths], "kind": res.kind, "figure": str(res.output)})
+    result = paths[0] if paths else None
+    if list_kinds:
+        described = plots.describe(plots.kinds_for(result))
+        return PlotResult._of({"input": str(result) if result else None, "kinds": [k for k, _ in described],
+                               "default": described[0][0] if result else None}, described=described)
+    if result is None:
+        raise UserError("plot: expected a result file (RESULT.h5), or --list-kinds")
+    if output is not None:
+        check_output(output, (".png", ".pdf", ".svg"), inputs=(result,))
+    res = plots.plot(result, kind, output)
+    return PlotResult._of({"input": str(result), "kind": res.kind, "figure": str(res.output)})
+
+
 def critical_gain(cfg: ConfigLike = None, values: Values = None) -> CriticalGainResult:
     """The critical observer gain L_c (3.13) per friction side and overall, the config's L against it
     (``fricobs critical-gain``). An arm: the bound for several joints over its positions."""

@@ -9,7 +9,6 @@ from typing import Annotated, Optional
 import typer
 
 from .. import api, report
-from .._files import check_output
 from ..errors import UserError
 from .options import ConfigArg, JsonOpt, SetOpt, app, command, command_line, load_config
 
@@ -19,29 +18,18 @@ from .options import ConfigArg, JsonOpt, SetOpt, app, command, command_line, loa
 def validate(cfg: ConfigArg = None, set_: SetOpt = None, json_out: JsonOpt = False):
     """Validate a config (and its sweep: section, every point, as sweep --dry-run does); print it fully
     resolved (YAML) and what the file is for, or its errors."""
-    from .. import config as config_mod
-
     try:
-        conf, sections = config_mod.load_with_sections(cfg, set_ or [], ("sweep",))
-        points = None
-        if sections["sweep"].data is not None:
-            from ..sweep import spec as spec_mod
-
-            spec = spec_mod.parse(sections["sweep"], conf)
-            spec_mod.validate(conf, spec)
-            points = len(spec.points(conf))
+        res = api.validate(cfg, set_ or [])
     except UserError as exc:
         exc.json = {"valid": False, "errors": [{"loc": d["loc"], "msg": d["msg"]} for d in exc.details]}
         raise
-    kind = "simulation" if points is None else "sweep"
-    use = "fricobs simulate, the analysis commands" if points is None else \
-        f"fricobs sweep, {points} points, each a valid config"
     if json_out:
-        extra = {} if points is None else {"points": points, "sweep": spec.canonical(conf)}
-        report.print_json({"valid": True, "errors": [], "kind": kind, **extra, "config": conf.resolved()})
+        report.print_json(res.to_dict())
     else:
-        sys.stdout.write(conf.to_yaml())
-        report.err.print(f"{conf.source}: valid: a {kind} config ({use})", markup=False, soft_wrap=True)
+        use = "fricobs simulate, the analysis commands" if res.kind == "simulation" else \
+            f"fricobs sweep, {res.points} points, each a valid config"
+        sys.stdout.write(res.config.to_yaml())
+        report.err.print(f"{res.config.source}: valid: a {res.kind} config ({use})", markup=False, soft_wrap=True)
 
 
 @app.command("critical-gain")
@@ -98,34 +86,13 @@ def plot(
     json_out: JsonOpt = False,
 ):
     """Draw a figure of a result file (matplotlib, no display needed)."""
-    from .. import plots
-
-    result = results_[0] if results_ else None
-    if results_ and len(results_) > 1:
-        if list_kinds:
-            raise UserError("plot --list-kinds: give at most one result file")
-        res = plots.plot_many(results_, kind or "projection", output)
-        if json_out:
-            report.print_json({"input": [str(r) for r in results_], "kind": res.kind, "figure": str(res.output)})
-        else:
-            report.out.print(f"{res.kind} figure of {len(results_)} runs: {res.output}", markup=False,
-                             soft_wrap=True)
-        return
-    if list_kinds:
-        kinds = plots.describe(plots.kinds_for(result))
-        if json_out:
-            report.print_json({"input": str(result) if result else None, "kinds": [k for k, _ in kinds],
-                               "default": kinds[0][0] if result else None})
-        else:
-            for name, text in kinds:
-                report.out.print(f"{name:10s} {text}", markup=False, soft_wrap=True)
-        return
-    if result is None:
-        raise UserError("plot: expected a result file (RESULT.h5), or --list-kinds")
-    if output is not None:
-        check_output(output, (".png", ".pdf", ".svg"), inputs=(result,))
-    res = plots.plot(result, kind, output)
+    res = api.plot(results_, kind=kind, output=output, list_kinds=list_kinds)
     if json_out:
-        report.print_json({"input": str(result), "kind": res.kind, "figure": str(res.output)})
+        report.print_json(res.to_dict())
+    elif res.described is not None:
+        for name, text in res.described:
+            report.out.print(f"{name:10s} {text}", markup=False, soft_wrap=True)
+    elif isinstance(res.input, list):
+        report.out.print(f"{res.kind} figure of {len(res.input)} runs: {res.figure}", markup=False, soft_wrap=True)
     else:
-        report.out.print(f"{res.kind} figure of {result}: {res.output}", markup=False, soft_wrap=True)
+        report.out.print(f"{res.kind} figure of {res.input}: {res.figure}", markup=False, soft_wrap=True)
