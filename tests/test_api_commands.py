@@ -398,6 +398,10 @@ def test_the_python_pages_code_runs_as_written(in_tmp):
     for block in blocks:
         exec(compile(block, "docs/python.md", "exec"), scope)  # noqa: S102
     assert scope["sw"].exit_code == 0 and scope["gain"].to_dict()["L_c"] == scope["gain"].L_c
+    # the tour: a branch of five cycles, a fit near Table 2.1's averages, a design that qualifies
+    assert len(scope["cycles"]) == 5 and scope["fit"].average["Fs"] == pytest.approx(0.5429, rel=0.05)
+    assert scope["robust"].exit_code == 0 and scope["robust"].recommended["r"] <= 0.9
+    assert (in_tmp / "results" / "r3.png").stat().st_size > 1000
 
 
 def test_the_calls_import_no_command_line():
