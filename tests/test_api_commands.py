@@ -21,7 +21,7 @@ import pytest
 from typer.testing import CliRunner
 
 import fricobs
-from conftest import ASYM_YAML
+from conftest import ASYM_YAML, FIG413_YAML
 from fricobs import api
 from fricobs.cli import app
 from fricobs.errors import UserError
@@ -226,14 +226,7 @@ def test_fold_curve(capsys):
 
 # -------------------------------------------------------------- sweeps
 
-EXPECT_YAML = """\
-plant: {J: 0.026}
-friction: {model: nonsmooth, treatment: switch, eta: 1.0e-9,
-           Fs: 0.5429, Fc: 0.3939, vs: 0.0753, b: 0.0809, beta: 1}
-controller: {n1: 0.4, n2: 0.02}
-observer: {L: 74}
-compensation: {r: 1.0}
-simulation: {t_end: 3, x0: [1.0, 0.0, 0.0], rtol: 1.0e-10, atol: 1.0e-12}
+EXPECT_YAML = FIG413_YAML.replace("t_end: 20", "t_end: 3") + """\
 sweep:
   axes:
     compensation.r: [0.9, 1.0]

@@ -86,7 +86,6 @@ class _Stats:
         self.x1_min, self.x1_max, self.x1_abs, self.x2_abs = math.inf, -math.inf, 0.0, 0.0
         self.scale = None
         self.q_x2 = np.zeros(QUARTERS)
-        self.rows = 0
         self.last = None
 
     def add(self, t, x, e) -> None:
@@ -104,7 +103,6 @@ class _Stats:
         if self.span > 0.0:
             q = np.minimum(((t - self.t_from) * (QUARTERS / self.span)).astype(np.int64), QUARTERS - 1)
             np.maximum.at(self.q_x2, q, a2)
-        self.rows += len(t)
         self.last = (float(x1[-1]), self.layout.final(x, "xh"), float(e[-1]))
 
 
@@ -123,7 +121,7 @@ class _Section:
         self.times: list[np.ndarray] = []
         self.points: list[np.ndarray] = []
 
-    def add(self, t, x, e=None, final: bool = False) -> None:
+    def add(self, t, x, final: bool = False) -> None:
         if t is not None:
             sel = t >= self.t_from
             t, x = t[sel], x[sel]
