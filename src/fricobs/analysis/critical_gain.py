@@ -18,6 +18,35 @@ form here is checked against a numerical maximum in the tests.
 For the smooth model (3.1) the condition is really ``b_obs + L J + f'(v) > 0``
 with the atan factor included, whose infimum lies above ``g'(v) sgn(v)``; the
 *exact* bound from ``inf f'`` is therefore below the closed form.
+
+**A compensation that is not the friction** (``compensation.r != 1`` or a ``compensation.model``
+with its own levels ``Fs_m, Fc_m, vs_m, beta_m``). With ``b = b_obs``, the error obeys
+
+    J e' = -L J e - (F(x2) - F(xh)) - d(xh),   d(v) = f(v) - r f_m(v),
+
+``F(v) = f(v) + b v`` the plant's friction with its viscous part. The first two terms are those of
+(3.6): ``V = J e^2 / 2`` decreases through them at the rate ``(L - L_c) J e^2`` with the *plant's*
+``L_c`` (the slope of the friction the link feels; for non-smooth friction the Filippov set of
+``F(0)`` lies within ``[-Fs, Fs]``, and ``Fs - g(s) <= eta_beta (Fs - Fc) s / vs`` bounds it by the
+same constant). The compensation's mismatch ``d`` is a bounded input, so
+
+    V' <= -(L - L_c) J e^2 + |d| |e|   =>   |e| ultimately <= D / ((L - L_c) J),   D = sup |d|
+
+(``e_bound``; the smooth model: with ``L_c_exact``, the rate its exact slope gives). ``e = 0`` is no
+longer invariant unless ``d = 0``. A viscous coefficient of the plant's side other than ``b_obs``
+adds ``(b - b_obs) xh`` to ``d``: ``e_bound_per_xh = max |b - b_obs| / ((L - L_c) J)`` times ``|xh|``.
+
+Rest states with ``e != 0`` (non-smooth friction: the link stuck, ``x2 = 0``, ``xh = s sigma`` with
+``s > 0`` on side ``sigma``): ``xh' = 0`` gives ``uc = (L J + b_obs) xh``, so the torque
+``(L J + b_obs) s + r g_m(s)`` (both terms of the sign of ``xh``) must not exceed the plant's static
+level ``Fs`` (5.8). They exist
+
+* for every ``L`` when ``r Fs_m < Fs`` (small ``s``): the compensation's static level under the
+  plant's leaves the equilibrium set of chapter 5 whatever the observer; ``L_c_rest`` is ``None``;
+* otherwise exactly when ``L <= L_c_rest = (sup_s (Fs - r g_m(s)) / s - b_obs) / J``. For
+  ``r Fs_m = Fs`` and ``beta_m = 1`` the supremum is the limit ``s -> 0``, ``r (Fs_m - Fc_m) / vs_m``:
+  the bound (3.13) with the compensation's own slope; for the thesis's exact compensation it is
+  (3.13) itself. Over-compensation (``r Fs_m > Fs``) lowers it.
 """
 
 from __future__ import annotations
@@ -89,6 +118,71 @@ def smooth_slope_infimum(p: np.ndarray, positive: bool) -> tuple[float, float]:
     return float(values[i]), sign * math.exp(grid[i])
 
 
+def stribeck(s, Fs: float, Fc: float, vs: float, beta: float):
+    """``g(s) = Fc + (Fs - Fc) exp(-(s / vs)^beta)`` (2.2), ``s >= 0``."""
+    return Fc + (Fs - Fc) * np.exp(-((np.asarray(s, float) / vs) ** beta))
+
+
+def _sup(fun, lo: float, hi: float, n: int = 4001) -> tuple[float, float]:
+    """``(max, argmax)`` of ``fun(exp(x))`` over ``x`` in ``[log lo, log hi]``: a dense grid refined by a bounded
+    search around its best point."""
+    from scipy.optimize import minimize_scalar
+
+    grid = np.linspace(math.log(lo), math.log(hi), n)
+    values = fun(np.exp(grid))
+    i = int(np.argmax(values))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, n - 1)]
+    res = minimize_scalar(lambda x: -float(fun(np.exp(x))), bounds=(a, b), method="bounded",
+                          options={"xatol": 1e-12})
+    if -res.fun > values[i]:
+        return float(-res.fun), float(math.exp(res.x))
+    return float(values[i]), float(math.exp(grid[i]))
+
+
+STATIC_TOL = 1e-12
+"""Relative tolerance of ``r Fs_m`` against ``Fs``: equal levels (the thesis's exact compensation, ``r = 1``) up to
+rounding count as equal, so ``L_c_rest`` is (3.13) there rather than "every L"."""
+
+
+def rest_gain_side(plant, model, r: float, J: float, b_obs: float) -> tuple[float | None, float | None]:
+    """``(L_c_rest, s*)`` of one side (the module notes): rest states with ``e != 0`` exist exactly when
+    ``L <= L_c_rest``; ``(None, None)`` when they exist for every ``L`` (``r Fs_m < Fs``). ``s*`` is the
+    ``|xh|`` of the supremum (``0.0`` when it is the limit ``s -> 0``)."""
+    Fs, Fsm, Fcm, vsm, betam = plant.Fs, model.Fs, model.Fc, model.vs, model.beta
+    delta = Fs - r * Fsm
+    if delta > STATIC_TOL * Fs:
+        return None, None
+    delta = min(delta, 0.0)
+    lo, hi = 1e-14 * vsm, 1e4 * max(vsm, plant.vs)
+
+    def phi(s):  # (Fs - r g_m(s)) / s, the fall of the Stribeck curve written without cancellation
+        return (delta + r * (Fsm - Fcm) * -np.expm1(-((s / vsm) ** betam))) / s
+
+    sup, s_star = _sup(phi, lo, hi)
+    if delta == 0.0 and betam == 1.0:  # the supremum is the limit s -> 0: the compensation's slope
+        limit = r * (Fsm - Fcm) / vsm
+        if limit >= sup:
+            sup, s_star = limit, 0.0
+    return (sup - b_obs) / J, s_star
+
+
+def mismatch_torque(plant, model, r: float, eps: float | None = None) -> float:
+    """``D = sup_v |f(v) - r f_m(v)|`` over one side, Nm: the Stribeck curves' difference (with the atan factor
+    ``(2/pi) atan(eps v)`` of the smooth model when ``eps`` is given), its limits ``v -> 0`` and ``v -> inf``
+    included."""
+    def d(s):
+        diff = np.abs(stribeck(s, plant.Fs, plant.Fc, plant.vs, plant.beta)
+                      - r * stribeck(s, model.Fs, model.Fc, model.vs, model.beta))
+        return diff if eps is None else diff * (2.0 / math.pi) * np.arctan(eps * s)
+
+    lo, hi = 1e-14 * min(plant.vs, model.vs), 1e4 * max(plant.vs, model.vs)
+    sup = _sup(d, lo, hi)[0]
+    ends = [abs(plant.Fc - r * model.Fc)]  # v -> inf
+    if eps is None:
+        ends.append(abs(plant.Fs - r * model.Fs))  # v -> 0 (the smooth model's factor vanishes there)
+    return max(sup, *ends)
+
+
 @dataclass
 class CriticalGain:
     """Result of :func:`critical_gain`; ``L_c = max(L_c_positive, L_c_negative)``."""
@@ -113,6 +207,16 @@ class CriticalGain:
     l1: float | None = None
     l2: float | None = None
     bound: str = "sufficient"  # full-order observer: "necessary" (the frozen-slope bound, docs/further.md)
+    # the compensation against the friction (module notes); reduced observer only
+    r: float = 1.0
+    compensation_model: bool = False
+    mismatch_torque: float | None = None
+    e_bound: float | None = None
+    e_bound_per_xh: float | None = None
+    L_c_rest: float | None = None
+    L_c_rest_positive: float | None = None
+    L_c_rest_negative: float | None = None
+    rest_states_every_L: bool | None = None
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -208,6 +312,8 @@ def critical_gain(cfg) -> CriticalGain:
             "L <= L_c: e = 0 is not globally asymptotically stable; an equilibrium set around the "
             "origin may exist (sections 4.3-4.4)"
         )
+    if not full and cfg.compensation.adapt is None:
+        _mismatch(cfg, result)
     if full:
         result.verdict = (
             f"full-order observer, effective gain l2/l1 = {L:.6g} 1/s "
@@ -218,3 +324,47 @@ def critical_gain(cfg) -> CriticalGain:
                "Stribeck slope grows), so e = 0 is not globally asymptotically stable")
         )
     return result
+
+
+def _mismatch(cfg, result: CriticalGain) -> None:
+    """The compensation against the friction (module notes): the error's ultimate bound and, for non-smooth
+    friction, the rest states with ``e != 0``; the verdict says what they mean when the compensation is not
+    the friction (``r != 1`` or a ``compensation.model``)."""
+    pos, neg = cfg.friction.sides()
+    mpos, mneg = cfg.compensation.sides(pos, neg)
+    r = float(cfg.compensation.r)
+    J, b_obs = cfg.plant.J, result.b_obs
+    smooth = cfg.friction.model == "smooth"
+    eps = cfg.friction.eps if smooth else None
+    result.r, result.compensation_model = r, cfg.compensation.model is not None
+    D = max(mismatch_torque(pos, mpos, r, eps), mismatch_torque(neg, mneg, r, eps))
+    result.mismatch_torque = D
+    rate = result.L - (result.L_c_exact if smooth else result.L_c)
+    if rate > 0.0:
+        result.e_bound = D / (rate * J)
+        result.e_bound_per_xh = max(abs(pos.b - b_obs), abs(neg.b - b_obs)) / (rate * J)
+    if not smooth:
+        (lp, _), (ln, _) = (rest_gain_side(pl, m, r, J, b_obs) for pl, m in ((pos, mpos), (neg, mneg)))
+        result.L_c_rest_positive, result.L_c_rest_negative = lp, ln
+        result.rest_states_every_L = lp is None or ln is None
+        if not result.rest_states_every_L:
+            result.L_c_rest = max(lp, ln)
+    if r == 1.0 and not result.compensation_model:
+        return
+    what = "the compensation's model" if result.compensation_model else "the friction"
+    parts = [f"compensation r = {r:g} times {what}: it differs from the plant's friction by up to {D:.4g} Nm"]
+    if result.e_bound is not None:
+        parts.append(f"the observer error contracts (L above the plant's bound) to |e| <= {result.e_bound:.4g} rad/s"
+                     + (f" + {result.e_bound_per_xh:.3g} |xh|" if result.e_bound_per_xh else "")
+                     + ("; e = 0 is not invariant" if D > 0.0 else ""))
+    else:
+        parts.append("L is not above the plant's bound: the observer error need not stay bounded by the mismatch")
+    if result.rest_states_every_L:
+        sides = [name for name, v in (("positive", result.L_c_rest_positive), ("negative", result.L_c_rest_negative))
+                 if v is None]
+        parts.append(f"rest states with e != 0 exist for every L ({' and '.join(sides)} side: r Fs of the "
+                     "compensation below the plant's Fs, an equilibrium set (5.8))")
+    elif result.L_c_rest is not None:
+        parts.append(f"rest states with e != 0 exist exactly when L <= L_c_rest = {result.L_c_rest:.6g} 1/s: "
+                     + ("none here" if result.L > result.L_c_rest else "they exist here"))
+    result.verdict = "; ".join(parts)
