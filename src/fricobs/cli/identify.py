@@ -166,10 +166,12 @@ def _design_table(res, payload) -> None:
         report.err.print(f"note: {note}", markup=False, soft_wrap=True)
     ver = payload.get("verification")
     if ver is not None:
+        creep = (f", {ver['creeping']} creeping towards the origin (smooth friction: near rest, counted as at rest "
+                 f"within the bound + {fmt(ver['tolerance'], 3)} rad)") if ver.get("creeping") else ""
         report.out.print(f"verification: {ver['points']} runs ({ver['levels']} friction levels x "
                          f"{ver['initial_states']} initial states): {ver['oscillating']} oscillating, "
                          f"{ver['unresolved']} unresolved, {ver['failed']} failed, {ver['above_bound']} above the "
-                         f"bound; largest |x1| at rest {fmt(ver['max_error'], 5)} rad <= bound "
+                         f"bound{creep}; largest |x1| at rest {fmt(ver['max_error'], 5)} rad <= bound "
                          f"{fmt(ver['bound'], 5)} rad: {'passed' if ver['ok'] else 'FAILED'} ({ver['output']}, "
                          f"{ver['csv']})",
                          markup=False, soft_wrap=True)
