@@ -10,9 +10,9 @@ from typer.testing import CliRunner
 from fricobs import config
 from fricobs.cli import app
 from fricobs.sweep import spec as sweep_spec
-from fricobs.thesis import chapters, runner
+from fricobs.thesis import agreement, chapters, runner
 from fricobs.thesis import report as thesis_report
-from fricobs.thesis.checks import STATUSES, Chapter, Check
+from fricobs.thesis.checks import QUICK, STATUSES, Chapter, Check
 
 CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs" / "thesis").glob("*.yaml"))
 
@@ -54,21 +54,26 @@ def _rows(md: str, chapter) -> None:
         assert f"| {cell} |" in md, f"row missing from the report: {check.quantity}"
 
 
+def _invoke(cli, args) -> dict:
+    """``fricobs ARGS --json``'s payload with its exit code (``exit_code``): 0, or 1 when rows are unexplained or
+    failed (the reports are written; the per-row tests name those rows and test_reduced_runs_exit_0 fails)."""
+    res = cli.invoke(app, [*args, "--json"])
+    assert res.exit_code in (0, 1), res.output
+    return {**json.loads(res.stdout), "exit_code": res.exit_code}
+
+
+def _reduced(cli, number: int, out) -> dict:
+    return _invoke(cli, ["reproduce", "--chapter", str(number), "--out", str(out), "--quick"])
+
+
 @pytest.fixture(scope="module")
 def reduced(tmp_path_factory):
     """Chapters 2 and 4, reduced (--quick), through the CLI; chapter 4 twice (the second from the cache)."""
     out = tmp_path_factory.mktemp("results")
     cli = CliRunner()
-    results = {}
-    for n in (2, 4):
-        res = cli.invoke(app, ["reproduce", "--chapter", str(n), "--out", str(out), "--quick", "--json"])
-        assert res.exit_code == 0, res.output
-        results[n] = json.loads(res.stdout)
-    again = cli.invoke(app, ["reproduce", "--chapter", "4", "--out", str(out), "--quick", "--json"])
-    assert again.exit_code == 0, again.output
-    res = cli.invoke(app, ["report", "--out", str(out), "--json"])
-    assert res.exit_code == 0, res.output
-    return out, results, json.loads(again.stdout), json.loads(res.stdout)
+    results = {n: _reduced(cli, n, out) for n in (2, 4)}
+    again = _reduced(cli, 4, out)
+    return out, results, again, _invoke(cli, ["report", "--out", str(out)])
 
 
 @pytest.mark.parametrize("number", [2, 4])
@@ -87,25 +92,60 @@ def test_reduced_chapter_report_has_every_row(reduced, number):
         assert (out / f"chapter{number}" / fig["file"]).stat().st_size > 1000
 
 
-def test_chapter_2_agrees_except_nothing_unexplained(reduced):
-    _, results, _, _ = reduced
-    # 11 rows: with "Table 2.1 recovered from virtual experiments" (issue 20)
-    assert results[2]["counts"]["agree"] == 11 and results[2]["counts"]["disagree"] == 0
-    assert results[2]["counts"]["unexplained"] == results[2]["counts"]["error"] == 0
-
-
-# The reduced runs' counts as they are: every disagreement of a reduced run is noted "reduced run", so only
-# the agree counts tell whether a chapter still says what it did (a row that stops agreeing fails here).
-REDUCED_COUNTS = {
-    4: {"agree": 13, "disagree": 6, "new": 3, "pending": 0, "unexplained": 0, "error": 0},
-    5: {"agree": 57, "disagree": 6, "new": 3, "pending": 0, "unexplained": 0, "error": 0},
-    6: {"agree": 11, "disagree": 7, "new": 2, "pending": 0, "unexplained": 0, "error": 0},
+# The rows a reduced run (--quick) cannot reproduce, by chapter: each says why in its check (quick_why); every
+# other row of a reduced run must agree, be new, or disagree for its thesis-is-wrong reason (why), as in the
+# full run. Adding an excuse is a change here too.
+QUICK_EXCUSED = {
+    2: set(),
+    3: {"L = 73.5 > L_c: the solution tends to the set-point"},  # t_end 10 s: still converging
+    4: {"distinct oscillating attractors (24 random initial states, switch model)"},  # 3 states: one cycle found
+    5: {"r = 1.01: the branch's stable cycle is the simulated one (top)"},  # the branch stops short of r = 1.01
+    6: {"one viscous coefficient (b+- = 0.0809): distinct limit cycles",  # 3 states: all stick, no cycle
+        "the cycles exist each on its own side of e = 0 (one b)",
+        "the two cycles are no longer symmetrical (one b)",
+        "its projection spans both r = 1 cycles (max|x1| at least theirs)"},
 }
 
 
-def test_chapter_4_reduced_counts(reduced):
-    _, results, _, _ = reduced
-    assert results[4]["counts"] == REDUCED_COUNTS[4]
+def test_a_reduced_run_excuses_only_the_rows_that_say_why():
+    for n in chapters.NUMBERS:
+        checks = chapters.get(n).checks
+        assert len({c.quantity for c in checks}) == len(checks), f"chapter {n}: a row's name is not unique"
+        excused = [c for c in checks if c.quick_why]
+        assert {c.quantity for c in excused} == QUICK_EXCUSED[n]
+        # an excuse of a row the thesis gets wrong (why) or leaves open (new) would excuse nothing
+        assert all(not c.why and c.expect is not None for c in excused)
+
+
+def _declared(numbers, marks=()):
+    """One test per row of the chapters (the row's name in the test's id)."""
+    return [pytest.param(n, c.quantity, id=f"ch{n}: {c.item}: {c.quantity}", marks=marks)
+            for n in numbers for c in chapters.get(n).checks]
+
+
+def _assert_row_as_declared(out, number: int, quantity: str, quick: bool = True) -> None:
+    """The row's status is what its check declares (agreement.expected); a disagreement carries its reason."""
+    check = next(c for c in chapters.get(number).checks if c.quantity == quantity)
+    data = json.loads((out / f"chapter{number}" / "chapter.json").read_text())
+    assert data["quick"] is quick
+    row = next(r for r in data["rows"] if r["quantity"] == quantity)
+    want = agreement.expected(check, quick)
+    assert row["status"] == want, f"{row['status']}, declared {want}: fricobs {row['fricobs']}; note {row['note']}"
+    assert agreement.row_problems(check, row, quick) == []
+    if want == "disagree":
+        assert row["note"].startswith(QUICK) == (quick and not check.why), row["note"]
+
+
+@pytest.mark.parametrize(("number", "quantity"), _declared((2, 4)))
+def test_reduced_row_is_as_declared(reduced, number, quantity):
+    _assert_row_as_declared(reduced[0], number, quantity)
+
+
+def test_reduced_runs_exit_0(reduced, reduced56):
+    """No row of a reduced run is unexplained or failed: reproduce and report exit 0."""
+    _, results, again, report = reduced
+    for payload in (*results.values(), again, report, *reduced56[1].values()):
+        assert payload["exit_code"] == 0, payload.get("error")
 
 
 def test_rerun_reuses_unchanged_results(reduced):
@@ -139,12 +179,7 @@ def reduced56(tmp_path_factory):
     """Chapters 5 and 6, reduced (--quick): continuation, the non-smooth branch and the sampled-data runs."""
     out = tmp_path_factory.mktemp("results56")
     cli = CliRunner()
-    results = {}
-    for n in (5, 6):
-        res = cli.invoke(app, ["reproduce", "--chapter", str(n), "--out", str(out), "--quick", "--json"])
-        assert res.exit_code == 0, res.output
-        results[n] = json.loads(res.stdout)
-    return out, results
+    return out, {n: _reduced(cli, n, out) for n in (5, 6)}
 
 
 @pytest.mark.slow  # long: make test-slow (CI runs it), so that make test stays within 5 minutes
@@ -164,10 +199,34 @@ def test_no_row_of_chapters_5_and_6_is_pending(reduced56, number):
         assert (out / f"chapter{number}" / fig["file"]).stat().st_size > 1000
 
 
-@pytest.mark.parametrize("number", [5, 6])
-def test_chapters_5_and_6_reduced_counts(reduced56, number):
-    _, results = reduced56
-    assert results[number]["counts"] == REDUCED_COUNTS[number]
+@pytest.mark.parametrize(("number", "quantity"), _declared((5, 6)))
+def test_reduced_row_of_chapters_5_and_6_is_as_declared(reduced56, number, quantity):
+    _assert_row_as_declared(reduced56[0], number, quantity)
+
+
+@pytest.fixture(scope="module")
+def reduced3(tmp_path_factory):
+    """Chapter 3, reduced (--quick): about 7 s (its Lyapunov regions, four simulations and their figures)."""
+    out = tmp_path_factory.mktemp("results3")
+    return out, _reduced(CliRunner(), 3, out)
+
+
+# slow: make test-slow (CI runs it), so that make test does not grow by chapter 3's reduced run
+@pytest.mark.parametrize(("number", "quantity"), _declared((3,), marks=pytest.mark.slow))
+def test_reduced_row_of_chapter_3_is_as_declared(reduced3, number, quantity):
+    _assert_row_as_declared(reduced3[0], number, quantity)
+
+
+@pytest.mark.slow
+def test_reduced_chapter_3_report_has_every_row(reduced3):
+    out, payload = reduced3
+    ch = chapters.get(3)
+    _rows((out / "chapter3" / "REPORT.md").read_text(), ch)
+    assert payload["exit_code"] == 0, payload.get("error")
+    assert payload["rows"] == len(ch.checks) and payload["counts"]["pending"] == 0
+    assert agreement.chapter_problems(out, 3, quick=True) == []
+    for fig in json.loads((out / "chapter3" / "chapter.json").read_text())["figures"]:
+        assert (out / "chapter3" / fig["file"]).stat().st_size > 1000
 
 
 def test_table_5_2_folds_agree_in_the_reduced_run(reduced56):
@@ -282,13 +341,71 @@ def test_an_unexplained_row_stored_as_disagree_is_still_counted_apart(tmp_path, 
     assert json.loads(res.stdout)["counts"] == FAILING_COUNTS
 
 
-def test_a_quick_run_explains_its_disagreements_but_not_its_errors(tmp_path, monkeypatch):
-    monkeypatch.setattr(chapters, "get", lambda n: _made_up_chapter(2))
+def _with_a_quick_row(chapter: Chapter) -> Chapter:
+    """The made-up chapter and a row that disagrees in a reduced run only, saying why (quick_why)."""
+    row = Check("Table 9.1", "differs in a reduced run", "1.0", lambda o: 2.0 if o.quick else 1.0, expect=1.0,
+                tol=1e-9, quick_why="the reduced run is shorter")
+    return Chapter(chapter.number, chapter.title, (), chapter.checks + (row,))
+
+
+def test_a_quick_run_excuses_only_the_rows_that_say_why(tmp_path, monkeypatch):
+    made_up = _with_a_quick_row(_made_up_chapter(2))
+    monkeypatch.setattr(chapters, "get", lambda n: made_up)
     res = CliRunner().invoke(app, ["reproduce", "--chapter", "2", "--out", str(tmp_path), "--quick", "--json"])
     assert res.exit_code == 1, res.output
     payload = json.loads(res.stdout)
-    assert payload["counts"] == {**FAILING_COUNTS, "disagree": 2, "unexplained": 0}
-    assert "a check that fails (error)" in payload["error"]["message"]
+    assert payload["counts"] == {**FAILING_COUNTS, "disagree": 2}
+    message = payload["error"]["message"]
+    assert "a check that fails (error)" in message and "differs without a reason (unexplained)" in message
+    rows = {r["quantity"]: r for r in json.loads((tmp_path / "chapter2" / "chapter.json").read_text())["rows"]}
+    assert rows["differs in a reduced run"]["status"] == "disagree"
+    assert rows["differs in a reduced run"]["note"].startswith(f"{QUICK}: the reduced run is shorter")
+    assert rows["differs, explained"]["note"] == "the thesis rounds"  # its own reason, not the reduced run's
+    # the full run does not excuse it: there it agrees
+    res = CliRunner().invoke(app, ["reproduce", "--chapter", "2", "--out", str(tmp_path), "--json"])
+    rows = {r["quantity"]: r for r in json.loads((tmp_path / "chapter2" / "chapter.json").read_text())["rows"]}
+    assert rows["differs in a reduced run"]["status"] == "agree"
+
+
+def test_the_agreement_check_names_every_row_not_as_declared(tmp_path, monkeypatch, capsys):
+    """make thesis-check (python -m fricobs.thesis.agreement): the unexplained, failed and pending rows of a
+    full run, a reason that explains an agreeing row (stale), a reduced run taken for a full one."""
+    made_up = _made_up_chapter(2)
+    stale = Check("Table 9.1", "agrees although explained", "1.0", lambda o: 1.0, expect=1.0, tol=1e-9,
+                  why="the thesis misprints it")
+    made_up = Chapter(2, made_up.title, (), made_up.checks + (stale,))
+    monkeypatch.setattr(chapters, "get", lambda n: made_up)
+    CliRunner().invoke(app, ["reproduce", "--chapter", "2", "--out", str(tmp_path), "--json"])
+    problems = agreement.chapter_problems(tmp_path, 2)
+    assert len(problems) == 4, problems
+    for where, got, want in (("Table 9.1, differs without a reason", "unexplained", "agree"),
+                             ("Table 9.1, a check that fails", "error", "agree"),
+                             ("Figure 9.2, not computable", "pending", "agree"),
+                             ("Table 9.1, agrees although explained", "agree", "disagree")):
+        assert sum(p.startswith(f"chapter 2, {where}: {got}, declared {want}") for p in problems) == 1, problems
+    assert agreement.main([str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "error: chapter 2, Table 9.1, differs without a reason: unexplained, declared agree" in err
+    assert agreement.main([str(tmp_path / "nowhere")]) == 1
+    assert "no readable" in capsys.readouterr().err
+    assert agreement.chapter_problems(tmp_path, 2, quick=True)[0].startswith("chapter 2: ")  # a full run
+
+    # the rows as declared pass; a row left out of chapter.json does not
+    fine = Chapter(2, made_up.title, (), tuple(c for c in made_up.checks if c.quantity in
+                                               ("agrees", "differs, explained", "left open")))
+    monkeypatch.setattr(chapters, "get", lambda n: fine)
+    CliRunner().invoke(app, ["reproduce", "--chapter", "2", "--out", str(tmp_path), "--json"])
+    assert agreement.chapter_problems(tmp_path, 2) == []
+    assert agreement.check(tmp_path, numbers=(2,), say=lambda line: None) == []
+    path = tmp_path / "chapter2" / "chapter.json"
+    data = json.loads(path.read_text())
+    path.write_text(json.dumps({**data, "rows": data["rows"][:2]}))
+    assert agreement.chapter_problems(tmp_path, 2) == [
+        "chapter 2: the rows are not the chapter's checks in order (missing: ['left open']; not declared: [])"]
+    # a disagreement noted with the reduced run's reason in a full run is not explained by the thesis's error
+    path.write_text(json.dumps({**data, "rows": [data["rows"][0], {**data["rows"][1], "note": f"{QUICK}: x"},
+                                                 data["rows"][2]]}))
+    assert "not noted with the thesis-is-wrong reason" in agreement.chapter_problems(tmp_path, 2)[0]
 
 
 def test_the_figure_5_4_branch_is_followed_past_r_1_01():

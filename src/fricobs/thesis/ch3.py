@@ -164,7 +164,8 @@ CHECKS = (
     Check("Figure 3.8", "the exact solution (error coordinates): e stays at about 0 after its first approach", "yes",
           lambda o: _stays(o, "fig3.6"), expect=True, basis="configs/thesis/fig3.6.yaml, e integrated as log|e|"),
     Check("Figure 3.10", "L = 73.5 > L_c: the solution tends to the set-point", "yes", lambda o: _rest(o, "fig3.10"),
-          expect=True),
+          expect=True, quick_why="the reduced run ends at t = 10 s (the full run at 20 s) while x1 is still converging "
+                                 "(max|x1| over its tail about 1e-5 rad): the tail is unresolved, not yet at rest"),
     Check("Figure 3.11", "L = 73.5: e decays without being repelled (no growth of |e|)", "yes",
           lambda o: Value(bool(M.max_rise(o.sim("fig3.10").log10_abs_e) < 0.1),
                           detail=f"largest rise of log10|e|: {M.max_rise(o.sim('fig3.10').log10_abs_e):.3g} decades"),

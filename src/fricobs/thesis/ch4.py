@@ -199,7 +199,9 @@ CHECKS = (
           basis="periodic with k loops needs the k-step return times equal within 1e-3 of a return time"),
     Check("Figure 4.7", "distinct oscillating attractors (24 random initial states, switch model)",
           "2 ('two coexisting limit cycles')", lambda o: _osc_count(o, "fig4.7-attractors"), expect=2,
-          basis="fricobs sweep; cycles grouped by the side of e, max|x1| and period within 2 %"),
+          basis="fricobs sweep; cycles grouped by the side of e, max|x1| and period within 2 %",
+          quick_why="3 random initial states over 60 s (the full sweep: 24 over 150 s) need not reach both "
+                    "mirror-image cycles, one on each side of e = 0"),
     Check("Figure 4.7", "what else attracts at L = 35 (switch model)", "not mentioned",
           lambda o: Value(any(a.kind != "oscillation" for a in o.attractors("fig4.7-attractors")),
                           detail=M.describe([a for a in o.attractors("fig4.7-attractors")

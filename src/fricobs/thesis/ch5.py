@@ -432,7 +432,9 @@ CHECKS = (
           "region: |v| < 10/eps for v = x2 and xh, where friction and compensation are Fs (2/pi) atan(eps v) with the "
           "Stribeck curve flat (|v| << vs); the thesis's '|2/pi atan(eps v)| << 1' is loose: the atan reaches 0.86"),
     Check("Figure 5.4", "r = 1.01: the branch's stable cycle is the simulated one (top)", "yes", _stable_101,
-          expect=True, basis="max|x1| and period within 0.1 %"),
+          expect=True, basis="max|x1| and period within 0.1 %",
+          quick_why="the reduced branch stops 3 points after its fold, short of r = 1.01 (the full run follows it "
+                    "until it passes 1.01)"),
     Check("Figure 5.5", "r = 0.9: max(xh*) of (5.10) decreases with increasing L", "yes",
           lambda o: Value(_decreasing(_eq_widths(o)[1]), detail=", ".join(
               f"L={L:g}: {w:.3g}" for L, w in zip(*_eq_widths(o), strict=True))), expect=True),

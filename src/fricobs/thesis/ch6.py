@@ -245,6 +245,10 @@ def _onset(o):
         "no oscillation"))
 
 
+# why the reduced run (--quick) cannot reproduce the rows on the cycles with one viscous coefficient
+QUICK_ONE_B = ("3 random initial states over 60 s (the full sweep: 24 over 150 s) may all stick in the equilibrium "
+               "set (L = 10 < L_c) and reach neither cycle")
+
 CHECKS = (
     Check("Figure 6.1", "L = 10, r = 1, asymmetric friction: distinct limit cycles (24 random initial states)",
           "2 ('two coexisting limit cycles')", lambda o: _count(o, "fig6.1-attractors"), expect=2, why=_why_two,
@@ -252,9 +256,11 @@ CHECKS = (
     Check("Figure 6.1", "the same with exact stick/slip (treatment: event)", "2",
           lambda o: _count(o, "fig6.1-attractors-event"), expect=2, why=_why_event),
     Check("Figure 6.1", "one viscous coefficient (b+- = 0.0809): distinct limit cycles", "2",
-          lambda o: _count(o, "fig6.1-attractors-one-b"), expect=2),
-    Check("Figure 6.1", "the cycles exist each on its own side of e = 0 (one b)", "yes", _two_sides, expect=True),
-    Check("Figure 6.1", "the two cycles are no longer symmetrical (one b)", "yes", _asym, expect=True),
+          lambda o: _count(o, "fig6.1-attractors-one-b"), expect=2, quick_why=QUICK_ONE_B),
+    Check("Figure 6.1", "the cycles exist each on its own side of e = 0 (one b)", "yes", _two_sides, expect=True,
+          quick_why=QUICK_ONE_B),
+    Check("Figure 6.1", "the two cycles are no longer symmetrical (one b)", "yes", _asym, expect=True,
+          quick_why=QUICK_ONE_B),
     Check("Figure 6.1", "steady states besides the cycles (L = 10 < L_c)", "not mentioned",
           lambda o: Value(M.describe([a for a in _atts(o, "fig6.1-attractors") if a.kind != "oscillation"]) or "none"),
           basis="the equilibrium set (4.38) is not empty for L < L_c"),
@@ -262,7 +268,7 @@ CHECKS = (
     Check("Figure 6.2", "r = 1.01: the cycle crosses e = 0 (invariance lost, the two cycles connected)", "yes",
           _crosses, expect=True),
     Check("Figure 6.2", "its projection spans both r = 1 cycles (max|x1| at least theirs)", "yes", _covers,
-          expect=True),
+          expect=True, quick_why="it is compared with the one-b cycles of the reduced sweep: " + QUICK_ONE_B),
     Check("Figure 6.3", "virtual experiment L = 10: persistent oscillation like the r = 1.01 cycle", "yes",
           _fig63, expect=True, basis="sampled loop at r = 1.01: the measured y keeps moving; its max|y| within 15 % "
           "of the continuous r = 1.01 cycle's max|x1| (figure 6.2)"),

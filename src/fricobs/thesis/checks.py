@@ -4,7 +4,8 @@ A :class:`Check` compares one thing the thesis prints (a number, or a qualitativ
 "persistent oscillation") with fricobs's value. Its status is
 
 * ``agree`` / ``disagree``: compared within the stated tolerance; a disagreement carries the
-  explanation ``why`` (with evidence computed from the runs);
+  explanation ``why`` (with evidence computed from the runs), or in a reduced run (``--quick``) the
+  check's ``quick_why``: what the shortened runs lack to reproduce the row;
 * ``new``: the thesis leaves the question open (``expect is None``), fricobs answers it;
 * ``pending``: fricobs cannot compute it yet (``pending`` names what is missing);
 * ``unexplained``: fricobs disagrees and the check gives no reason (or its evidence failed);
@@ -26,6 +27,7 @@ from .._format import fmt
 STATUSES = ("agree", "disagree", "new", "pending", "unexplained", "error")
 FAILING = ("unexplained", "error")  # rows that make fricobs reproduce / report exit 1
 UNEXPLAINED = "UNEXPLAINED: fricobs differs and the chapter gives no reason"
+QUICK = "reduced run (--quick)"  # how the note of a row excused by its quick_why starts
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,9 @@ class Check:
     it open); ``tol``: absolute tolerance for numbers, ``rel``: relative instead; ``basis``: why that
     tolerance (or how the comparison is made); ``why``: the explanation shown when fricobs disagrees,
     a string or ``why(outputs)``; ``get(outputs)`` returns a :class:`Value` (or a plain value).
+    ``quick_why``: why a reduced run (``--quick``) cannot reproduce the row (what its shortened runs or fewer
+    initial states lack); only a row that says so is excused in a reduced run, any other disagreement there
+    is ``unexplained`` as in the full run.
     """
 
     item: str
@@ -89,6 +94,7 @@ class Check:
     basis: str = ""
     why: str | Callable = ""
     pending: str = ""
+    quick_why: str = ""
 
 
 @dataclass
@@ -153,8 +159,8 @@ def evaluate(check: Check, outputs) -> Row:
         why = check.why(outputs) if callable(check.why) else check.why
     except Exception as exc:  # an explanation without its evidence explains nothing
         why, status = f"UNEXPLAINED: the explanation's evidence failed: {type(exc).__name__}: {exc}", "unexplained"
-    if not why and getattr(outputs, "quick", False):
-        why = "reduced run (--quick: shorter runs, fewer initial states): the full run decides this row"
+    if not why and check.quick_why and getattr(outputs, "quick", False):
+        why = f"{QUICK}: {check.quick_why}; the full run decides this row"
     if not why:
         why, status = UNEXPLAINED, "unexplained"
     note = why
