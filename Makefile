@@ -5,6 +5,7 @@ BIN    := $(VENV)/bin
 FRICOBS := $(BIN)/fricobs
 
 .PHONY: run test test-slow lint bench clean install dev chapter2 chapter3 chapter4 chapter5 chapter6 thesis report
+.PHONY: thesis-check
 .PHONY: ci-sweeps bench-peers
 
 $(BIN)/python:
@@ -64,21 +65,30 @@ lint: $(VENV)/.installed-dev
 	$(BIN)/mypy
 
 ## chapter2 ... chapter6: reproduce one thesis chapter into results/chapterN/ (REPORT.md, figures);
-## reruns reuse results whose config has not changed (QUICK=1: the reduced run of the test suite)
+## reruns reuse results whose config has not changed (QUICK=1: the reduced run of the test suite;
+## THESIS_OUT=DIR: into DIR/chapterN/ instead of results/)
 CHAPTERS := 2 3 4 5 6
-REPRODUCE = $(FRICOBS) reproduce --out results $(if $(QUICK),--quick)
+THESIS_OUT ?= results
+REPRODUCE = $(FRICOBS) reproduce --out $(THESIS_OUT) $(if $(QUICK),--quick)
 
 $(addprefix chapter,$(CHAPTERS)): chapter%: $(VENV)/.installed
 	@start=$$(date +%s); $(REPRODUCE) --chapter $* && echo "make $@: $$(( $$(date +%s) - start )) s"
 
 ## report: assemble results/chapterN/ into results/REPORT.md and results/REPORT.html
 report: $(VENV)/.installed
-	$(FRICOBS) report --out results
+	$(FRICOBS) report --out $(THESIS_OUT)
 
-## thesis: every chapter, then the report
+## thesis: every chapter, then the report; fails (after all of them) if a chapter or the report does
 thesis: $(VENV)/.installed
-	@start=$$(date +%s); for n in $(CHAPTERS); do $(REPRODUCE) --chapter $$n || exit 1; done; \
-	$(FRICOBS) report --out results && echo "make thesis: $$(( $$(date +%s) - start )) s"
+	@start=$$(date +%s); failed=0; for n in $(CHAPTERS); do $(REPRODUCE) --chapter $$n || failed=1; done; \
+	$(FRICOBS) report --out $(THESIS_OUT) || failed=1; \
+	echo "make thesis: $$(( $$(date +%s) - start )) s"; exit $$failed
+
+## thesis-check: every row of THESIS_OUT/chapterN/chapter.json (after make thesis) has the status its chapter
+## declares: agree; new where the thesis leaves it open; disagree only with the chapter's reason the thesis is wrong
+## (QUICK=1: the reduced run, where a row may also disagree for its stated quick reason); CI runs it (.ci/run)
+thesis-check: $(VENV)/.installed
+	$(BIN)/python -m fricobs.thesis.agreement $(if $(QUICK),--quick) $(THESIS_OUT)
 
 ## experiments: virtual experiments of chapter 6 on the sampled-data loop, results/experiments/REPORT.md
 .PHONY: experiments
