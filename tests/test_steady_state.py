@@ -212,3 +212,24 @@ def test_a_lugre_cycle_chattering_eleven_times_a_period_is_periodic():
         assert reversals > 8
         T2, n = maxima_period(tr.t, tr.state("x1"), 150.0)
         assert n >= 8 and abs(T2 - s.period) < 1e-3
+
+
+def test_a_cycle_with_jittering_stick_phases_has_its_own_period_from_every_state():
+    """Figure 4.7's loop (switch model, L = 35, r = 1, 150 s, tail 90 s): the cycle sticks at its turning
+    points, and the end of each stick phase is located to the band's resolution, so its return times jitter by
+    up to 4e-3 of the period while the state at the section repeats to 1e-6. The period is the state's: from the
+    second state the classifier once gave 13.2 s (the spread of k returns falls below any relative tolerance
+    as k grows; 24 random states gave 6.6, 13.2, 19.8, 26.4 and 33.0 s); now each is the one cycle, and
+    agrees with the spacing of x1's maxima over the tail (a second method, to 3e-3 s: the jitter averaged over
+    about 13 swings)."""
+    periods = []
+    for x0 in ([0.1966, -0.0545, 0.0298], [-0.0279, -0.2196, -0.0581], [-0.2835, 0.1521, 0.0229]):
+        cfg = fricobs.load_config(None, {"observer.L": 35.0, "simulation.t_end": 150, "simulation.x0": x0})
+        run = fricobs.run(cfg, tail=90)
+        s = run.steady
+        assert s.classification == "periodic", (x0, s.reason)
+        tr = run.trajectory
+        T2, n = maxima_period(tr.t, tr.state("x1"), 60.0)
+        assert n >= 12 and abs(T2 - s.period) < 3e-3, (x0, s.period, T2)
+        periods.append(s.period)
+    assert np.ptp(periods) < 0.02 * np.mean(periods)  # measured 6.5973-6.6015 s over 15 states

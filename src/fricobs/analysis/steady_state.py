@@ -10,8 +10,9 @@ mid-level by :data:`HYSTERESIS` of its half-range since the last counted one, so
 reverses many times per period (pre-sliding chatter, sticking at the turning points) still crosses its
 section once per period. The mid-level is far from the turning points, where the friction's kink is (at
 zero velocity), so the crossing's time is accurate on any row spacing (a cubic Hermite interpolant of the
-position and its derivative, the velocity). The run is periodic when the crossings' return times and the
-full state at the crossings repeat, every ``k`` crossings for the smallest ``k`` of 1 .. :data:`MAX_RETURNS`.
+position and its derivative, the velocity). The run is periodic when the full state at the crossings repeats,
+every ``k`` crossings for the smallest ``k`` of 1 .. :data:`MAX_RETURNS`, and so do the return times (up to the
+integration's jitter, :func:`_periodic`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,9 @@ REST_VELOCITY = 1e-6  # rad/s: max |x2| over the tail to count as at rest
 REST_POSITION = 1e-6  # rad: |x1| at rest below this counts as the origin
 PERIOD_RTOL = 1e-3  # relative spread of return times, and of the state at the section per state's scale
 MAX_RETURNS = 8  # a periodic orbit may cross its section up to this many times per period
+JITTER_RTOL = 0.02  # return times of a repeating state may differ by this much of the period: the switch
+# model's stick phases end within a few ms (measured: up to 4.1e-3 of figure 4.7's 6.6 s cycle; 1e-3 of a
+# 1 s cycle is one sample of a 1 kHz digital loop)
 HYSTERESIS = 0.5  # the section's gate, as a fraction of the position's half-range over the tail
 QUARTERS = 4  # the tail's statistics are also kept per quarter (the trend of a tail that does not repeat)
 DECAY = 0.9  # a speed amplitude falling by this factor per quarter or faster is still coming to rest
@@ -195,16 +199,23 @@ def _returns(tc, pts, scale, k: int):
 
 
 def _periodic(tc, pts, scale):
-    """``(k, mean period)`` for the smallest ``k`` of 1 .. :data:`MAX_RETURNS` after which the section's
-    crossings repeat (return times within :data:`PERIOD_RTOL` of their mean, the state within PERIOD_RTOL of
-    its scale), with at least two returns seen; else None."""
+    """``(k, mean period)`` for the smallest ``k`` of 1 .. :data:`MAX_RETURNS` after which the state at the
+    section repeats (within :data:`PERIOD_RTOL` of its scale, at least two returns seen) and the return times
+    agree within :data:`JITTER_RTOL` of their mean; else None.
+
+    The period is the state's: in an autonomous loop the time to the next crossing follows from the state at
+    this one, so once the state repeats every ``k`` crossings, return times that still differ are the
+    integration's jitter (a stick phase whose end is located to the band's resolution), not a longer period.
+    A larger ``k`` is then not tried: with a fixed jitter the spread of ``k`` returns falls below any relative
+    tolerance as ``k`` grows, which gave one cycle periods of 1, 2, ... 5 times its own by chance."""
     for k in range(1, MAX_RETURNS + 1):
         if len(tc) < 2 * k + 1:
             break
         periods, moved = _returns(tc, pts, scale, k)
+        if np.max(moved) > PERIOD_RTOL:
+            continue
         T = float(np.mean(periods))
-        if np.ptp(periods) <= PERIOD_RTOL * T and np.max(moved) <= PERIOD_RTOL:
-            return k, T
+        return (k, T) if np.ptp(periods) <= JITTER_RTOL * T else None
     return None
 
 
