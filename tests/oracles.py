@@ -366,3 +366,323 @@ def rest_bound(J, b_obs, L, n1, n2, r, sides, static):
         top = brentq(m, v[i], v[i + 1], xtol=1e-300, rtol=4 * np.finfo(float).eps)
         worst = max(worst, top)
     return worst * (k + n2) / n1
+
+
+# ------------------------------------------------------------------ other controllers, the digital loop, an arm
+#
+# Written from docs/further.md, docs/model.md ("The sampled-data loop") and docs/arms.md ("The loop") with numpy
+# and scipy only, like the oracles above: the exact stick/slip plant (4.1) under any linear controller-observer
+# (reduced- or full-order observer, with or without integral action), the same plant under the digital controller
+# of a `sampling:` section, and a planar two-link arm with smooth friction from its closed-form equations of motion.
+
+
+@dataclass
+class Orbit:
+    """A run of one of the loops below, read at its section and at its turning points."""
+    section: np.ndarray  # times of the downward crossings of x1 (an arm: the watched joint's error) through `level`
+    states: np.ndarray  # the state at each of those crossings
+    turns: list  # (t, x1) where x1 is extremal (x2 = 0 reached, in slip or on sticking)
+    t: np.ndarray  # the accepted steps (and events), in order
+    y: np.ndarray  # the state at t
+    level: float
+    watch: int | None = None  # an arm: the column of the watched joint's position
+    offset: float = 0.0  # an arm: that joint's set point
+
+    @property
+    def x1(self) -> np.ndarray:
+        """The watched position at ``t`` (an arm: the watched joint's error), as the section and turns read it."""
+        return self.y[:, 0] if self.watch is None else self.y[:, self.watch] - self.offset
+
+    def short_tail(self) -> float:
+        """A tail that starts at a maximum of :attr:`x1` and holds exactly two of its downward crossings of the
+        mid-level of its last period (the section a classifier would take): from the top before the second-last
+        of those crossings to the end. Between turning points x1 is monotone, so the crossings are read off the
+        rows."""
+        tc = self.section
+        x1 = self.x1
+        top = max(x for t, x in self.turns if t >= tc[-3])
+        bottom = min(x for t, x in self.turns if t >= tc[-3])
+        mid = 0.5 * (top + bottom)
+        down = self.t[1:][(x1[:-1] > mid) & (x1[1:] <= mid)]
+        t_top = max(t for t, x in self.turns if t < down[-2] and x > mid)
+        return float(self.t[-1] - t_top)
+
+
+@dataclass
+class LoopCycle:
+    period: float  # s, the mean of the last two return times to the section
+    x1_max: float  # rad, max |x1| over the turning points of the last period (x1 is extremal where x2 = 0)
+    drift: float  # s, the change of the return time over the last two returns: the run's distance from the cycle
+    moved: float  # the largest change of the state at the section over the last return, per state's max |.|
+
+
+def orbit_cycle(orbit: Orbit) -> LoopCycle:
+    """Period, amplitude and drift of the cycle an :class:`Orbit` has settled on, from its section and turns."""
+    tc, xs = orbit.section, orbit.states
+    if len(tc) < 3:
+        raise AssertionError(f"{len(tc)} section crossings: no cycle to read")
+    T1, T2 = tc[-2] - tc[-3], tc[-1] - tc[-2]
+    last = [abs(x) for t, x in orbit.turns if t >= tc[-2] - 1e-12]
+    scale = np.maximum(np.max(np.abs(orbit.y), axis=0), 1e-300)
+    return LoopCycle(period=0.5 * (T1 + T2), x1_max=max(last), drift=abs(T2 - T1),
+                     moved=float(np.max(np.abs(xs[-1] - xs[-2]) / scale)))
+
+
+def linear_controller(L=None, l1=None, l2=None, ni=None, b_obs=None, **par):
+    """The controller-observer of docs/further.md as ``(rate, uc, ih, names)``: states ``w`` after ``[x1, x2]`` in
+    the layout's order (``xh1`` with the full-order observer, ``xh``, ``q`` with integral action), ``rate(x1, x2,
+    w)`` their derivatives, ``uc(x1, w) = -n1 x1 - n2 xh - ni q``, ``ih`` the index of ``xh`` in ``w``.
+
+    Reduced (``L``): ``xh' = (uc - b_obs xh) / J + L (x2 - xh)`` (the observer fed ``uc``, (2.8) for PD);
+    full-order (``l1``, ``l2``): ``xh1' = xh + l1 (x1 - xh1)``, ``xh' = (uc - b_obs xh) / J + l2 (x1 - xh1)``;
+    integral action (``ni``): ``q' = x1``."""
+    p = {**THESIS, **par}
+    J, n1, n2 = p["J"], p["n1"], p["n2"]
+    bo = p["b"] if b_obs is None else b_obs
+    full = L is None
+    names = (["xh1"] if full else []) + ["xh"] + (["q"] if ni is not None else [])
+    ih = names.index("xh")
+
+    def uc(x1, w):
+        return -n1 * x1 - n2 * w[ih] - (ni * w[-1] if ni is not None else 0.0)
+
+    def rate(x1, x2, w):
+        u_c = uc(x1, w)
+        xh = w[ih]
+        if full:
+            out = [xh + l1 * (x1 - w[0]), (u_c - bo * xh) / J + l2 * (x1 - w[0])]
+        else:
+            out = [(u_c - bo * xh) / J + L * (x2 - xh)]
+        if ni is not None:
+            out.append(x1)
+        return out
+
+    return rate, uc, ih, names
+
+
+def stick_slip_loop(r, x0, t_end, level=0.0, rtol=1e-12, atol=1e-14, controller=None, **par):
+    """The exact stick/slip plant (4.1) with the compensation (4.2) under the linear controller-observer
+    ``controller = dict(L=...)`` or ``dict(l1=..., l2=...)``, with ``ni=...`` for integral action
+    (:func:`linear_controller`), from ``x0`` (the layout's order) to ``t_end``: DOP853 per phase, as
+    :func:`stick_slip` (slip on the branch of the signs of ``x2`` and ``xh`` until one reaches zero; stick while
+    ``|u| <= Fs``, ``x1`` frozen and the controller's states moving with ``x2 = 0``). The downward crossings of
+    ``x1 = level`` are located by a non-terminal event."""
+    p = {**THESIS, **par}
+    J, Fs, Fc, vs, b, beta = (p[k] for k in ("J", "Fs", "Fc", "vs", "b", "beta"))
+    rate, uc_of, ih, _ = linear_controller(**(controller or {}), **par)
+    nw = len(x0) - 2
+
+    def g_branch(v, s):
+        return stribeck_branch(v, s, Fs, Fc, vs, beta)
+
+    def torque(z, sh):
+        uc = uc_of(z[0], z[2:])
+        fc = Fs * np.sign(uc) if sh == 0 else sh * g_branch(z[2 + ih], sh)  # (4.2)
+        return uc + r * fc
+
+    def sign_of(v):
+        return 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+
+    def xh_rate(z):
+        return rate(z[0], z[1], z[2:])[ih]
+
+    t, y = 0.0, np.array(x0, float)
+    s2, sh = sign_of(y[1]), sign_of(y[2 + ih])
+    if sh == 0.0:
+        sh = sign_of(xh_rate(y))
+    stuck = s2 == 0.0 and abs(torque(y, sh)) <= Fs
+    if s2 == 0.0 and not stuck:
+        s2 = sign_of(torque(y, sh))
+    ts, ys, turns, sec_t, sec_y = [t], [y.copy()], [], [], []
+
+    def section(_, z):
+        return z[0] - level
+
+    section.terminal, section.direction = False, -1.0
+
+    def hit_xh(_, z):
+        return z[2 + ih]
+
+    while t < t_end:
+        if not stuck:
+            def field(_, z, s2=s2, sh=sh):
+                return [z[1], (torque(z, sh) - b * z[1] - s2 * g_branch(z[1], s2)) / J, *rate(z[0], z[1], z[2:])]
+
+            def hit_x2(_, z):
+                return z[1]
+
+            hit_x2.terminal, hit_x2.direction = True, -s2
+            hit_xh.terminal, hit_xh.direction = True, -sh if sh else 0.0
+            evs = [hit_x2, hit_xh, section] if sh else [hit_x2, section]
+        else:
+            def field(_, z):
+                return [0.0, 0.0, *rate(z[0], 0.0, z[2:])]
+
+            def leave_up(_, z, sh=sh):
+                return torque(z, sh) - Fs
+
+            def leave_down(_, z, sh=sh):
+                return torque(z, sh) + Fs
+
+            leave_up.terminal, leave_up.direction = True, 1.0
+            leave_down.terminal, leave_down.direction = True, -1.0
+            hit_xh.terminal, hit_xh.direction = True, -sh if sh else 0.0
+            evs = [leave_up, leave_down, hit_xh] if sh else [leave_up, leave_down]
+        sol = solve_ivp(field, (t, t_end), y, method="DOP853", rtol=rtol, atol=atol, events=evs)
+        if sol.status == -1:
+            raise RuntimeError(sol.message)
+        ts.extend(sol.t[1:])
+        ys.extend(sol.y.T[1:])
+        if not stuck:
+            k = evs.index(section)
+            sec_t.extend(sol.t_events[k])
+            sec_y.extend(sol.y_events[k])
+        if sol.status == 0:
+            break
+        hit = next(i for i, te in enumerate(sol.t_events) if len(te) and evs[i] is not section)
+        t, y = float(sol.t_events[hit][0]), np.array(sol.y_events[hit][0])
+        kind = evs[hit].__name__
+        if kind == "hit_x2":
+            y[1] = 0.0
+            turns.append((t, y[0]))
+            u = torque(y, sh)
+            if abs(u) <= Fs:
+                stuck = True
+            else:
+                s2 = sign_of(u)
+        elif kind == "hit_xh":
+            y[2 + ih] = 0.0
+            sh = sign_of(xh_rate(y))
+            if stuck and abs(torque(y, sh)) > Fs:
+                stuck, s2 = False, sign_of(torque(y, sh))
+        else:
+            stuck, s2 = False, (1.0 if kind == "leave_up" else -1.0)
+    assert len(y) == 2 + nw
+    return Orbit(np.array(sec_t), np.array(sec_y).reshape(-1, len(y)), turns, np.array(ts), np.array(ys), level)
+
+
+def sampled_loop(r, L, rate, x0, t_end, level=0.0, rtol=1e-12, atol=1e-14, **par):
+    """The digital controller of docs/model.md ("The sampled-data loop") on the exact stick/slip plant (4.1):
+    the reduced observer's ``z = xh - L y`` stepped by the ``zoh`` rule, no quantization, noise or delay; at every
+    sample ``t_k = k h``, ``y_k = x1(t_k)``, ``xh_k = z_k + L y_k``, ``uc_k = -n1 y_k - n2 xh_k``, ``u_k = uc_k + r
+    fc(xh_k)`` with (4.2) (``Fs sgn(uc_k)`` at ``xh_k = 0``), and ``z_{k+1} = a z_k - (1 - a) (b1 + b4 L) y_k /
+    b4``, ``a = exp(-b4 h)``. Between samples the plant alone with ``u_k`` held, by DOP853 with events: slip until
+    ``x2 = 0``, then stick if ``|u_k| <= Fs`` (to the next sample at least), else slip the other way. States
+    ``[x1, x2, xh]`` (``xh`` held from its sample), rows at the steps and the samples."""
+    p = {**THESIS, **par}
+    J, Fs, Fc, vs, b, beta, n1, n2 = (p[k] for k in ("J", "Fs", "Fc", "vs", "b", "beta", "n1", "n2"))
+    h = 1.0 / rate
+    n = int(round(t_end / h))
+    b1, b4 = n1 / J, (L * J + b + n2) / J
+    a = math.exp(-b4 * h)
+
+    def g_branch(v, s):
+        return stribeck_branch(v, s, Fs, Fc, vs, beta)
+
+    x = np.array(x0[:2], float)
+    z = x0[2] - L * x[0]
+    ts, ys, turns, sec_t, sec_y = [], [], [], [], []
+
+    def section(_, s):
+        return s[0] - level
+
+    section.terminal, section.direction = False, -1.0
+    for k in range(n + 1):
+        tk = k * h
+        y = x[0]
+        xh = z + L * y
+        uc = -n1 * y - n2 * xh
+        fc = g_branch(xh, 1.0) if xh > 0 else (-g_branch(xh, -1.0) if xh < 0 else Fs * np.sign(uc))
+        u = uc + r * fc
+        ts.append(tk)
+        ys.append([x[0], x[1], xh])
+        if k == n:
+            break
+        t, t_next = tk, (k + 1) * h
+        while t < t_next:
+            if x[1] == 0.0:
+                if abs(u) <= Fs:
+                    break  # stuck to the next sample
+                s2 = 1.0 if u > 0 else -1.0
+            else:
+                s2 = 1.0 if x[1] > 0 else -1.0
+
+            def field(_, s, s2=s2, u=u):
+                return [s[1], (u - b * s[1] - s2 * g_branch(s[1], s2)) / J]
+
+            def stop(_, s):
+                return s[1]
+
+            stop.terminal, stop.direction = True, -s2
+            sol = solve_ivp(field, (t, t_next), x, method="DOP853", rtol=rtol, atol=atol, events=[stop, section])
+            if sol.status == -1:
+                raise RuntimeError(sol.message)
+            for tt, xx in zip(sol.t[1:], sol.y.T[1:], strict=True):
+                ts.append(tt)
+                ys.append([xx[0], xx[1], xh])
+            sec_t.extend(sol.t_events[1])
+            sec_y.extend([[s[0], s[1], xh] for s in sol.y_events[1]])
+            if sol.status == 1:
+                t, x = float(sol.t_events[0][0]), np.array(sol.y_events[0][0])
+                x[1] = 0.0
+                turns.append((t, x[0]))
+            else:
+                t, x = t_next, sol.y[:, -1].copy()
+        z = a * z - (1.0 - a) * (b1 + b4 * L) * y / b4
+    return Orbit(np.array(sec_t), np.array(sec_y).reshape(-1, 3), turns, np.array(ts), np.array(ys), level)
+
+
+def two_link(links, q):
+    """Mass matrix ``M(q)`` and the coefficient ``h = m2 l1 lc2 sin q2`` of the Coriolis and centrifugal terms of a
+    planar two-link chain in the horizontal plane (docs/arms.md, "The plant": joint 1 at the origin, angles
+    relative, link i's mass ``m`` at ``lc`` along it and inertia ``I`` about its centre of mass), in closed form."""
+    (m1, l1, c1, i1), (m2, _, c2, i2) = ((lk["m"], lk["l"], lk["lc"], lk["I"]) for lk in links)
+    cos2 = math.cos(q[1])
+    m12 = i2 + m2 * (c2**2 + l1 * c2 * cos2)
+    M = np.array([[i1 + m1 * c1**2 + i2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * cos2), m12], [m12, i2 + m2 * c2**2]])
+    return M, m2 * l1 * c2 * math.sin(q[1])
+
+
+def coriolis(h, v):
+    """``c(q, v)`` of the planar two-link chain from ``h`` of :func:`two_link`."""
+    return np.array([-h * (2 * v[0] * v[1] + v[1] ** 2), h * v[0] ** 2])
+
+
+def two_link_smooth(links, joints, q_ref, x0, t_end, watch=1, level=0.0, rtol=1e-10, atol=1e-12,
+                    method="Radau"):
+    """The arm loop of docs/arms.md ("The loop") for the horizontal two-link chain with smooth friction (3.1) per
+    joint, from :func:`two_link`'s closed form (no rigid-body library): ``joints`` per joint ``dict(Fs, Fc, vs, b,
+    beta, eps, n1, n2, L, r)``, ``b_obs = b``; ``M x2' = u - c(x1, x2) - B x2 - f(x2)``, ``xh' = L (x2 - xh) + M^-1
+    (uc - c(x1, xh) - B xh)``, ``uc = -N1 (x1 - q_ref) - N2 xh``, ``u = uc + r f(xh)``; states ``[x1.1, x1.2,
+    x2.1, x2.2, xh.1, xh.2]``. The section is the watched joint's position error ``x1 - q_ref`` crossing ``level``
+    downward; the turns its zeros of ``x2``."""
+    P = {k: np.array([j[k] for j in joints], float) for k in joints[0]}
+    q_ref = np.asarray(q_ref, float)
+
+    def f(v):
+        return 2 / np.pi * stribeck(v, P["Fs"], P["Fc"], P["vs"], P["beta"]) * np.arctan(P["eps"] * v)
+
+    def rhs(_, s):
+        x1, x2, xh = s[:2], s[2:4], s[4:]
+        M, h = two_link(links, x1)
+        uc = -P["n1"] * (x1 - q_ref) - P["n2"] * xh
+        u = uc + P["r"] * f(xh)
+        a = np.linalg.solve(M, u - coriolis(h, x2) - P["b"] * x2 - f(x2))
+        dxh = P["L"] * (x2 - xh) + np.linalg.solve(M, uc - coriolis(h, xh) - P["b"] * xh)
+        return np.concatenate([x2, a, dxh])
+
+    def section(_, s):
+        return s[watch] - q_ref[watch] - level
+
+    def turn(_, s):
+        return s[2 + watch]
+
+    section.terminal, section.direction = False, -1.0
+    turn.terminal, turn.direction = False, 0.0
+    sol = solve_ivp(rhs, (0.0, t_end), np.array(x0, float), method=method, rtol=rtol, atol=atol,
+                    events=[section, turn])
+    if sol.status != 0:
+        raise RuntimeError(sol.message)
+    turns = [(float(t), float(s[watch] - q_ref[watch])) for t, s in zip(sol.t_events[1], sol.y_events[1],
+                                                                          strict=True)]
+    return Orbit(sol.t_events[0], sol.y_events[0], turns, sol.t, sol.y.T, level, watch, float(q_ref[watch]))
