@@ -266,15 +266,13 @@ def test_arm_with_exact_compensation_rests_at_its_set_point():
     assert np.max(np.abs(x[2:])) <= 1e-6
 
 
-@pytest.mark.slow  # an oracle of 25,000 samples (6 s) for a known failure: make test-slow
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "the section's state interpolates the held estimate xh (a staircase, two rows at each sample instant) with a "
-    "cubic through four rows: on an exactly periodic sampled cycle the value depends on where the rows fall, by up "
-    "to 1.3e-3 of xh's scale at 250 Hz (3.4e-3 at 200 Hz), above PERIOD_RTOL, so the verdict is 'aperiodic'"))
+@pytest.mark.slow  # an oracle of 25,000 samples (6 s): make test-slow
 def test_a_slowly_sampled_cycle_locked_to_its_samples_is_periodic():
     """250 Hz, otherwise the sampled case above: the oracle's last returns are 1968 samples each (to 1e-6 of a
-    sample), and fricobs's own section crossings return after 1968 samples too; the state at the section repeats
-    but for the interpolated xh."""
+    sample). The held estimate xh is a staircase with two rows at each sample instant; a cubic through four
+    rows once gave it a value at the section that moved by 1.3e-3 of its scale from return to return (3.4e-3 at
+    200 Hz), so the verdict was 'aperiodic'; a state equal in the two rows around the crossing is now that
+    value (at 200 Hz too)."""
     cfg = config.override(CASES["sampled"].cfg, {"sampling.rate": 250.0, "simulation.t_end": 100})
     orbit = oracles.sampled_loop(1.05, 73.5, 250.0, [1.0, 0, 0], 100.0)
     returns = np.diff(orbit.section[orbit.section >= 50.0]) * 250.0
@@ -282,3 +280,5 @@ def test_a_slowly_sampled_cycle_locked_to_its_samples_is_periodic():
     s = fricobs.run(cfg, tail=50.0).steady
     assert s.classification == "periodic", s.reason
     assert abs(s.period - 1968 / 250.0) < 1e-9
+    s = fricobs.run(config.override(cfg, {"sampling.rate": 200.0}), tail=50.0).steady
+    assert s.classification == "periodic" and abs(s.period - 1626 / 200.0) < 1e-9, (s.reason, s.period)

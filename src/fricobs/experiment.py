@@ -94,8 +94,9 @@ def run(cfg, progress=None, tail: float | None = None, detail: bool = True, sink
     else:
         def blocks():
             return ((traj.t, traj.x, traj.e),)
+    held = steady_state.held_states(traj.layout) if cfg.sampling is not None else ()
     if cfg.plant.arm:
-        steady = steady_state.classify_arm_blocks(blocks, t_from, t_last, traj.layout, cfg.q_ref(), t_first)
+        steady = steady_state.classify_arm_blocks(blocks, t_from, t_last, traj.layout, cfg.q_ref(), t_first, held)
     else:
-        steady = steady_state.classify_blocks(blocks, t_from, t_last, traj.layout, t_first)
+        steady = steady_state.classify_blocks(blocks, t_from, t_last, traj.layout, t_first, held)
     return Experiment(cfg, traj, steady)

@@ -115,8 +115,9 @@ class _Section:
     cubic through the four rows around the crossing), block by block. Rows are carried
     between blocks so that every crossing sees the rows around it as in a single block."""
 
-    def __init__(self, t_from: float, level: float, high: float, layout: Layout):
+    def __init__(self, t_from: float, level: float, high: float, layout: Layout, held: tuple[str, ...] = ()):
         self.t_from, self.level, self.high, self.layout = t_from, level, high, layout
+        self.held = [layout.index(name) for name in held if name in layout]
         self.carry = None  # the last rows of the previous block: (t, x1, x2, x), and their first row's index
         self.offset = 0
         self.next_pair = 0  # index (in the tail) of the next pair of rows to look at
@@ -170,17 +171,23 @@ class _Section:
         s = np.asarray(counted)
         th = _hermite_root(t[s], t[s + 1], x1[s] - self.level, x1[s + 1] - self.level, x2[s], x2[s + 1])
         tc = t[s] + th * (t[s + 1] - t[s])
-        if len(t) >= 4:  # the state there: the cubic through the four rows around the crossing
+        pts = x[s] + th[:, None] * (x[s + 1] - x[s])  # the state there: linear between the two rows, ...
+        if len(t) >= 4:  # ... or the cubic through the four rows around the crossing where their times differ
             j = np.clip(s - 1, 0, len(t) - 4)
-            pts = np.zeros((len(s), x.shape[1]))
-            for m in range(4):
-                w = np.ones(len(s))
-                for q in range(4):
-                    if q != m:
-                        w *= (tc - t[j + q]) / (t[j + m] - t[j + q])
-                pts += w[:, None] * x[j + m]
-        else:
-            pts = x[s] + th[:, None] * (x[s + 1] - x[s])
+            rows = j[:, None] + np.arange(4)
+            distinct = np.all(np.diff(t[rows], axis=1) > 0.0, axis=1)  # a sample instant has two rows
+            if distinct.any():
+                jd, td = j[distinct], tc[distinct]
+                cubic = np.zeros((len(jd), x.shape[1]))
+                for m in range(4):
+                    w = np.ones(len(jd))
+                    for q in range(4):
+                        if q != m:
+                            w *= (td - t[jd + q]) / (t[jd + m] - t[jd + q])
+                    cubic += w[:, None] * x[jd + m]
+                pts[distinct] = cubic
+        if self.held:  # a state held between samples (the digital controller's): its value over the interval
+            pts[:, self.held] = x[s][:, self.held]
         pts[:, self.layout.names.index("x1")] = self.level
         self.times.append(tc)
         self.points.append(pts)
@@ -275,9 +282,12 @@ def _unresolved(st: _Stats, tc, pts, t_to: float, t_start: float) -> tuple[str, 
 
 
 def classify_blocks(blocks: Blocks, t_from: float, t_to: float, layout: Layout = LOOP_LAYOUT,
-                    t_start: float = 0.0) -> SteadyState:
+                    t_start: float = 0.0, held: tuple[str, ...] = ()) -> SteadyState:
     """Classify the rows of ``blocks`` from ``t_from`` on (the run ends at ``t_to``, started at ``t_start``),
-    reading them twice, a block at a time (:data:`Blocks`)."""
+    reading them twice, a block at a time (:data:`Blocks`). ``held``: the states a digital controller holds
+    between its samples (:func:`held_states`); at the section each is the value held over the interval (the
+    earlier of the two rows around the crossing: a row at a sample instant holds the value after the update),
+    not an interpolant across the staircase."""
     st = _Stats(t_from, t_to, layout)
     for t, x, e in blocks():
         st.add(np.asarray(t), np.asarray(x), np.asarray(e))
@@ -287,7 +297,7 @@ def classify_blocks(blocks: Blocks, t_from: float, t_to: float, layout: Layout =
         kind = "rest_origin" if abs(x1_end) <= REST_POSITION else "rest_set"
         return SteadyState(kind, steady_state_error=abs(x1_end), period=None, **common)
     level = 0.5 * (st.x1_max + st.x1_min)
-    sec = _Section(t_from, level, level + HYSTERESIS * 0.5 * (st.x1_max - st.x1_min), layout)
+    sec = _Section(t_from, level, level + HYSTERESIS * 0.5 * (st.x1_max - st.x1_min), layout, held)
     for t, x, _ in blocks():
         sec.add(np.asarray(t), np.asarray(x))
     sec.add(None, None, final=True)
@@ -298,6 +308,17 @@ def classify_blocks(blocks: Blocks, t_from: float, t_to: float, layout: Layout =
     reason, need = _unresolved(st, tc, pts, t_to, t_start)
     return SteadyState("unresolved", steady_state_error=None, period=None, reason=reason, tail_suggested=need,
                        **common)
+
+
+PLANT_STATES = ("x1", "x2", "z", "ua")
+"""The states of the physical plant (position, velocity, LuGre's bristles, the actuator's torque): continuous in a
+sampled-data loop, whose other states (observer, integral, adaptation) the digital controller holds."""
+
+
+def held_states(layout: Layout) -> tuple[str, ...]:
+    """The states of ``layout`` a digital controller holds between its samples: every state but the plant's
+    (an arm's per joint: ``xh.elbow`` is held, ``x2.elbow`` is not)."""
+    return tuple(n for n in layout.names if n.split(".")[0] not in PLANT_STATES)
 
 
 def window(t_first: float, t_last: float, tail: float | None) -> float:
@@ -330,7 +351,7 @@ class ArmSteadyState(SteadyState):
 
 
 def classify_arm_blocks(blocks: Blocks, t_from: float, t_to: float, layout: Layout, q_ref,
-                        t_start: float = 0.0) -> ArmSteadyState:
+                        t_start: float = 0.0, held: tuple[str, ...] = ()) -> ArmSteadyState:
     """Classify an arm's rows from ``t_from`` on, joint by joint (:class:`ArmSteadyState`)."""
     from ..model.layout import joints_of
 
@@ -341,7 +362,8 @@ def classify_arm_blocks(blocks: Blocks, t_from: float, t_to: float, layout: Layo
             for t, x, e in blocks():
                 yield t, LOOP_LAYOUT.stack(x1=layout.column(x, f"x1.{j}") - q_ref[i], x2=layout.column(x, f"x2.{j}"),
                                            xh=layout.column(x, f"xh.{j}")), np.asarray(e)[:, i]
-        per[j] = classify_blocks(joint, t_from, t_to, LOOP_LAYOUT, t_start)
+        per[j] = classify_blocks(joint, t_from, t_to, LOOP_LAYOUT, t_start,
+                                 ("xh",) if f"xh.{j}" in held else ())
     kinds = [s.classification for s in per.values()]
     if all(k.startswith("rest") for k in kinds):
         kind = "rest_origin" if all(k == "rest_origin" for k in kinds) else "rest_set"
