@@ -56,6 +56,53 @@ def rng():
     return np.random.default_rng(12345)
 
 
+COMPILE_HEAVY = {
+    # Tests that alone (in the quick suite) need a kernel family, each costing 10-55 CPU-s to compile on a
+    # fresh clone (numba specialises an integrator per model family and argument types): they run in
+    # `make test-slow`, which CI runs too, so that `make test` compiles fewer families. Measured by recording
+    # numba's compile events per test on a cold cache (contended CPU-s, the family each needs alone):
+    "tests/test_arm.py::test_sampled_arm_writes_its_samples": "the sampled arm (108)",
+    "tests/test_sampled.py::test_high_rate_converges_to_the_continuous_loop_at_first_order": "sampled smooth (79)",
+    "tests/test_streaming.py::test_sampled_chunks_change_no_step_no_row_and_no_sample[chunk0-smooth]": "sampled smooth",
+    "tests/test_streaming.py::test_sampled_chunks_change_no_step_no_row_and_no_sample[chunk1-smooth]": "sampled smooth",
+    "tests/test_streaming.py::test_sampled_chunks_change_no_step_no_row_and_no_sample[chunk0-lugre]":
+        "sampled LuGre (101)",
+    "tests/test_streaming.py::test_sampled_chunks_change_no_step_no_row_and_no_sample[chunk1-lugre]": "sampled LuGre",
+    "tests/test_streaming.py::test_sampled_chunks_change_no_step_no_row_and_no_sample[chunk0-full-integral]":
+        "sampled full-order PID (37)",
+    "tests/test_streaming.py::test_sampled_chunks_change_no_step_no_row_and_no_sample[chunk1-full-integral]":
+        "sampled full-order PID",
+    "tests/test_further.py::test_sampled_integral_state_is_the_sum_of_the_measurements": "sampled PID (30)",
+    "tests/test_adaptive.py::test_bounds_hold_on_the_noisy_digital_loop": "sampled drift and adaptation (39)",
+    "tests/test_frames.py::test_samples_drift_and_adaptation_round_trip": "sampled drift and adaptation",
+    "tests/test_reference.py::test_json_keys_are_documented": "sampled drift and adaptation",
+    "tests/test_blocks.py::test_loop_in_estimate_coordinates_is_plant_plus_controller_plus_observer":
+        "loop.rhs called from Python (46)",
+    "tests/test_blocks.py::test_plant_jacobian_matches_finite_differences": "kernels.jacobian from Python (42)",
+    "tests/test_blocks.py::test_plant_alone_with_held_torque_matches_the_closed_form_in_slip": "dopri5, plant (26)",
+    "tests/test_blocks.py::test_radau5_runs_van_der_pol_of_the_ivp_test_set": "radau5, van der Pol (28)",
+    "tests/test_blocks.py::test_radau5_van_der_pol_converges_at_the_method_order": "radau5, van der Pol",
+    "tests/test_continuation.py::test_collocation_finds_the_van_der_pol_cycle_and_its_trivial_multiplier":
+        "radau5, van der Pol",
+    "tests/test_dop853.py::test_a_stage_that_overflows_is_rejected_not_taken_as_exact": "dopri5, a test field (20)",
+    "tests/test_dop853.py::test_dense_output_on_a_grid_matches_the_closed_form": "dop853, plant (20)",
+    "tests/test_dop853.py::test_error_falls_at_the_order_of_the_method": "dop853, plant",
+    "tests/test_dop853.py::test_plant_in_slip_matches_the_closed_form": "dop853, plant",
+    "tests/test_dop853.py::test_van_der_pol_matches_an_independent_integrator": "dop853, van der Pol (16)",
+    "tests/test_arm.py::test_simulate_writes_the_arm_file": "radau5, arm (52)",
+    "tests/test_arm.py::test_two_link_arm_equals_a_scipy_script_of_section_9": "radau5, arm",
+    "tests/test_arm.py::test_zero_observer_error_stays_exactly_zero": "radau5, arm",
+    "tests/test_arm_stability.py::test_two_root_finders_agree_and_simulations_cross_there": "radau5, arm",
+    "tests/test_arm.py::test_energy_of_the_unforced_arm_is_conserved": "dop853, arm (40)",
+    "tests/test_arm.py::test_one_link_chain_is_the_thesis_link[dop853": "dop853, arm",
+}
+
+
+def _compile_heavy(nodeid: str) -> bool:
+    return any(nodeid == key or nodeid.startswith(key + "[") or (key.endswith("[dop853") and nodeid.startswith(key))
+               for key in COMPILE_HEAVY)
+
+
 def pytest_collection_modifyitems(config, items):
     """Tests that share a module-scoped fixture run in one xdist worker under ``--dist loadgroup``:
     otherwise every worker would compute the fixture (a reduced thesis chapter takes a minute) again.
@@ -84,3 +131,6 @@ def pytest_collection_modifyitems(config, items):
             shared[item] = keys[0]
     for item, key in shared.items():
         item.add_marker(pytest.mark.xdist_group(root(key)))
+    for item in items:
+        if _compile_heavy(item.nodeid):
+            item.add_marker(pytest.mark.slow)
