@@ -53,11 +53,12 @@ bench: $(VENV)/.installed-dev
 	$(BIN)/python bench/sweep.py --output bench/RESULTS-sweep.md
 	$(BIN)/python bench/cold_start.py --output bench/RESULTS-cold-start.md
 
-## bench-peers: the optional peers of make bench: AUTO-07p through bifpy (it builds AUTO's Fortran sources with
-## Debian's gfortran); a bench-only peer, not a dependency of fricobs
+## bench-peers: the optional peers of make bench (bench/peers.py, bench/continuation.py): AUTO-07p through bifpy (it
+## builds AUTO's Fortran sources with Debian's gfortran), numbalsoda (LSODA, DOP853), CasADi (CVODES); bench-only
+## peers, not dependencies of fricobs
 bench-peers: $(VENV)/.installed-dev
 	command -v gfortran >/dev/null || (apt-get update && apt-get install -y gfortran)
-	$(BIN)/python -m pip install --quiet bifpy
+	$(BIN)/python -m pip install --quiet bifpy numbalsoda casadi
 
 ## lint: ruff on the sources and tests, mypy on the public API (the files and settings of [tool.mypy] in pyproject.toml)
 lint: $(VENV)/.installed-dev

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Continuation benchmark (issues 12, 22): the Table 5.2 branch as a user runs it, beside AUTO-07p.
+"""Continuation benchmark (issues 12, 22, 31): the Table 5.2 branch as a user runs it, beside AUTO-07p.
 
 ``.venv/bin/python bench/continuation.py`` times the full default command
 
@@ -11,8 +11,11 @@ the Floquet multipliers of every point, the shooting check of the fold, the HDF5
 file and the figure) and, where AUTO-07p is installed (``bifpy``: ``make
 bench-peers``), the same branch in AUTO-07p (``bench/auto_peer.py``) in the same
 run, alternating with it, ``--repeat`` times each after one untimed warm-up of
-each. Reports medians, the ratio per point and per branch, and how closely the
-two agree (folds, trivial multipliers). Without AUTO it says so and compares the
+fricobs: AUTO natively compiled (bifpy ``transpile=True``, the model traced into
+Fortran: the executables alone and the whole calls) and AUTO through Python
+callbacks into fricobs's kernels. Reports medians, the ratio per point and per
+branch, and how closely they agree (folds, trivial multipliers). The four Table
+5.2 rows side by side: ``bench/peers.py``. Without AUTO it says so and compares the
 per-point time with the stored AUTO figure of issue 22 (0.08 s a point), flagged
 as not side by side. Prints a Markdown table; ``--output FILE`` also writes it.
 """
@@ -39,9 +42,12 @@ sys.path.insert(0, str(HERE))
 import auto_peer  # noqa: E402
 
 
-def fricobs_run(tmp: Path) -> dict:
+def fricobs_run(tmp: Path, sets=()) -> dict:
+    """``fricobs continue CONFIG [--set s ...] -o ... --json`` as a process: its JSON, plus ``command_wall_s``."""
     exe = Path(sys.executable).with_name("fricobs")
     cmd = [str(exe), "continue", CONFIG, "-o", str(tmp / "t52.h5"), "--json"]
+    for s in sets:
+        cmd += ["--set", s]
     t0 = time.perf_counter()
     out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t0
@@ -52,9 +58,9 @@ def fricobs_run(tmp: Path) -> dict:
     return payload
 
 
-def auto_run(cfg):
+def auto_run(cfg, transpile: bool = False):
     t0 = time.perf_counter()
-    res = auto_peer.run(cfg)
+    res = auto_peer.run(cfg, transpile=transpile)
     res.total_wall_s = time.perf_counter() - t0
     return res
 
@@ -72,72 +78,93 @@ def main(argv=None):
     from fricobs import config
 
     cfg = config.load(str(ROOT / CONFIG), [])
-    why = "left out (--no-auto)" if args.no_auto else auto_peer.available()
+    why = {}
+    for name, transpile in (("native", True), ("callbacks", False)):
+        why[name] = "left out (--no-auto)" if args.no_auto else auto_peer.available(transpile)
+    runs: dict = {"native": [], "callbacks": []}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         fricobs_run(tmp)  # warm-up: numba cache load (or compilation); AUTO's Fortran needs none
-        fr, au = [], []
-        for _ in range(args.repeat):  # alternating, so that the load of the shared machine hits both alike
+        fr = []
+        for _ in range(args.repeat):  # alternating, so that the load of the shared machine hits all alike
             fr.append(fricobs_run(tmp))
-            if why is None:
-                try:
-                    au.append(auto_run(cfg))
-                except Exception as exc:  # AUTO installed but failing: say so, no ratio
-                    why = f"installed, but the AUTO run failed: {type(exc).__name__}: {exc}"
+            for name, transpile in (("native", True), ("callbacks", False)):
+                if why[name] is None:
+                    try:
+                        runs[name].append(auto_run(cfg, transpile))
+                    except Exception as exc:  # AUTO installed but failing: say so, no ratio
+                        why[name] = f"installed, but the AUTO run failed: {type(exc).__name__}: {exc}"
     last = fr[-1]
     points = last["points"]
     cmd_wall = med([r["command_wall_s"] for r in fr])
     branch_wall = med([r["wall_s"] for r in fr])
     fold = last["folds"][0] if last["folds"] else {}
+    names = [n for n in ("native", "callbacks") if why[n] is None and runs[n]]
+    titles = {"native": "AUTO-07p natively compiled (bifpy transpile=True)",
+              "callbacks": "AUTO-07p through Python callbacks"}
     lines = [
         f"`fricobs continue {CONFIG}` (the full command as a user runs it) against AUTO-07p on the same branch: "
         f"Hopf point -> fold -> stable cycles at r = 1.01, Floquet multipliers at every point. Medians of "
-        f"{args.repeat} alternating runs (fricobs after one warm-up run: its compiled-kernel cache).",
+        f"{args.repeat} alternating runs (fricobs after one warm-up run: its compiled-kernel cache). AUTO: NTST = "
+        f"{auto_peer.NTST}, NCOL = 4, adaptive mesh, analytic Jacobian, EPSL = EPSU = EPSS = 1e-8 "
+        "(bench/auto_peer.py); natively compiled, its whole calls include tracing the model with sympy and "
+        "gfortran, the executables alone do not.",
         "",
-        "| quantity | fricobs | AUTO-07p |",
-        "| --- | --- | --- |",
+        "| quantity | fricobs | " + " | ".join(titles[n] for n in names) + " |",
+        "| --- | --- |" + " --- |" * len(names),
     ]
-    if why is None:
-        a = au[-1]
-        a_wall = med([x.wall_s for x in au])
-        a_total = med([x.total_wall_s for x in au])
-        a_pp = med([x.per_point_s for x in au])
+    missing = [f"{titles[n]} not run: {why[n]} (make bench-peers installs it)" for n in ("native", "callbacks")
+               if n not in names]
+    if names:
+        au = {n: runs[n][-1] for n in names}
+        total = {n: med([x.total_wall_s for x in runs[n]]) for n in names}
+        alone = {n: med([x.exe_total_s if n == "native" else x.wall_s for x in runs[n]]) for n in names}
+        per_point = {n: med([(x.exe_s if n == "native" else x.wall_s) / max(x.points, 1) for x in runs[n]])
+                     for n in names}
+
+        def row(label, f_cell, fn):
+            return f"| {label} | {f_cell} | " + " | ".join(fn(n) for n in names) + " |"
+
         lines += [
-            f"| branch points | {points} | {a.points} (NTST = {a.ntst}, NCOL = 4, adaptive mesh) |",
-            f"| last r | {last['last_value']:.6f} | {a.last_r:.6f} |",
-            f"| wall per branch: full command / AUTO's three runs | {cmd_wall:.2f} s | {a_total:.2f} s |",
-            f"| wall per branch: the continuation alone (fricobs wall_s; AUTO: the cycle runs) | "
-            f"{branch_wall:.2f} s | {a_wall:.2f} s |",
-            f"| wall per point: continuation alone | {1e3 * branch_wall / points:.1f} ms | {1e3 * a_pp:.1f} ms |",
-            f"| ratio AUTO / fricobs per branch (full command; continuation alone) | "
-            f"{a_total / cmd_wall:.2f}x; {a_wall / branch_wall:.2f}x | |",
-            f"| ratio AUTO / fricobs per point (continuation alone) | {a_pp / (branch_wall / points):.2f}x | |",
-            f"| r_b | {last['hopf'][0]['r']:.10f} | {a.hopf:.10f} |",
-            f"| r_Fold | {fold.get('r', float('nan')):.12f} | {', '.join(f'{v:.10f}' for v in a.folds)} "
-            f"(AUTO writes 11 digits) |",
-            f"| r_Fold fricobs - AUTO | {fold.get('r', float('nan')) - a.folds[0]:.1e} | |" if a.folds else
-            "| r_Fold fricobs - AUTO | AUTO found no fold | |",
-            f"| largest trivial-multiplier error | {last['max_trivial_multiplier_error']:.1e} | "
-            f"{a.trivial_error:.1e} |",
+            row("branch points", str(points), lambda n: f"{au[n].points}" + (
+                "" if au[n].reached else f" (stopped short of r = {au[n].until:g}: no convergence, MX)")),
+            row("last r", f"{last['last_value']:.6f}", lambda n: f"{au[n].last_r:.6f}"),
+            row("wall per branch: full command / AUTO's three calls", f"{cmd_wall:.2f} s",
+                lambda n: f"{total[n]:.2f} s"),
+            row("wall per branch: the continuation alone (fricobs wall_s; AUTO native: its executables; "
+                "callbacks: the cycle runs)", f"{branch_wall:.2f} s", lambda n: f"{alone[n]:.2f} s"),
+            row("wall per point: continuation alone (AUTO: the cycle runs)", f"{1e3 * branch_wall / points:.1f} ms",
+                lambda n: f"{1e3 * per_point[n]:.1f} ms"),
+            row("ratio AUTO / fricobs per branch (full command; continuation alone)", "",
+                lambda n: f"{total[n] / cmd_wall:.2f}x; {alone[n] / branch_wall:.2f}x"),
+            row("ratio AUTO / fricobs per point (continuation alone)", "",
+                lambda n: f"{per_point[n] / (branch_wall / points):.2f}x"),
+            row("r_b", f"{last['hopf'][0]['r']:.10f}", lambda n: f"{au[n].hopf:.10f}"),
+            row("r_Fold", f"{fold.get('r', float('nan')):.12f}",
+                lambda n: f"{', '.join(f'{v:.10f}' for v in au[n].folds)} (AUTO writes 11 digits)"),
+            row("r_Fold AUTO - fricobs", "", lambda n: f"{au[n].folds[0] - fold.get('r', float('nan')):.1e}"
+                if au[n].folds else "AUTO found no fold"),
+            row("largest trivial-multiplier error", f"{last['max_trivial_multiplier_error']:.1e}",
+                lambda n: f"{au[n].trivial_error:.1e}"),
         ]
     else:
         lines += [
-            f"| branch points | {points} | AUTO-07p not run: {why} (make bench-peers installs it) |",
-            f"| wall per branch: full command | {cmd_wall:.2f} s | not side by side |",
-            f"| wall per branch: the continuation alone (wall_s) | {branch_wall:.2f} s | |",
-            f"| wall per point: continuation alone | {1e3 * branch_wall / points:.1f} ms | stored figure "
-            f"{1e3 * STORED_AUTO_PER_POINT:.0f} ms (issue 22), NOT side by side |",
-            f"| ratio stored AUTO / fricobs per point (NOT side by side) | "
-            f"{STORED_AUTO_PER_POINT / (branch_wall / points):.2f}x | |",
-            f"| r_b | {last['hopf'][0]['r']:.10f} | |",
-            f"| r_Fold | {fold.get('r', float('nan')):.12f} | |",
-            f"| largest trivial-multiplier error | {last['max_trivial_multiplier_error']:.1e} | |",
+            f"| branch points | {points} |",
+            f"| wall per branch: full command | {cmd_wall:.2f} s |",
+            f"| wall per branch: the continuation alone (wall_s) | {branch_wall:.2f} s |",
+            f"| wall per point: continuation alone | {1e3 * branch_wall / points:.1f} ms (stored AUTO figure, "
+            f"callbacks, issue 22, NOT side by side: {1e3 * STORED_AUTO_PER_POINT:.0f} ms) |",
+            f"| r_b | {last['hopf'][0]['r']:.10f} |",
+            f"| r_Fold | {fold.get('r', float('nan')):.12f} |",
+            f"| largest trivial-multiplier error | {last['max_trivial_multiplier_error']:.1e} |",
         ]
+    pad = " |" * len(names)
     if fold.get("shooting_r") is not None:
-        lines.append(f"| r_Fold by shooting (the second method), differs by | {fold['methods_differ']:.1e} | |")
-    lines += [f"| stop | {last['stop']} | |",
+        lines.append(f"| r_Fold by shooting (the second method), differs by | {fold['methods_differ']:.1e} |{pad}")
+    lines += [f"| stop | {last['stop']} |{pad}",
               f"| machine | {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-              f"Python {platform.python_version()} | |"]
+              f"Python {platform.python_version()} |{pad}"]
+    lines += [""] + [f"* {m}" for m in missing] if missing else []
     text = "\n".join(lines)
     print(text)
     if args.output:
