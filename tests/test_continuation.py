@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -176,9 +177,10 @@ def test_cli_continue_json_keys_and_figure(tmp_path):
     result = CliRunner().invoke(app, ["continue", "--set", "friction.model=smooth", "--set", "friction.treatment=",
                                       "--set", "friction.eta=", "--set", "friction.eps=1e4", "--set",
                                       "observer.L=73.5", "--max-points", "8", "--no-shooting", "-o", str(out),
-                                      "--json"])
+                                      "--json", "--plot"])
     assert result.exit_code == 0, result.output
     payload = json.loads(result.stdout)
+    assert payload["figure"] == str(tmp_path / "b.png")
     for key in ("output", "points", "hopf", "folds"):
         assert key in payload
     assert payload["points"] == 8 and payload["output"] == str(out)
@@ -318,3 +320,18 @@ def test_a_fold_beyond_the_until_value_ends_the_run_after_its_points():
     (fold,) = res.branch.of_kind("fold")
     assert res.branch.stop.startswith("fold 1 at 1.00061813") and "lies beyond 1.0001" in res.branch.stop
     assert len(res.branch.points) == fold.index + 1 + 2 + 1
+
+
+def test_cli_continue_draws_no_figure_unless_asked(tmp_path):
+    """The figure is opt-in (--plot): without it the command writes the branch file only, `figure` is null, and
+    `fricobs plot` draws the same figure from the file later."""
+    out = tmp_path / "b.h5"
+    cli = CliRunner()
+    table52 = str(Path(__file__).resolve().parents[1] / "configs" / "table-5.2.yaml")
+    result = cli.invoke(app, ["continue", table52, "--max-points", "4", "--no-shooting", "-o", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["figure"] is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.h5"]
+    drawn = cli.invoke(app, ["plot", str(out)])
+    assert drawn.exit_code == 0, drawn.output
+    assert (tmp_path / "b.png").stat().st_size > 1000

@@ -889,11 +889,11 @@ def _parse_range(text: str | tuple[float, float] | None) -> tuple[float, float] 
 
 def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str = "compensation.r",
                     start: str = "hopf", max_points: int = 150, range: str | tuple[float, float] | None = None,
-                    intervals: int = 64, orbit_stride: int = 5, shooting: bool = True,
+                    intervals: int = 64, orbit_stride: int = 5, shooting: bool = True, plot: bool = False,
                     output: PathLike | None = None, progress: Callable[[int, float, int], None] | bool | None = None,
                     command: str | None = None) -> BranchResult:
     """A branch of limit cycles (thesis section 5.1; ``fricobs continue``), written to ``output`` (default
-    ``results/<config name>-branch.h5``) with its ``branch`` figure.
+    ``results/<config name>-branch.h5``); ``plot``: its ``branch`` figure beside it too (``figure``; else None).
 
     Options as the command's: ``param`` (``compensation.r``, ``observer.L``, ``controller.n2``,
     ``friction.eps``), ``start`` (``--from``: ``hopf`` or ``simulation``), ``max_points`` (at least 3),
@@ -912,6 +912,8 @@ def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str
     conf = load(cfg, values, one_link="continue")
     out_path = check_output(_fs(output) or Path("results") / f"{conf.name}-branch.h5", (".h5", ".hdf5"),
                             inputs=_inputs(cfg, conf))
+    if plot:
+        check_output(out_path.with_suffix(".png"), (".png",), inputs=_inputs(cfg, conf), what="--plot")
 
     nonsmooth_loop = conf.friction.model == "nonsmooth"
     if nonsmooth_loop and param != "compensation.r":
@@ -920,11 +922,11 @@ def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str
     with _shown(progress, "continue", NONSMOOTH_BRANCH_POINTS if nonsmooth_loop else max_points,
                 lambda bar: lambda points, value, total: bar.update(points, total, f"{param} = {value:.9g}")) as report:
         return _continue(conf, param, start, max_points, bounds, intervals, orbit_stride, shooting, out_path, report,
-                         command)
+                         command, plot)
 
 
 def _continue(conf, param, start, max_points, bounds, intervals, orbit_stride, shooting, out_path, progress,
-              command) -> BranchResult:
+              command, plot: bool = False) -> BranchResult:
     from . import results
     from .analysis.continuation import branch as B
     from .analysis.continuation import driver
@@ -945,7 +947,7 @@ def _continue(conf, param, start, max_points, bounds, intervals, orbit_stride, s
         res = driver.run(conf, param, start, settings, confirm=shooting, progress=reporting(max_points))
     groups, attrs = res.tables(orbit_stride)
     path = results.write_branch(out_path, conf, groups, attrs, _command("continue_branch", command))
-    payload = {**res.summary(str(path)), "figure": _figure(path, "branch")}
+    payload = {**res.summary(str(path)), "figure": _figure(path, "branch") if plot else None}
     return BranchResult._of(payload, config=conf, analysis=res)
 
 

@@ -39,7 +39,11 @@ def continue_(
                                                                 "the orbit needs it).")] = 64,
     stride: Annotated[int, typer.Option("--orbit-stride", help="Store every k-th orbit in the HDF5 file.")] = 5,
     shooting: Annotated[bool, typer.Option("--shooting/--no-shooting",
-                                           help="Confirm every fold by shooting.")] = True,
+                                           help="Confirm every fold by shooting (on: a shooting solve per fold, "
+                                                "about a tenth of the command).")] = True,
+    plot: Annotated[bool, typer.Option("--plot", help="Also draw the branch figure beside OUT.h5 (same stem, "
+                                                      ".png; off by default: drawing it costs about a third of the "
+                                                      "command; fricobs plot OUT.h5 draws it later).")] = False,
     fold_curve: FoldCurveOpt = None,
     fold_steps: Annotated[int, typer.Option("--fold-steps", help="With --fold-curve: steps on each side of the "
                                                                  "config's value.")] = 8,
@@ -65,7 +69,8 @@ def continue_(
                 shown[0](points, value)
 
         res = api.continue_branch(cfg, set_ or [], param=param, start=start, max_points=max_points, range=range_,
-                                  intervals=intervals, orbit_stride=stride, shooting=shooting, output=output,
+                                  intervals=intervals, orbit_stride=stride, shooting=shooting, plot=plot,
+                                  output=output,
                                   progress=progress, command=command_line())
     if json_out:
         report.print_json(res.to_dict())
