@@ -449,7 +449,7 @@ def check_fields(cases: list[Case]) -> list[str]:
         "numbalsoda takes no Jacobian (its LSODA differences the field itself); CasADi's CVODES gets the exact one "
         "by AD. CasADi's `jit` (the field compiled by the C compiler) was tried on fig4.13 and changed nothing "
         "measurable (CVODES's own per-step cost dominates), so the SX field is used as is",
-        f"step limit {MXSTEP:.0e} per output interval for numbalsoda and CVODES (their default 1e4 stops the long "
+        f"step limit {MXSTEP:,} per output interval for numbalsoda and CVODES (their default 1e4 stops the long "
         "cases): a run that needs more takes 100x fricobs's time or more and is reported as failed",
         "osc150: L = 35 < L_c, the errors are not resolved by any reference (bench/RESULTS.md): the peers run at the "
         "case's tolerance and only the times compare",
