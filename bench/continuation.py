@@ -7,8 +7,9 @@
 
 as a separate process (start-up, compiled-kernel cache load, the branch from the
 Hopf point r_b through the fold r_Fold to the stable cycles at r = 1.01 with
-the Floquet multipliers of every point, the shooting check of the fold, the HDF5
-file and the figure) and, where AUTO-07p is installed (``bifpy``: ``make
+the Floquet multipliers of every point, what the command does by default besides
+(the shooting check of the fold; the figure only with ``--plot`` since issue 31)
+and the HDF5 file) and, where AUTO-07p is installed (``bifpy``: ``make
 bench-peers``), the same branch in AUTO-07p (``bench/auto_peer.py``) in the same
 run, alternating with it, ``--repeat`` times each after one untimed warm-up of
 fricobs: AUTO natively compiled (bifpy ``transpile=True``, the model traced into

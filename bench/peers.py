@@ -541,7 +541,7 @@ def continuation(rows, repeat: int, callback_rows: set[int]) -> tuple[list[str],
             "AUTO native / fricobs: continuation; whole | r_Fold fricobs | r_Fold AUTO - fricobs | "
             "largest trivial-multiplier error fricobs; AUTO |")
     out += [head, "|---|---|---|---|---|---|---|---|---|"]
-    cb_lines = []
+    cb_lines, drew, shot = [], set(), set()  # whether fricobs's commands drew the figure, checked the fold by shooting
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         fricobs_run(tmp)  # warm-up: numba's cache (or compilation); AUTO's Fortran needs none
@@ -560,6 +560,8 @@ def continuation(rows, repeat: int, callback_rows: set[int]) -> tuple[list[str],
                     except Exception as exc:
                         why = f"installed, but the native AUTO run failed: {type(exc).__name__}: {exc}"
             last = fr[-1]
+            drew |= {bool(r.get("figure")) for r in fr}
+            shot |= {any(f.get("shooting_r") is not None for f in r["folds"]) for r in fr}
             f_wall = statistics.median(r["wall_s"] for r in fr)
             f_cmd = statistics.median(r["command_wall_s"] for r in fr)
             fold = last["folds"][0]["r"] if last["folds"] else math.nan
@@ -602,8 +604,11 @@ def continuation(rows, repeat: int, callback_rows: set[int]) -> tuple[list[str],
         "the smallest mesh with which AUTO gets past the fold to r = 1.01 at eps = 1e4",
         "a row whose AUTO branch stopped short (no convergence at the minimum step, MX; at eps = 1e6 near "
         "r = 1.00023 whatever the constants tried) compares a shorter AUTO branch with fricobs's",
-        "fricobs's whole command also confirms the fold by shooting and writes the HDF5 file and the figure; "
-        "AUTO's whole calls do neither",
+        "fricobs's whole command (its defaults) writes the HDF5 file"
+        + {frozenset({True}): ", confirms the fold by shooting", frozenset({False}): ", without the shooting check"}
+        .get(frozenset(shot), ", with the shooting check in some runs only")
+        + {frozenset({True}): " and draws the branch figure", frozenset({False}): " and draws no figure (--plot "
+           "would)"}.get(frozenset(drew), ", the figure in some runs only") + "; AUTO's whole calls do none of these",
         "the trivial Floquet multiplier (exactly 1 for any cycle) measures how well a cycle is resolved",
     ]
     if cb_lines:
@@ -690,8 +695,8 @@ def main(argv=None) -> int:
     if cont:
         md += ["## Continuation: the four Table 5.2 rows", "",
                "fricobs: `fricobs continue configs/table-5.2.yaml [--set ...] -o ... --json` as a process "
-               "(continuation = its `wall_s`; whole = the command: start-up, the branch, the shooting check of "
-               "the fold, the HDF5 file and the figure). AUTO-07p natively compiled through bifpy "
+               "(continuation = its `wall_s`; whole = the command with its defaults: start-up, the branch, what "
+               "else it does by default, below, and the HDF5 file). AUTO-07p natively compiled through bifpy "
                "(`transpile=True`, bench/auto_peer.py: NTST 128, NCOL 4, adaptive mesh, analytic Jacobian, "
                "EPSL = EPSU = EPSS = 1e-8): executables = the three AUTO executables' own time (equilibrium to "
                "the Hopf point, to the fold, past it); whole calls = the three `bifpy.auto` calls (tracing the "
