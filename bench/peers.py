@@ -518,7 +518,7 @@ def simulation(keys: list[str], quick: bool, budget: float) -> tuple[list[str], 
                           f"{fmt_e(r.err_mid)} | {fmt_e(r.err_end)} | {fmt_t(r.integration_s)} | {fmt_t(r.call_s)} | "
                           f"{fmt_t(r.setup_s) if r.setup_s is not None else '—'} | {fmt_x(ri)}; {fmt_x(rc)} | "
                           f"{'; '.join(r.tried)} |")
-        summary.append(f"| {case.key} | {fmt_t(f.time_s)} / {fmt_t(f.call_s)} | {errs} | " + " | ".join(cells + ratios)
+        summary.append("| " + " | ".join([case.key, f"{fmt_t(f.time_s)} / {fmt_t(f.call_s)}", errs] + cells + ratios)
                        + " |")
     lines = summary + ["", "Per case, with the tolerance each peer got and the errors of its ladder:", ""] + detail
     return ([f"* {m}" for m in missing] + ([""] if missing else []) + lines), notes
@@ -582,7 +582,7 @@ def continuation(rows, repeat: int, callback_rows: set[int]) -> tuple[list[str],
                 print(f"  AUTO native: {a.points} points to r = {a.last_r:.6f}, {a_exe:.2f} s / {a_tot:.2f} s, "
                       f"folds {a.folds}", flush=True)
             else:
-                out.append(f"{f_cells} AUTO-07p not run: {why} | | | | {fold:.12f} | | "
+                out.append(f"{f_cells} AUTO-07p not run: {why} (make bench-peers installs it) | | | | {fold:.12f} | | "
                            f"{last['max_trivial_multiplier_error']:.1e}; — |")
             if i in callback_rows:
                 if why_cb is None:
