@@ -96,30 +96,22 @@ def critical_gain_side(Fs: float, Fc: float, vs: float, beta: float, J: float, b
 
 def smooth_slope_infimum(p: np.ndarray, positive: bool) -> tuple[float, float]:
     """``(inf f'(v), argmin v)`` of the smooth model (3.1) over one sign of ``v``."""
-    from scipy.optimize import minimize_scalar
-
     from ..model import friction as fr
 
     sign = 1.0 if positive else -1.0
     off = P.POS if positive else P.NEG
     eps, vs = p[P.EPS], p[off + P.VS]
-    lo, hi = math.log(1e-3 / eps), math.log(100.0 * vs)
-    grid = np.linspace(lo, hi, 4001)
 
-    def slope(log_v):
-        return fr.smooth_slope(sign * math.exp(log_v), p)
+    def falling(v):  # -f'(v) at the speeds v (an array, or one speed)
+        return -np.vectorize(lambda s: fr.smooth_slope(sign * s, p), otypes=[float])(v)
 
-    values = np.array([slope(x) for x in grid])
-    i = int(np.argmin(values))
-    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    res = minimize_scalar(slope, bounds=(a, b), method="bounded", options={"xatol": 1e-12})
-    if res.fun < values[i]:
-        return float(res.fun), sign * math.exp(res.x)
-    return float(values[i]), sign * math.exp(grid[i])
+    top, at = _sup(falling, 1e-3 / eps, 100.0 * vs)
+    return -top, sign * at
 
 
 def stribeck(s, Fs: float, Fc: float, vs: float, beta: float):
-    """``g(s) = Fc + (Fs - Fc) exp(-(s / vs)^beta)`` (2.2), ``s >= 0``."""
+    """``g(s) = Fc + (Fs - Fc) exp(-(s / vs)^beta)`` (2.2), ``s >= 0``: :func:`fricobs.model.friction.stribeck_curve`,
+    written here again so that the closed-form bounds load without the compiled model (numba)."""
     return Fc + (Fs - Fc) * np.exp(-((np.asarray(s, float) / vs) ** beta))
 
 
@@ -337,19 +329,23 @@ def _mismatch(cfg, result: CriticalGain) -> None:
     smooth = cfg.friction.model == "smooth"
     eps = cfg.friction.eps if smooth else None
     result.r, result.compensation_model = r, cfg.compensation.model is not None
-    D = max(mismatch_torque(pos, mpos, r, eps), mismatch_torque(neg, mneg, r, eps))
+    exact = r == 1.0 and not result.compensation_model  # the thesis's compensation: d = 0, closed forms only
+    D = 0.0 if exact else max(mismatch_torque(pos, mpos, r, eps), mismatch_torque(neg, mneg, r, eps))
     result.mismatch_torque = D
     rate = result.L - (result.L_c_exact if smooth else result.L_c)
     if rate > 0.0:
         result.e_bound = D / (rate * J)
         result.e_bound_per_xh = max(abs(pos.b - b_obs), abs(neg.b - b_obs)) / (rate * J)
-    if not smooth:
+    if not smooth and exact and pos.beta == neg.beta == 1.0:  # the limit s -> 0 of (Fs - g(s)) / s: (3.13)
+        result.L_c_rest_positive, result.L_c_rest_negative = result.L_c_positive, result.L_c_negative
+        result.rest_states_every_L, result.L_c_rest = False, result.L_c
+    elif not smooth:
         (lp, _), (ln, _) = (rest_gain_side(pl, m, r, J, b_obs) for pl, m in ((pos, mpos), (neg, mneg)))
         result.L_c_rest_positive, result.L_c_rest_negative = lp, ln
         result.rest_states_every_L = lp is None or ln is None
         if not result.rest_states_every_L:
             result.L_c_rest = max(lp, ln)
-    if r == 1.0 and not result.compensation_model:
+    if exact:
         return
     what = "the compensation's model" if result.compensation_model else "the friction"
     parts = [f"compensation r = {r:g} times {what}: it differs from the plant's friction by up to {D:.4g} Nm"]
