@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..model.layout import Layout
+from ..model.layout import BLOCK_STATES, Layout
 from ..model.loop import LAYOUT as LOOP_LAYOUT
 
 REST_VELOCITY = 1e-6  # rad/s: max |x2| over the tail to count as at rest
@@ -310,7 +310,7 @@ def classify_blocks(blocks: Blocks, t_from: float, t_to: float, layout: Layout =
                        **common)
 
 
-PLANT_STATES = ("x1", "x2", "z", "ua")
+PLANT_STATES = tuple(s.name for block in ("plant", "friction.lugre", "actuator.lag") for s in BLOCK_STATES[block])
 """The states of the physical plant (position, velocity, LuGre's bristles, the actuator's torque): continuous in a
 sampled-data loop, whose other states (observer, integral, adaptation) the digital controller holds."""
 
