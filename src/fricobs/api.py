@@ -57,7 +57,8 @@ def _fs(path: PathLike | None) -> str | Path | None:
     or ``h5py``, which take any ``os.PathLike``, so it is passed on as it is (a cast for the type checker only)."""
     return cast("str | Path | None", path)
 
-ARM_COMMANDS = ("validate", "critical-gain", "stability", "simulate", "sweep", "plot", "report", "compare")
+ARM_COMMANDS = ("validate", "critical-gain", "stability", "simulate", "sweep", "plot", "report", "compare",
+                "continue")
 """The commands that take an arm (plant.kind: chain or urdf); the analyses of the one-link loop do not."""
 
 MAX_MAP_AXIS = 4096
@@ -909,7 +910,10 @@ def continue_branch(cfg: ConfigLike = None, values: Values = None, *, param: str
         raise UserError(f"--from {start!r}: expected one of {', '.join(driver.STARTS)}")
     if max_points < 3 or intervals < 8 or orbit_stride < 1:
         raise UserError("--max-points must be at least 3, --intervals at least 8, --orbit-stride at least 1")
-    conf = load(cfg, values, one_link="continue")
+    conf = load(cfg, values)
+    if conf.plant.arm and conf.friction.model != "smooth":
+        raise UserError(f"{conf.source}: friction.model: continue follows an arm's cycles by collocation, which needs "
+                        "the smooth friction model (3.1) (friction.model: smooth and eps)")
     out_path = check_output(_fs(output) or Path("results") / f"{conf.name}-branch.h5", (".h5", ".hdf5"),
                             inputs=_inputs(cfg, conf))
     if plot:
@@ -943,7 +947,7 @@ def _continue(conf, param, start, max_points, bounds, intervals, orbit_stride, s
         res = nonsmooth.run(conf, r_start=r0, progress=reporting(NONSMOOTH_BRANCH_POINTS))
     else:
         settings = driver.default_stop(param, start, B.Settings(max_points=max_points, bounds=bounds,
-                                                                intervals=intervals))
+                                                                intervals=intervals), arm=conf.plant.arm)
         res = driver.run(conf, param, start, settings, confirm=shooting, progress=reporting(max_points))
     groups, attrs = res.tables(orbit_stride)
     path = results.write_branch(out_path, conf, groups, attrs, _command("continue_branch", command))
@@ -969,8 +973,9 @@ def _fold_curve(cfg, values, second, param, start, range_, steps, output, comman
     from .analysis.stability import smooth_loop
 
     driver.check_parameter(param)
-    if second not in FC.SECOND:
-        raise UserError(f"--fold-curve {second!r}: expected one of {', '.join(FC.SECOND)}")
+    if not FC.known_second(second):
+        raise UserError(f"--fold-curve {second!r}: expected one of {', '.join(FC.SECOND)} (an arm: also "
+                        "<section>.joints.<name>.<key> of one of them, e.g. observer.joints.elbow.L)")
     if param != "compensation.r" or start != "hopf":
         raise UserError("--fold-curve follows the fold in compensation.r from the Hopf point: leave out --param "
                         "and --from")

@@ -423,6 +423,12 @@ def continuation_table(payload: dict, cfg) -> None:
         table.add_row(s["kind"].replace("_", " "), f"{s['value']:.10f}", fmt(s["period"], 8), fmt(s["x1_max"], 8),
                       "interpolated")
     out.print(table)
+    if cfg.plant.arm:
+        out.print(f"an arm: max x1 is joint {cfg.joint_names[0]}'s, about its set point (x1 - q_ref)")
+    for f in payload["folds"]:
+        if f.get("joints"):
+            shown = ", ".join(f"{name} {fmt(j['amplitude'], 4)}" for name, j in f["joints"].items())
+            out.print(f"fold at {par} = {f['value']:.10f}: amplitude of each joint [rad] {shown}", markup=False)
     lo, hi = payload["value_range"]
     out.print(f"{payload['points']} points ({payload['stable_points']} stable), {par} in [{lo:.9g}, {hi:.9g}]; "
               f"stopped: {payload['stop']}; {payload['wall_s']:.3g} s")

@@ -12,7 +12,9 @@ from .._format import fmt
 from .options import ConfigArg, JsonOpt, OutOpt, SetOpt, app, command, command_line
 
 ParamOpt = Annotated[str, typer.Option("--param", help="Continuation parameter: compensation.r, observer.L, "
-                                                        "controller.n2 or friction.eps.")]
+                                                        "controller.n2 or friction.eps (an arm: the joints' "
+                                                        "common value, or one joint's, e.g. "
+                                                        "observer.joints.elbow.L).")]
 FromOpt = Annotated[str, typer.Option("--from", help="Start: hopf (the Hopf point of the origin, (5.6)) or "
                                                       "simulation (the cycle the config's simulation ends on).")]
 RangeOpt = Annotated[Optional[str], typer.Option("--range", help="Stop when the parameter leaves LO:HI "
@@ -23,7 +25,8 @@ RangeOpt = Annotated[Optional[str], typer.Option("--range", help="Stop when the 
                                                  show_default=False)]
 FoldCurveOpt = Annotated[Optional[str], typer.Option(
     "--fold-curve", help="Follow the fold r_Fold (and the Hopf value r_b) as this second parameter varies: "
-                         "observer.L, controller.n2 or friction.eps.", show_default=False)]
+                         "observer.L, controller.n2 or friction.eps (an arm: also one joint's, e.g. "
+                         "observer.joints.elbow.L).", show_default=False)]
 
 
 @app.command("continue")
@@ -40,7 +43,8 @@ def continue_(
     stride: Annotated[int, typer.Option("--orbit-stride", help="Store every k-th orbit in the HDF5 file.")] = 5,
     shooting: Annotated[bool, typer.Option("--shooting/--no-shooting",
                                            help="Confirm every fold by shooting (on: a shooting solve per fold, "
-                                                "about a tenth of the command).")] = True,
+                                                "about a tenth of the command; an arm's, about two "
+                                                "thirds).")] = True,
     plot: Annotated[bool, typer.Option("--plot", help="Also draw the branch figure beside OUT.h5 (same stem, "
                                                       ".png; off by default: drawing it costs about a third of the "
                                                       "command; fricobs plot OUT.h5 draws it later).")] = False,
@@ -51,7 +55,7 @@ def continue_(
     json_out: JsonOpt = False,
 ):
     """Periodic orbits of the smooth loop (5.1) by collocation and pseudo-arclength: Floquet stability, folds
-    (LPC), Hopf points (figure 5.2, Table 5.2)."""
+    (LPC), Hopf points (figure 5.2, Table 5.2); an arm's about its set point (docs/arms.md)."""
     from ..analysis.continuation import driver
 
     driver.check_parameter(param)

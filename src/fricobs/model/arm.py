@@ -44,8 +44,11 @@ ERROR = 0  # coordinates [x1, x2, e] (= loop.ERROR)
 ESTIMATE = 1  # [x1, x2, xh] (= loop.ESTIMATE)
 # entries of the model tuple
 COORDS, LAW, N, REC, QREF, DESC, GCOMP, EXACT, UHELD, SCRATCH, ADAPT, NOMINAL = 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12
+SHIFT = 13
 # ADAPT: 1 with an adaptive compensation (its states eh, theta.Fs, theta.Fc per joint after the loop's 3 n);
-# NOMINAL: the offset of the joints' configured plant sets in pa (0: no drift; else their levels drift in time)
+# NOMINAL: the offset of the joints' configured plant sets in pa (0: no drift; else their levels drift in time);
+# SHIFT: 1 where the positions in the state are measured from the set point (``y[:n] = x1 - q_ref``: continuation
+# about the set point, whose position error is then exact, not a difference of rounded positions)
 NOMINAL_SETS = 6  # per joint: Fs, Fc, b of the positive set, then of the negative set
 NV = 18  # rows of the per-joint buffer of :func:`terms`
 
@@ -56,11 +59,12 @@ def scratch_size(n: int) -> int:
 
 
 def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool, adapt: bool = False,
-          drift: bool = False) -> tuple:
+          drift: bool = False, shift: bool = False) -> tuple:
     """The kernel model of an arm of ``n`` joints in ``coords`` with the friction law ``law`` (``p[MODEL]``'s code:
     smooth or switch); ``exact``: the compensation is the plant's own friction model (the friction difference
     may then be formed without cancellation); ``adapt``: an adaptive compensation per joint; ``drift``: the
-    plant's friction levels drift (:func:`pack` with ``drift=True`` keeps their configured values)."""
+    plant's friction levels drift (:func:`pack` with ``drift=True`` keeps their configured values); ``shift``:
+    the state's positions are measured from the set point (``x1 - q_ref``)."""
     rec = 1
     qref = rec + n * NPAR
     desc = qref + n
@@ -68,7 +72,7 @@ def model(coords: int, law: int, n: int, gravity_compensation: bool, exact: bool
     held = scratch + scratch_size(n)
     nominal = held + n if drift else 0
     return (FAMILY, int(coords), int(law), int(n), rec, qref, desc, int(bool(gravity_compensation)),
-            int(bool(exact)), held, scratch, int(bool(adapt)), nominal) + (0,) * (FAMILY - 13)
+            int(bool(exact)), held, scratch, int(bool(adapt)), nominal, int(bool(shift))) + (0,) * (FAMILY - 14)
 
 
 def nstates(m: tuple) -> int:
@@ -268,13 +272,16 @@ def terms(y, pa, m, mats, v, ints, w, full):
         v[10], v[11], v[12]
     stuck = ints[0]
     _split(y, m, x1, x2, xh, e)
-    rigid.arm_terms_work(pa[m[DESC]:], x1, x2, xh, M, c2, ch, g, w)
     qref = pa[m[QREF]:m[QREF] + n]
+    if m[SHIFT] == 1:
+        for i in range(n):
+            x1[i] += qref[i]
+    rigid.arm_terms_work(pa[m[DESC]:], x1, x2, xh, M, c2, ch, g, w)
     exact = m[COORDS] == ERROR and m[EXACT] == 1
     fast = law == SMOOTH and exact and not full
     for i in range(n):
         p = _record(pa, m, i)
-        uc[i] = controller.pd(x1[i] - qref[i], xh[i], p)
+        uc[i] = controller.pd(y[i] if m[SHIFT] == 1 else x1[i] - qref[i], xh[i], p)
         gc[i] = g[i] if m[GCOMP] == 1 else 0.0
         stuck[i] = 0.0
         if fast:

@@ -81,8 +81,9 @@ class Arm:
         return self.records.shape[0]
 
 
-def build(cfg, coords: int | None = None) -> Arm:
-    """The arm loop of ``cfg`` in ``coords`` (default: :func:`coordinates`)."""
+def build(cfg, coords: int | None = None, shift: bool = False) -> Arm:
+    """The arm loop of ``cfg`` in ``coords`` (default: :func:`coordinates`); ``shift``: its positions measured from
+    the set point (``x1 - q_ref``, :data:`fricobs.model.arm.SHIFT`)."""
     coords = coordinates(cfg) if coords is None else coords
     ch = chain(cfg)
     recs = records(cfg, ch)
@@ -93,8 +94,8 @@ def build(cfg, coords: int | None = None) -> Arm:
     exact = cfg.compensation.model is None and all(comp.model is None for *_, comp in cfg._joint_sections) \
         and not adapt and not drift
     pa = arm.pack(recs, cfg.q_ref(), rigid.pack(ch), drift)
-    return Arm(ch, recs, pa, arm.model(coords, int(law), ch.n, bool(cfg.controller.gravity), exact, adapt, drift),
-               coords)
+    return Arm(ch, recs, pa, arm.model(coords, int(law), ch.n, bool(cfg.controller.gravity), exact, adapt, drift,
+                                       shift), coords)
 
 
 def to_kernel(x, n: int, coords: int) -> np.ndarray:

@@ -11,10 +11,11 @@ import numpy as np
 
 from ... import config as config_mod
 from ...errors import RunError, UserError
+from ...model.layout import VELOCITY
 from . import branch as B
 from . import collocation as col
 from . import shooting as SH
-from .system import PARAMETERS, System, loop_system
+from .system import PARAMETERS, ArmSystem, System, known_parameter, loop_system
 
 STARTS = ("hopf", "simulation")
 
@@ -23,16 +24,22 @@ STABLE_SIDE_R = 1.01
 (r = 1.01; thesis section 5.1)."""
 
 
-def default_stop(param: str, start: str, settings: B.Settings) -> B.Settings:
+def default_stop(param: str, start: str, settings: B.Settings, arm: bool = False) -> B.Settings:
     """The stop rule a run without ``--range`` gets: in ``compensation.r`` from the Hopf point, through the fold
     until the branch passes :data:`STABLE_SIDE_R` on the stable side (where the fold lies below it), then stop;
     otherwise (and as the outer bound) +/- 20 % around the start. ``max_points`` stays a cap.
+
+    An arm (``arm``): five points past the first fold (its stable cycles beyond need not reach r = 1.01: the
+    two-link arm's fold again near r = 1.0014, where they lose stability by period doubling).
 
     Settings that already carry bounds or a fold rule are returned unchanged.
     """
     if settings.bounds is not None or settings.stop_after_folds is not None:
         return settings
-    if param == "compensation.r" and start == "hopf":
+    if param == "compensation.r" and start == "hopf" and arm:
+        settings.stop_after_folds = 1
+        settings.points_after_fold = 5
+    elif param == "compensation.r" and start == "hopf":
         settings.stop_after_folds = 1
         settings.points_after_fold = 1
         settings.until_after_fold = STABLE_SIDE_R
@@ -76,18 +83,23 @@ class Result:
         n = br.system.n
         col = br.system.index_of
         mult = np.array([[[z.real, z.imag] for z in p.multipliers.values] for p in pts]).reshape(len(pts), n, 2)
-        branch = {
-            "value": br.column("value"), "period": br.column("period"), "norm": br.column("norm"),
-            "x1_max": np.array([p.maxima[col("x1")] for p in pts]),
-            "x1_min": np.array([p.minima[col("x1")] for p in pts]),
-            "x2_max": np.array([p.maxima[col("x2")] for p in pts]),
-            "x2_min": np.array([p.minima[col("x2")] for p in pts]),
-            "xh_max": np.array([p.maxima[col("xh")] for p in pts]), "multipliers": mult,
+        branch = {"value": br.column("value"), "period": br.column("period"), "norm": br.column("norm")}
+        for suffix in [f".{j}" for j in br.system.joints] or [""]:  # an arm's states per joint
+            branch.update({
+                f"x1_max{suffix}": np.array([p.maxima[col("x1" + suffix)] for p in pts]),
+                f"x1_min{suffix}": np.array([p.minima[col("x1" + suffix)] for p in pts]),
+                f"x2_max{suffix}": np.array([p.maxima[col("x2" + suffix)] for p in pts]),
+                f"x2_min{suffix}": np.array([p.minima[col("x2" + suffix)] for p in pts]),
+                f"xh_max{suffix}": np.array([p.maxima[col("xh" + suffix)] for p in pts])})
+            if suffix:
+                branch[f"amplitude{suffix}"] = 0.5 * (branch[f"x1_max{suffix}"] - branch[f"x1_min{suffix}"])
+        branch.update({
+            "multipliers": mult,
             "trivial_error": np.array([p.multipliers.trivial_error for p in pts]),
             "stable": np.array([p.stable for p in pts]), "unstable": np.array([p.multipliers.unstable for p in pts]),
             "intervals": np.array([p.orbit.N for p in pts]), "newton_iterations": br.column("iterations"),
             "tangent_value": br.column("tangent_value"),
-        }
+        })
         sp = br.special
         special = {
             "kind": np.array([x.kind for x in sp], dtype=object), "value": np.array([x.value for x in sp]),
@@ -115,6 +127,9 @@ class Result:
             "orbits": {"stride": stride, "states": list(br.system.layout.names)},
             "origin": {"parameter": self.parameter},
         }
+        if isinstance(br.system, ArmSystem):  # the positions of an arm's branch are measured from its set point
+            for group in ("branch", "orbits"):
+                attrs[group].update(positions="from the set point (x1 - q_ref)", q_ref=list(br.system.q_ref))
         return {"branch": branch, "special": special, "orbits": orbits, "origin": origin}, attrs
 
 
@@ -126,6 +141,14 @@ def hopf_start_value(cfg, system: System) -> float:
     """The Hopf value of the origin in the continuation parameter: (5.6) for ``r``, else a root search."""
     from ...model.assemble import is_thesis_loop
 
+    if system.name == "compensation.r" and isinstance(system, ArmSystem):
+        from ..arm_stability import stability
+
+        r_b = stability(cfg).r_hopf
+        if r_b is None:
+            raise RunError(f"{cfg.source}: the set point has no Hopf point in the common r in [0, 5] "
+                           "(fricobs stability); use --from simulation")
+        return float(r_b)
     if system.name == "compensation.r" and not is_thesis_loop(cfg):
         from ..stability import loop_stability
 
@@ -153,7 +176,7 @@ def orbit_from_simulation(cfg, system: System, settings: B.Settings) -> col.Orbi
 
     sim_cfg = config_mod.override(cfg, {"simulation.method": "radau5", "simulation.coordinates": "estimate"})
     traj = engine.simulate(sim_cfg)
-    t, x2 = traj.t, traj.state("x2")
+    t, x2 = traj.t, traj.state(system.layout.by_role(VELOCITY).name)
     # downward zero crossings of x2: maxima of x1
     s = np.sign(x2)
     idx = np.nonzero((s[:-1] > 0) & (s[1:] <= 0))[0]
@@ -171,6 +194,8 @@ def orbit_from_simulation(cfg, system: System, settings: B.Settings) -> col.Orbi
     fine = 400
     grid = t0 + np.linspace(0.0, T, 8 * fine + 1)
     y = np.column_stack([np.interp(grid, t, traj.state(name)) for name in system.layout.names])
+    if isinstance(system, ArmSystem):  # about the set point
+        y[:, :len(system.q_ref)] -= np.asarray(system.q_ref)
     orb = col.from_samples(grid - t0, y, T, system.value, fine, settings.degree)
     return col.adapt(orb, settings.intervals)
 
@@ -183,12 +208,13 @@ def run(cfg, param: str = "compensation.r", start: str = "hopf", settings: B.Set
     eigenvector) or ``simulation`` (the cycle the config's simulation settles on).
     ``confirm``: re-locate every fold by shooting (:func:`.shooting.fold`).
     """
-    if param not in PARAMETERS:
-        raise UserError(f"--param {param!r}: expected one of {', '.join(PARAMETERS)}")
+    check_parameter(param)
     if start not in STARTS:
         raise UserError(f"--from {start!r}: expected one of {', '.join(STARTS)}")
     try:
         system = loop_system(cfg, param)
+    except KeyError as exc:
+        raise UserError(f"--param {exc.args[0]}") from None
     except ValueError as exc:
         raise UserError(f"{cfg.source}: friction.model: {exc}") from None
     settings = settings or B.Settings()
@@ -215,6 +241,8 @@ def run(cfg, param: str = "compensation.r", start: str = "hopf", settings: B.Set
     for s in branch.of_kind("fold"):
         entry = {"r": s.value, "value": s.value, "x1_max": s.x1_max, "period": s.period, "index": s.index,
                  "converged": s.converged}
+        if system.joints and "orbit" in s.details:
+            entry["joints"] = joint_extremes(system, s.details["orbit"])
         if confirm and "orbit" in s.details:
             try:
                 y0, T, v = SH.from_orbit(s.details["orbit"])
@@ -239,8 +267,21 @@ def origin_branch(system: System, branch: B.Branch, count: int = 201) -> dict:
 
 
 def check_parameter(param: str) -> None:
-    if param not in PARAMETERS:
-        raise UserError(f"--param {param!r}: expected one of {', '.join(PARAMETERS)}")
+    if not known_parameter(param):
+        raise UserError(f"--param {param!r}: expected one of {', '.join(PARAMETERS)} (an arm: also "
+                        "<section>.joints.<name>.<key> of one of them, e.g. observer.joints.elbow.L)")
+
+
+def joint_extremes(system: System, orbit: col.Orbit) -> dict:
+    """Per joint of an arm's orbit (about the set point): the extremes of its position error ``x1 - q_ref`` over
+    the period and the amplitude, half their distance."""
+    n = len(system.joints)
+    out = {}
+    for i, name in enumerate(system.joints):
+        lo, hi = orbit.extremes(i)
+        vlo, vhi = orbit.extremes(n + i)
+        out[name] = {"x1_max": hi, "x1_min": lo, "amplitude": 0.5 * (hi - lo), "x2_max": vhi, "x2_min": vlo}
+    return out
 
 
 __all__ = ["run", "Result", "STARTS", "PARAMETERS", "check_parameter"]

@@ -33,12 +33,18 @@ import numpy as np
 from ... import config as config_mod
 from . import branch as B
 from . import collocation as col
-from .system import System, loop_system
+from .system import System, loop_system, split_joint_key
 
 SECOND = ("observer.L", "controller.n2", "friction.eps", "observer.l1", "observer.l2", "controller.ni")
 """Second parameters a fold curve can follow (the first is ``compensation.r``)."""
 GEOMETRIC = ("friction.eps",)
 """Second parameters stepped in their logarithm (equal ratios, not equal differences)."""
+
+
+def known_second(key: str) -> bool:
+    """Whether ``key`` is a second parameter: one of :data:`SECOND`, or (an arm) a joint's entry of one,
+    ``observer.joints.elbow.L``."""
+    return split_joint_key(key)[0] in SECOND
 
 
 @dataclass
@@ -191,7 +197,15 @@ def hopf_point(cfg) -> dict:
     from ...model.assemble import is_thesis_loop
     from ..stability import hopf_value, loop_stability
 
-    if is_thesis_loop(cfg):
+    if cfg.plant.arm:
+        from ..arm_stability import stability
+
+        found = stability(cfg).r_hopf
+        if found is None:
+            raise RunError(f"{cfg.source}: the set point has no Hopf point in the common r in [0, 5] "
+                           "(fricobs stability)")
+        r_b = float(found)
+    elif is_thesis_loop(cfg):
         r_b = float(hopf_value(cfg))
     else:
         found = loop_stability(cfg).r_hopf
@@ -233,7 +247,7 @@ def follow(cfg, second: str, bounds: tuple[float, float] | None = None, steps: i
 
 
 def _follow(cfg, second: str, bounds: tuple[float, float] | None, steps: int, progress) -> Curve:
-    if second not in SECOND:
+    if not known_second(second):
         raise KeyError(second)
     p0 = _value(cfg, second)
     lo, hi = bounds if bounds is not None else (p0 - 0.2 * abs(p0), p0 + 0.2 * abs(p0))
@@ -250,7 +264,7 @@ def _follow(cfg, second: str, bounds: tuple[float, float] | None, steps: int, pr
     folds = [fold0]
     done = 1
     # steps in log(eps) for the atan steepness (its folds move with its decades), else in the value
-    geometric = second in GEOMETRIC and lo > 0.0
+    geometric = split_joint_key(second)[0] in GEOMETRIC and lo > 0.0
 
     def coord(p: float) -> float:
         return math.log(p) if geometric else p
@@ -294,6 +308,13 @@ def _follow(cfg, second: str, bounds: tuple[float, float] | None, steps: int, pr
 
 
 def _value(cfg, key: str) -> float:
+    common, joint = split_joint_key(key)
+    if joint is not None and not cfg.plant.arm:
+        raise KeyError(key)
+    if cfg.plant.arm:  # a joint's value (a common key: the first joint's, equal to the others' (arm_system))
+        section, name = common.split(".")
+        i = list(cfg.joint_names).index(joint) if joint is not None else 0
+        return float(getattr(getattr(cfg.joint(i), section), name))
     obj = cfg
     for part in key.split("."):
         obj = getattr(obj, part)

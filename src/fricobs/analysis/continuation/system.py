@@ -10,6 +10,7 @@ loop is the one with a well-defined Jacobian.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,22 @@ PARAMETERS = {
     "observer.l1": P.L1,
     "observer.l2": P.L2,
 }
-"""Config keys that can be continued, with their index in the parameter record."""
+"""Config keys that can be continued, with their index in the parameter record. For an arm the key is the
+common value (every joint's entry set to it) and ``<section>.joints.<name>.<key>`` one joint's."""
+
+
+def split_joint_key(key: str) -> tuple[str, str | None]:
+    """``(common key, joint name)`` of a continuation parameter: ``observer.joints.elbow.L`` gives
+    ``("observer.L", "elbow")``, ``observer.L`` gives ``("observer.L", None)``."""
+    parts = key.split(".")
+    if len(parts) == 4 and parts[1] == "joints":
+        return f"{parts[0]}.{parts[3]}", parts[2]
+    return key, None
+
+
+def known_parameter(key: str) -> bool:
+    """Whether ``key`` names a continuation parameter (:data:`PARAMETERS`, or a joint's entry of one)."""
+    return split_joint_key(key)[0] in PARAMETERS
 
 
 @dataclass(frozen=True)
@@ -80,6 +96,82 @@ class System:
         """Step of the central difference in the parameter."""
         return 1e-6 * max(abs(value), 1e-3)
 
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """The joints of an arm (:class:`ArmSystem`); none for the one-link loops."""
+        return ()
+
+
+@dataclass(frozen=True, eq=False)
+class ArmSystem(System):
+    """An arm's loop (:mod:`fricobs.model.arm`) about its set point: the state is ``[x1 - q_ref, x2, xh]`` (blocks
+    of the joints), so the set point is the origin as for the one-link loop, and the position errors are exact.
+    ``record`` is the arm's parameter array; the continuation parameter sits at ``indices`` in it (every joint's
+    entry for a common value, one joint's for ``<section>.joints.<name>.<key>``)."""
+
+    indices: tuple[int, ...] = ()
+    q_ref: tuple[float, ...] = ()
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        from ...model.layout import joints_of
+
+        return joints_of(self.layout)
+
+    def at(self, value: float) -> np.ndarray:
+        """A copy of the parameter array with the parameter set to ``value`` (the kernels write their work space
+        into it: each evaluation gets its own)."""
+        pa = self.record.copy()
+        pa[list(self.indices)] = float(value)
+        return pa
+
+    def with_value(self, value: float) -> ArmSystem:
+        return dataclasses.replace(self, record=self.at(value))
+
+    def physical(self, y: np.ndarray) -> np.ndarray:
+        """States (rows) about the set point back in the layout's coordinates (positions plus ``q_ref``)."""
+        y = np.array(y, dtype=float)
+        n = len(self.q_ref)
+        y[..., :n] += np.asarray(self.q_ref)
+        return y
+
+
+def arm_system(cfg, param: str = "compensation.r") -> ArmSystem:
+    """The smooth arm loop of ``cfg`` about its set point (:class:`ArmSystem`), in estimate coordinates.
+
+    Raises ``KeyError`` for a parameter that cannot be continued (or an unknown joint) and ``UserError`` for an
+    arm whose set point is not an equilibrium of a smooth loop, or whose compensation adapts or whose friction
+    drifts (the branch is of a fixed loop).
+    """
+    from ...errors import UserError
+    from ...model import arm, robot
+    from ..arm_stability import check
+
+    key, joint = split_joint_key(param)
+    if key not in PARAMETERS:
+        raise KeyError(param)
+    names = list(cfg.joint_names)
+    if joint is not None and joint not in names:
+        raise KeyError(f"{param}: no joint {joint!r} (the arm's joints: {', '.join(names)})")
+    check(cfg)
+    if cfg.compensation.adapt is not None or any(fr.drift is not None for fr, *_ in cfg._joint_sections):
+        raise UserError(f"{cfg.source}: continuation follows a fixed loop: remove compensation.adapt and "
+                        "friction.drift")
+    section, name = key.split(".")
+    if joint is None:
+        values = {float(getattr(getattr(cfg.joint(i), section), name) or 0.0) for i in range(len(names))}
+        if len(values) > 1:
+            shown = ", ".join(f"{v:g}" for v in sorted(values))
+            raise UserError(f"{cfg.source}: {section}.joints: {param} is continued as a common value (every "
+                            f"joint's set to it); the joints' values differ ({shown}): continue one joint's, "
+                            f"{section}.joints.<name>.{name}, or make them equal")
+    a = robot.build(cfg, arm.ESTIMATE, shift=True)
+    rec = a.model[arm.REC]
+    chosen = range(len(names)) if joint is None else [names.index(joint)]
+    indices = tuple(rec + i * P.NPAR + PARAMETERS[key] for i in chosen)
+    layout = loop.layout(cfg)
+    return ArmSystem(a.model, a.pa, indices[0], len(layout), param, layout, indices, tuple(cfg.q_ref()))
+
 
 def loop_system(cfg, param: str = "compensation.r") -> System:
     """The smooth closed loop (5.1) of a config in estimate coordinates (its layout, ``[x1, x2, xh]``).
@@ -89,6 +181,8 @@ def loop_system(cfg, param: str = "compensation.r") -> System:
     """
     from ...model import assemble
 
+    if getattr(cfg.plant, "arm", False):
+        return arm_system(cfg, param)
     if param not in PARAMETERS:
         raise KeyError(param)
     if assemble.is_thesis_loop(cfg):
