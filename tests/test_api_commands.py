@@ -165,7 +165,9 @@ def test_equilibrium_set(capsys):
     quiet(capsys)
     assert isinstance(res, api.EquilibriumSetResult) and res.r == 0.9 and not res.empty and res.x1_max > 0
     same(res, "equilibrium-set", "--set", "compensation.r=0.9")
-    refused(fricobs.equilibrium_set, "equilibrium-set", TWO_LINK, given=(TWO_LINK,))  # one-link only
+    arm = fricobs.equilibrium_set(TWO_LINK)  # an arm: its rest set (docs/arms.md), the one-link keys per joint
+    assert arm.empty and arm.x1_max == {"shoulder": 0.5, "elbow": -0.3} and arm.intervals is None
+    same(arm, "equilibrium-set", TWO_LINK)
 
 
 def test_gain_map(capsys):
@@ -176,6 +178,8 @@ def test_gain_map(capsys):
     same(res, "equilibrium-set", "--set", "compensation.r=0.9", "--map", "observer.L=10:200:4",
          "--map", "controller.n1=0.05:1:4", "-o", "r/g.h5")
     refused(fricobs.gain_map, "equilibrium-set", "--map", "observer.L=10:200:4", axes=["observer.L=10:200:4"])
+    refused(fricobs.gain_map, "equilibrium-set", TWO_LINK, "--map", "observer.L=10:200:4", "--map",  # one-link only
+            "controller.n1=0.05:1:4", given=(TWO_LINK,), axes=["observer.L=10:200:4", "controller.n1=0.05:1:4"])
     refused(fricobs.gain_map, "equilibrium-set", "--map", "observer.L=1:2:3", "--map", "observer.L=1:2:9999",
             axes=["observer.L=1:2:3", "observer.L=1:2:9999"])
 

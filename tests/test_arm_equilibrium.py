@@ -16,16 +16,21 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 import yaml
 from scipy.linalg import eigh
+from typer.testing import CliRunner
 
+import fricobs
 from fricobs import config, engine, experiment
 from fricobs.analysis import arm_equilibrium as ae
 from fricobs.analysis import equilibria
+from fricobs.cli import app
 from fricobs.errors import UserError
 from fricobs.model import arm, kernels, robot
 
@@ -291,7 +296,7 @@ def test_the_vertical_arm_without_compensation_rests_in_its_set(vertical):
         assert depth > 0.01
 
 
-# ------------------------------------------------------------------------------------ refusals
+# ------------------------------------------------------------------------------------ refusals, API, CLI
 @pytest.mark.parametrize("sets, match", [
     ({"friction": {"model": "smooth", "eps": 1e4, "Fs": 0.5429, "Fc": 0.3939, "vs": 0.0753, "b": 0.0809}},
      "no stiction"),
@@ -302,3 +307,25 @@ def test_refused(sets, match):
     cfg = config.override(config.load(TWO_LINK), sets)
     with pytest.raises(UserError, match=match):
         ae.equilibrium_set(cfg)
+
+
+def test_the_command_writes_the_set(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = fricobs.equilibrium_set(TWO_LINK, ELBOW_08, output="rest.h5")
+    assert res.output == "rest.h5" and res.worst_joint == "elbow" and res.intervals is None
+    assert res.error_max == res.analysis.error_max and res.map["points"] == ae.MAP_POINTS
+    with h5py.File("rest.h5", "r") as f:
+        assert f.attrs["kind"] == "rest_set"
+        assert [j.decode() for j in f["extremes/joint"][()]] == ["shoulder", "elbow"]
+        assert np.array_equal(f["extremes/error_max"][()], [res.error_max["shoulder"], res.error_max["elbow"]])
+        assert f["map/inside"].shape == (ae.MAP_POINTS, ae.MAP_POINTS)
+        assert f["map/inside"][()].tolist() == [[bool(v) for v in row] for row in res.map["inside"]]
+    result = CliRunner().invoke(app, ["equilibrium-set", TWO_LINK, "--set", ELBOW_08[0], "--json"])
+    assert result.exit_code == 0, result.stderr
+    printed = json.loads(result.stdout)
+    assert printed == {**res.to_dict(), "output": None}
+    result = CliRunner().invoke(app, ["equilibrium-set", TWO_LINK, "--set", ELBOW_08[0]])
+    assert result.exit_code == 0 and "Rest set of an arm" in result.stdout and "elbow" in result.stdout
+    result = CliRunner().invoke(app, ["equilibrium-set", TWO_LINK, "--map", "observer.L=10:200:4", "--map",
+                                      "controller.n1=0.05:1:4"])
+    assert result.exit_code == 2 and "one-link loop" in result.stderr

@@ -58,7 +58,7 @@ def _fs(path: PathLike | None) -> str | Path | None:
     return cast("str | Path | None", path)
 
 ARM_COMMANDS = ("validate", "critical-gain", "stability", "simulate", "sweep", "plot", "report", "compare",
-                "continue")
+                "continue", "equilibrium-set")
 """The commands that take an arm (plant.kind: chain or urdf); the analyses of the one-link loop do not."""
 
 MAX_MAP_AXIS = 4096
@@ -151,21 +151,31 @@ class SimulationResult(Result):
 
 @dataclass(frozen=True, kw_only=True)
 class EquilibriumSetResult(Result):
-    """``fricobs equilibrium-set``: the equilibria (5.8)-(5.10), the steady-state error band."""
+    """``fricobs equilibrium-set``: the equilibria (5.8)-(5.10), the steady-state error band. An arm: its rest set
+    (docs/arms.md), the one-link keys per joint as ``{joint: value}`` (``intervals`` None, ``x1_per_xh`` a
+    matrix) and the arm's own keys."""
 
     empty: bool
-    intervals: list
-    xh_min: float
-    xh_max: float
-    x1_min: float
-    x1_max: float
-    x1_per_xh: float
-    r: float
-    L: float
+    intervals: list | None
+    xh_min: float | dict
+    xh_max: float | dict
+    x1_min: float | dict
+    x1_max: float | dict
+    x1_per_xh: float | list
+    r: float | dict
+    L: float | dict
     model: str
     note: str
     config: Config = field(repr=False)
-    analysis: Any = field(repr=False)  # analysis.equilibria.EquilibriumSet
+    analysis: Any = field(repr=False)  # analysis.equilibria.EquilibriumSet (arm: analysis.arm_equilibrium.ArmRestSet)
+    error_min: dict | None = None  # an arm: the extremes of the position error x1 - q_ref per joint
+    error_max: dict | None = None
+    max_abs_error: dict | None = None
+    worst_joint: str | None = None
+    worst_error: float | None = None
+    contains_set_point: bool | None = None
+    map: dict | None = None  # two joints: the set in the plane of the position errors
+    output: str | None = None  # the HDF5 file written (an arm with output=)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -737,14 +747,61 @@ def simulate(cfg: ConfigLike = None, values: Values = None, *, output: PathLike 
 # ------------------------------------------------------------------ analyses
 
 
-def equilibrium_set(cfg: ConfigLike = None, values: Values = None) -> EquilibriumSetResult:
+def equilibrium_set(cfg: ConfigLike = None, values: Values = None, *, output: PathLike | None = None,
+                    command: str | None = None) -> EquilibriumSetResult:
     """The equilibria of the non-smooth loop (5.8)-(5.10): every interval of xh at rest, x1 from (5.9)
-    (``fricobs equilibrium-set``)."""
+    (``fricobs equilibrium-set``). An arm: its rest set (docs/arms.md, 'Rest sets of an arm'), written to
+    ``output`` (HDF5) if given; the one-link set writes no file."""
     from .analysis import equilibria
 
-    conf = load(cfg, values, one_link="equilibrium-set")
+    conf = load(cfg, values)
+    if conf.plant.arm:
+        return _arm_equilibrium_set(cfg, conf, output, command)
     res = equilibria.equilibrium_set(conf)
     return EquilibriumSetResult._of(res.as_dict(), config=conf, analysis=res)
+
+
+def _arm_equilibrium_set(cfg: ConfigLike, conf: Config, output: PathLike | None,
+                         command: str | None) -> EquilibriumSetResult:
+    """``equilibrium-set`` of an arm: the analysis, and its file with ``output``."""
+    from .analysis import arm_equilibrium
+
+    out_path = None
+    if output is not None:
+        from ._files import check_output
+
+        out_path = check_output(cast("str | Path", output), (".h5", ".hdf5"), inputs=_inputs(cfg, conf))
+    res = arm_equilibrium.equilibrium_set(conf)
+    if out_path is not None:
+        from . import results
+
+        res.output = str(results.write_groups(out_path, conf, "rest_set", *_rest_set_groups(res),
+                                              _command("equilibrium_set", command)))
+    return EquilibriumSetResult._of(res.as_dict(), config=conf, analysis=res)
+
+
+def _rest_set_groups(res) -> tuple[dict, dict]:
+    """The groups and attributes of an arm's rest-set file (docs/hdf5.md)."""
+    import numpy as np
+
+    names = list(res.q_ref)
+    n = len(names)
+    extremes = {"joint": np.array(names, dtype=object)}
+    for key in ("q_ref", "error_min", "error_max", "x1_min", "x1_max", "xh_min", "xh_max"):
+        extremes[key] = np.array([getattr(res, key)[j] for j in names])
+    for side in ("min", "max"):
+        for key in ("x1", "xh", "branch"):
+            extremes[f"{key}_at_{side}"] = np.array([res.extreme_states[j][side][key] for j in names]).reshape(n, n)
+    groups = {"extremes": extremes,
+              "rest_points": {"x1": np.array([[p[j] for j in names] for p in res.rest_points])}}
+    attrs = {"extremes": {"empty": res.empty, "worst_joint": res.worst_joint, "worst_error": res.worst_error,
+                          "contains_set_point": res.contains_set_point, "set_point_margin": res.set_point_margin,
+                          "gravity": res.gravity, "unique_rest_point": res.unique_rest_point, "note": res.note},
+             "rest_points": {}}
+    if res.arrays is not None:
+        groups["map"] = {k: np.asarray(v) for k, v in res.arrays.items()}
+        attrs["map"] = {"joints": names, "fraction": res.map["fraction"]}
+    return groups, attrs
 
 
 def _parse_map_axis(text: str) -> tuple[str, tuple[float, float, int]]:
@@ -775,7 +832,11 @@ def gain_map(cfg: ConfigLike = None, values: Values = None, *,
     from ._files import check_output
     from .analysis import gain_map as gain_map_mod
 
-    conf = load(cfg, values, one_link="equilibrium-set")
+    conf = load(cfg, values)
+    if conf.plant.arm:
+        raise UserError(f"{conf.source}: plant.kind: equilibrium-set --map (the gain map of figure 5.6) covers the "
+                        "one-link loop (plant.kind: link) only; for an arm, equilibrium-set without --map gives its "
+                        "rest set (for two joints with its map in the plane of the position errors)")
     if len(axes) != 2:
         raise UserError("--map: give exactly two axes, e.g. --map observer.L=10:200:96 --map controller.n1=0.05:1:96")
     parsed = [_parse_map_axis(a if isinstance(a, str) else f"{a[0]}={a[1]}:{a[2]}:{a[3]}") for a in axes]

@@ -205,6 +205,33 @@ def arm_gain_table(res, cfg) -> None:
     out.print(f"[{colour}]{escape(res.verdict)}[/]")
 
 
+def arm_equilibrium_table(res, cfg) -> None:
+    """``equilibrium-set`` of an arm: per joint its set point and the extremes of the position error and of the
+    estimate over the rest set; then the rest points, the set point's membership and the map."""
+    table = Table(title=escape(f"Rest set of an arm: {cfg.name} ({res.model}; gravity {res.gravity})"))
+    for col in ("joint", "q_ref", "error min", "error max", "xh min", "xh max", "r", "L"):
+        table.add_column(col, justify="right")
+    for j in cfg.joint_names:
+        table.add_row(escape(j), fmt(res.q_ref[j]), f"{res.error_min[j]:.6g}", f"{res.error_max[j]:.6g}",
+                      f"{res.xh_min[j]:.4g}", f"{res.xh_max[j]:.4g}", fmt(res.r[j]), fmt(res.L[j]))
+    out.print(table)
+    out.print("error: the position error x1 - q_ref at rest (rad, m for a prismatic joint); xh: the estimate (rad/s)")
+    points = "; ".join(", ".join(f"{j} {v:.6g}" for j, v in p.items()) for p in res.rest_points)
+    unique = "" if res.unique_rest_point else " (N1 + dg/dq is not positive definite everywhere: every one searched)"
+    out.print(escape(f"rest point{'s' if len(res.rest_points) > 1 else ''} (xh = 0): {points}{unique}"))
+    held = "a rest state" if res.contains_set_point else "not a rest state"
+    out.print(f"the set point is {held} (largest |h| - Fs there {res.set_point_margin:.4g} Nm)")
+    if res.map is not None:
+        out.print(f"map: {res.map['points']} x {res.map['points']} position errors, {100 * res.map['fraction']:.3g}% "
+                  "of them at rest")
+    search = res.search
+    out.print(f"{search['grid_points']} grid positions ({search['feasible_points']} at rest), {search['refined']} "
+              f"refined ({search['vertices']} at a vertex of the conditions)")
+    if res.output:
+        out.print(escape(f"written {res.output}"))
+    out.print(f"[{'green' if res.empty else 'yellow'}]{escape(res.note)}[/]")
+
+
 def arm_table(res: dict, cfg) -> None:
     """``simulate``'s summary of an arm: a row per joint, then the run."""
     names = cfg.joint_names

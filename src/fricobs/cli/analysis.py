@@ -20,7 +20,8 @@ MapOpt = Annotated[
 @command
 def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = None, output: OutOpt = None,
                     json_out: JsonOpt = False):
-    """Equilibria of the non-smooth loop (5.8)-(5.10): every xh interval, x1 from (5.9); or a gain map."""
+    """Equilibria of the non-smooth loop (5.8)-(5.10): every xh interval, x1 from (5.9); or a gain map. An arm:
+    its rest set (per-joint extremes of the position error; -o writes it, for two joints with its map)."""
     if map_:
         res = api.gain_map(cfg, set_ or [], axes=map_, output=output, command=command_line())
         if json_out:
@@ -28,9 +29,11 @@ def equilibrium_set(cfg: ConfigArg = None, set_: SetOpt = None, map_: MapOpt = N
         else:
             report.gain_map_summary(res.data)
         return
-    res = api.equilibrium_set(cfg, set_ or [])
+    res = api.equilibrium_set(cfg, set_ or [], output=output, command=command_line())
     if json_out:
         report.print_json(res.to_dict())
+    elif res.config.plant.arm:
+        report.arm_equilibrium_table(res.analysis, res.config)
     else:
         report.equilibrium_table(res.analysis, res.config)
 
