@@ -90,12 +90,12 @@ def test_a_finer_grid_gives_the_same_extremes(two_link, vertical, monkeypatch):
     monkeypatch.setattr(ae, "GRID_POINTS", 2 * ae.GRID_POINTS)
     for cfg, res, _ in (two_link, vertical["compensated"]):
         fine = ae.equilibrium_set(cfg, map_points=0)
-        assert fine.search["grid_points"] > 1.5 * res.search["grid_points"]
+        assert fine.search["positions"] > 1.5 * res.search["positions"]
         for key in ("error_min", "error_max", "xh_min", "xh_max"):
             for joint in cfg.joint_names:
                 assert getattr(fine, key)[joint] == pytest.approx(getattr(res, key)[joint], abs=1e-9), (key, joint)
         # the refinement adds one or two grid cells to the grid's own extremes (the set is pointed there)
-        for joint, gain in res.search["grid_gain"].items():
+        for joint, gain in res.search["refinement_gain"].items():
             assert 0.0 <= gain["min"] < 0.02 and 0.0 <= gain["max"] < 0.02, joint
         assert res.search["vertices"] == res.search["refined"]
 

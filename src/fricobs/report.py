@@ -225,7 +225,7 @@ def arm_equilibrium_table(res, cfg) -> None:
         out.print(f"map: {res.map['points']} x {res.map['points']} position errors, {100 * res.map['fraction']:.3g}% "
                   "of them at rest")
     search = res.search
-    out.print(f"{search['grid_points']} grid positions ({search['feasible_points']} at rest), {search['refined']} "
+    out.print(f"{search['positions']} positions tested ({search['at_rest']} at rest), {search['refined']} "
               f"refined ({search['vertices']} at a vertex of the conditions)")
     if res.output:
         out.print(escape(f"written {res.output}"))

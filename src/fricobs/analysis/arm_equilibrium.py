@@ -71,22 +71,24 @@ up to 0.025 rad).
 
 Computation
 -----------
-Per rest point, a grid of positions: first :data:`GRID_POINTS` / 4 over a box of the position errors (the
-extremes of the set's linear model, an LP per branch with ``K``, ``A`` and ``dg/dq`` at the rest point and the
-friction levels' ranges, widened by a quarter; doubled on a side, up to four times, while a rest state of the grid
-lies on that side's face), then :data:`GRID_POINTS` over the box of the rest states found (two coarse cells wider
-each side); 109 per joint for two joints, 22 for three. Each position is tested with the loop's own rule. Where
-the compensation is exact on a branch (its margin at the rest point is 0) a grid misses the thin cones of the
-exact-compensation remark: an LP finds the branch's deepest direction of ``xh`` where the linearised tight
-conditions hold, and :data:`RAY_POINTS` positions along that ray are tested too. For each objective (the position
-error ``x1_i - q_ref_i`` and ``xh_i`` of each joint, down and up) the best rest state of the grid on each branch,
-of the :data:`SEEDS` best branches within two grid cells of the best, starts SLSQP (scipy) on that branch's smooth
-conditions; where ``n`` conditions are active at its solution (a vertex: the generic case, the objective is linear
-in ``x1``) Newton on those ``n`` equations polishes it to rounding. A refined point is kept only if it satisfies
-its branch's conditions (to 1e-12 Nm) and improves on the grid, so a result is never worse than the grid's.
-``search.grid_gain`` reports what the refinement added per joint (about a grid cell: the set is pointed at its
-extremes); the tests check that a grid of twice the points gives the same extremes to 1e-9 and that a position
-just beyond an extreme is not at rest.
+Per rest point, positions tested with the loop's own rule: first a grid of :data:`GRID_POINTS` / 4 over a box of
+the position errors (the extremes of the set's linear model, an LP per branch and joint with ``K``, ``A`` and
+``dg/dq`` at the rest point and the friction levels' ranges, widened by a quarter; doubled on a side, up to four
+times, while a rest state of the grid lies on that side's face); the positions on the segments from the rest point
+to each LP's optimum, at the fractions :data:`TOWARD` of the way (seeds where a grid is coarse: four values per
+joint for six joints); where the compensation is exact on a branch (its margin at the rest point is 0), the
+positions along the ray into the thin cone of the exact-compensation remark (the branch's deepest direction of
+``xh`` where the linearised tight conditions hold, an LP; :data:`RAY_POINTS` of them); then a grid of
+:data:`GRID_POINTS` over the box of the rest states found (two coarse cells wider each side; 109 per joint for
+two joints, 22 for three). For each objective (the position error ``x1_i - q_ref_i`` and ``xh_i`` of each joint,
+down and up) the best rest state found on each branch, of the :data:`SEEDS` best branches within two grid cells of
+the best, starts SLSQP (scipy) on that branch's smooth conditions; where ``n`` conditions are active at its
+solution (a vertex: the generic case, the objective is linear in ``x1``) Newton on those ``n`` equations polishes
+it to rounding. A refined point is kept only if it satisfies its branch's conditions (to 1e-12 Nm) and improves on
+the positions tested, so a result is never worse than theirs. ``search.refinement_gain`` reports what the
+refinement added per joint (about a grid cell: the set is pointed at its extremes); a grid of twice the points
+gives the same extremes to 2e-14 on the example arms (the two-link, three-link and URDF ones, with and without
+gravity compensation), which the tests check to 1e-9, and a position just beyond an extreme is not at rest.
 
 For two joints the set is also mapped in the plane of the position errors: a square grid (:data:`MAP_POINTS`
 per joint) over the extremes widened by 15% on each side, each position tested with the loop's own rule.
@@ -112,6 +114,7 @@ GRID_POINTS = 12_000
 """Positions of the fine grid around one rest point (module docstring, 'Computation')."""
 MAX_AXIS = 2001  # grid values per joint at most (one joint)
 SEEDS = 3  # branches refined per objective
+TOWARD = (1.0, 0.97, 0.9, 0.8, 0.65, 0.5, 0.3, 0.1)  # fractions of the way to each corner of the linear model
 RAY_POINTS = 200  # positions per ray into a cone of exact compensation (_Piece._rays)
 MAP_POINTS = 61
 """Points per joint of the two-joint map in the plane of the position errors."""
@@ -392,10 +395,10 @@ class Rest:
 
     # ------------------------------------------------------------------ the set around one rest point
     def linear_box(self, x1s, slope):
-        """``(lo, hi)``: the position errors' range of the set's linear model at the rest point ``x1s`` (module
-        docstring, 'Computation'): per orthant of ``xh`` the extremes of ``x1 - q_ref = x1s - q_ref - slope xh``
-        subject to ``K xh = h - fhat`` with ``h`` within its levels and ``fhat`` on its branch (``K = M L + B_obs``
-        at ``x1s``, the Coriolis term dropped)."""
+        """``(lo, hi, corners)``: the position errors' range of the set's linear model at the rest point ``x1s``
+        (module docstring, 'Computation'): per orthant of ``xh`` the extremes of ``x1 - q_ref = x1s - q_ref - slope
+        xh`` subject to ``K xh = h - fhat`` with ``h`` within its levels and ``fhat`` on its branch (``K = M L +
+        B_obs`` at ``x1s``, the Coriolis term dropped); ``corners``: the position errors where the LPs reach them."""
         from scipy.optimize import linprog
 
         n = self.n
@@ -406,6 +409,7 @@ class Rest:
         gmax = {s: np.maximum(self.comp[s][0], self.comp[s][1]) for s in (1, -1)}
         d0 = x1s - self.q_ref
         lo, hi = d0.copy(), d0.copy()
+        corners = []
         for sigma in itertools.product((1.0, -1.0), repeat=n):
             sig = np.array(sigma)
             low = np.where(sig > 0, -self.fs_neg - r * gmax[1], -self.fs_neg + r * gmin[-1])
@@ -419,7 +423,8 @@ class Rest:
                         continue
                     value = d0[j] + direction * res.fun  # d0 - slope xh at the optimum
                     lo[j], hi[j] = min(lo[j], value), max(hi[j], value)
-        return lo, hi
+                    corners.append(d0 - slope @ res.x)
+        return lo, hi, corners
 
 
 @dataclass
@@ -453,7 +458,7 @@ class _Piece:
         self.slope = np.linalg.solve(J0, M * rest.L[None, :] + np.diag(rest.n2 + rest.bo))  # -d x1 / d xh
         self.per_axis = int(min(MAX_AXIS, max(3, math.floor(GRID_POINTS ** (1.0 / n)))))
         coarse = int(min(MAX_AXIS, max(3, math.floor((GRID_POINTS / 4) ** (1.0 / n)))))
-        lo, hi = rest.linear_box(self.x1s, self.slope)
+        lo, hi, corners = rest.linear_box(self.x1s, self.slope)
         d0 = self.x1s - rest.q_ref
         widest = max(float(np.max(hi - lo)), 1e-6)
         # the first box: a quarter more than the linear model on each side, at least 1e-3 of the widest side
@@ -478,6 +483,8 @@ class _Piece:
         rays = self._rays()
         if rays is not None:
             parts.append(rays)
+        if corners:
+            parts.append(self._toward(np.array(corners), d0))
         ok = np.concatenate([p["ok"] for p in parts])
         errors = np.vstack([p["error"] for p in parts])
         if np.any(ok):  # the second grid: the first grid's feasible points' box, two of its cells wider each side
@@ -539,6 +546,12 @@ class _Piece:
         if not errors:
             return None
         return self._points(np.array(errors))
+
+    def _toward(self, corners, d0) -> dict:
+        """The positions on the segments from the rest point to the linear model's extremes, at the fractions
+        :data:`TOWARD` of the way (the first at rest on each is what matters: a seed where a coarse grid has none,
+        as for six joints)."""
+        return self._points(np.array([d0 + t * (c - d0) for c in corners for t in TOWARD]))
 
     def _grid(self, lo, hi, k) -> dict:
         """Every position of a grid of ``k`` errors per joint over ``[lo, hi]`` tested: ``error``, ``xh``,
@@ -783,20 +796,20 @@ def equilibrium_set(cfg, map_points: int = MAP_POINTS) -> ArmRestSet:
                                               "branch": [float(v) for v in p.sigma]}
     piece_rows = []
     for piece in pieces:
-        row = {"rest_point": _joints(names, piece.x1s), "empty": piece.empty, "grid_points": int(len(piece.ok)),
-               "feasible_points": int(np.count_nonzero(piece.ok)), "box_doublings": piece.grown,
+        row = {"rest_point": _joints(names, piece.x1s), "empty": piece.empty, "positions": int(len(piece.ok)),
+               "at_rest": int(np.count_nonzero(piece.ok)), "box_doublings": piece.grown,
                "unresolved": piece.unresolved,
                "box": {name: [float(a), float(b)] for name, a, b in zip(names, piece.lo, piece.hi, strict=True)}}
         if np.any(piece.ok):
-            row["grid_error_min"] = _joints(names, piece.error[piece.ok].min(axis=0))
-            row["grid_error_max"] = _joints(names, piece.error[piece.ok].max(axis=0))
+            row["tested_error_min"] = _joints(names, piece.error[piece.ok].min(axis=0))
+            row["tested_error_max"] = _joints(names, piece.error[piece.ok].max(axis=0))
         piece_rows.append(row)
     search = {
         "points_per_axis": pieces[0].per_axis,
-        "grid_points": int(sum(len(p.ok) for p in pieces)),
-        "feasible_points": int(sum(np.count_nonzero(p.ok) for p in pieces)),
+        "positions": int(sum(len(p.ok) for p in pieces)),
+        "at_rest": int(sum(np.count_nonzero(p.ok) for p in pieces)),
         "refined": refined, "vertices": vertices,
-        "grid_gain": {names[k]: {"min": float(gain.get(("error", k, -1.0), 0.0)),
+        "refinement_gain": {names[k]: {"min": float(gain.get(("error", k, -1.0), 0.0)),
                                  "max": float(gain.get(("error", k, 1.0), 0.0))} for k in range(n)},
         "box_limited": any(p.box_limited for p in pieces),
     }
