@@ -109,6 +109,16 @@ adaptive: $(VENV)/.installed
 	@start=$$(date +%s); $(BIN)/python -m fricobs.studies.adaptive --out results/adaptive \
 	&& echo "make adaptive: $$(( $$(date +%s) - start )) s"
 
+## arm: the design rule for several joints as four questions, results/arm/REPORT.md (docs/arms.md); installs the
+## optional extra fricobs[urdf] (pinocchio) for its six-axis URDF robot
+.PHONY: arm
+$(VENV)/.installed-urdf: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e '.[urdf]'
+	touch $@ $(VENV)/.installed
+arm: $(VENV)/.installed-urdf
+	@start=$$(date +%s); $(BIN)/python -m fricobs.studies.arm --out results/arm \
+	&& echo "make arm: $$(( $$(date +%s) - start )) s"
+
 ## ci-sweeps: the sweeps of configs/ci/ as CI gates (docs/ci.md): each checks its sweep.expect rules (exit 4 when
 ## one is violated) and is compared with its committed baseline CSV (exit 4 when they differ); JUnit XML reports
 ## in results/ci/

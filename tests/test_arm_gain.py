@@ -86,3 +86,24 @@ def test_the_naive_rule_is_unsafe():
     # the same start with the common gain above the bound settles
     ok = engine.simulate(config.override(cfg, {"observer.L": 1.1 * res.L_c, "observer.joints": None}))
     assert np.max(np.abs(ok.x[-1, :2] - np.array([0.5, -0.3]))) < 1e-9
+
+
+def test_bound_at_a_pose_and_the_joint_that_sets_it():
+    """:func:`arm_gain.bound_at`: at the stretched two-link arm it is the command's L_c (reached there); for
+    one joint (3.13); the joint that sets it is the one whose friction, left out, lowers it most, and the
+    bound is linear in the d_i: leaving out a joint with d_i = 0 changes nothing."""
+    cfg = config.load(TWO_LINK)
+    res = arm_gain.critical_gain(cfg)
+    at = arm_gain.bound_at(cfg, [res.worst_position[n] for n in cfg.joint_names])
+    assert at.L_c == pytest.approx(res.L_c, rel=1e-12)
+    assert at.setting_joint == min(at.without, key=at.without.get)
+    assert max(abs(v) for v in at.mode.values()) == pytest.approx(1.0)
+    assert at.naive["elbow"] == pytest.approx(res.L_c_naive["elbow"], rel=1e-12)  # M_22 is the same everywhere
+    # without the elbow's friction the bound is the shoulder's alone: d_1 / (1 / (M^-1)_11)
+    assert at.without["elbow"] == pytest.approx(at.felt["shoulder"], rel=1e-12)
+    data = yaml.safe_load(open("configs/default.yaml").read())
+    link = config.load("configs/default.yaml")
+    data["plant"] = {"kind": "chain", "links": [{"m": 1.0, "l": 0.3, "lc": 0.1, "I": link.plant.J - 0.01}]}
+    one = arm_gain.bound_at(config.loads(yaml.safe_dump(data), "<chain>"), [0.4])
+    assert one.L_c == pytest.approx(one_link_gain(link).L_c, rel=1e-12)
+    assert one.without["j1"] == 0.0

@@ -93,6 +93,17 @@ def positions(chain: rigid.Chain, points: int = 13, max_grid: int = MAX_GRID) ->
     return np.vstack([corners, q]), f"{max_grid} positions: the range's corners and uniform random ones (seed 0)"
 
 
+def _sides(cfg) -> list[tuple[float, float, float, float]]:
+    """Per joint ``(d_i`` of its positive side, of its negative side, their beta's): (3.13)'s numerator."""
+    sides = []
+    for j in (cfg.joint(i) for i in range(len(cfg.joint_names))):
+        pos, neg = j.friction.sides()
+        b_obs = j.observer_b()
+        sides.append((critical_gain_side(pos.Fs, pos.Fc, pos.vs, pos.beta, 1.0, b_obs),
+                      critical_gain_side(neg.Fs, neg.Fc, neg.vs, neg.beta, 1.0, b_obs), pos.beta, neg.beta))
+    return sides
+
+
 def critical_gain(cfg, points: int = 13) -> ArmCriticalGain:
     """The design rule of an arm config (module docstring)."""
     chain = robot.chain(cfg)
@@ -100,12 +111,7 @@ def critical_gain(cfg, points: int = 13) -> ArmCriticalGain:
     n = chain.n
     names = cfg.joint_names
     joints = [cfg.joint(i) for i in range(n)]
-    sides = []
-    for j in joints:
-        pos, neg = j.friction.sides()
-        b_obs = j.observer_b()
-        sides.append((critical_gain_side(pos.Fs, pos.Fc, pos.vs, pos.beta, 1.0, b_obs),
-                      critical_gain_side(neg.Fs, neg.Fc, neg.vs, neg.beta, 1.0, b_obs), pos.beta, neg.beta))
+    sides = _sides(cfg)
     d_pos = np.array([s[0] for s in sides])
     d_neg = np.array([s[1] for s in sides])
     d = np.maximum(d_pos, d_neg)
@@ -152,3 +158,43 @@ def critical_gain(cfg, points: int = 13) -> ArmCriticalGain:
                        "there" + ("; the naive per-joint rule (3.13) with M_ii holds but does not account for the "
                               "coupling through M^-1" if meets_naive else ""))
     return res
+
+
+@dataclass
+class PoseBound:
+    """The bound for a common gain at one position, and which joint sets it."""
+
+    position: dict  # {joint: q}
+    L_c: float  # the largest generalised eigenvalue of (D, M(q)), 1/s
+    mode: dict  # its eigenvector, scaled to a largest entry of 1 (the joints the critical error moves)
+    setting_joint: str  # the joint whose friction, left out (d_i = 0), lowers the bound most
+    without: dict  # {joint: the bound with that joint's d_i = 0}
+    naive: dict  # {joint: d_i / M_ii(q)}: the one-link rule (3.13) with the diagonal
+    felt: dict  # {joint: d_i (M^-1)_ii(q)}: the same with the inertia the joint feels when the others move freely
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def bound_at(cfg, q) -> PoseBound:
+    """The bound of the module docstring at the single position ``q`` (e.g. a robot's home pose), with the joint
+    that sets it: the largest eigenvalue's mode, and the bound again with each joint's friction left out."""
+    chain = robot.chain(cfg)
+    n = chain.n
+    names = list(cfg.joint_names)
+    d = np.array([max(s[0], s[1]) for s in _sides(cfg)])
+    M = np.empty((n, n))
+    rigid.mass_matrix(rigid.pack(chain), np.ascontiguousarray(q, dtype=float), M)
+    w, V = eigh(np.diag(d), M)
+    v = V[:, -1] / V[np.argmax(np.abs(V[:, -1])), -1]
+    without = {}
+    for i in range(n):
+        dd = d.copy()
+        dd[i] = 0.0
+        without[names[i]] = float(eigh(np.diag(dd), M, eigvals_only=True)[-1])
+    Minv = np.linalg.inv(M)
+    return PoseBound(position=dict(zip(names, map(float, q), strict=True)), L_c=float(w[-1]),
+                     mode=dict(zip(names, v.tolist(), strict=True)),
+                     setting_joint=min(without, key=without.get), without=without,
+                     naive=dict(zip(names, (d / np.diag(M)).tolist(), strict=True)),
+                     felt=dict(zip(names, (d * np.diag(Minv)).tolist(), strict=True)))

@@ -15,7 +15,7 @@ from ...model.layout import VELOCITY
 from . import branch as B
 from . import collocation as col
 from . import shooting as SH
-from .system import PARAMETERS, ArmSystem, System, known_parameter, loop_system
+from .system import PARAMETERS, ArmSystem, System, known_parameter, loop_system, split_joint_key
 
 STARTS = ("hopf", "simulation")
 
@@ -29,14 +29,15 @@ def default_stop(param: str, start: str, settings: B.Settings, arm: bool = False
     until the branch passes :data:`STABLE_SIDE_R` on the stable side (where the fold lies below it), then stop;
     otherwise (and as the outer bound) +/- 20 % around the start. ``max_points`` stays a cap.
 
-    An arm (``arm``): five points past the first fold (its stable cycles beyond need not reach r = 1.01: the
-    two-link arm's fold again near r = 1.0014, where they lose stability by period doubling).
+    An arm (``arm``), in the common r or one joint's: five points past the first fold (its stable cycles beyond
+    need not reach r = 1.01: the two-link arm's fold again near r = 1.0014, where they lose stability by period
+    doubling).
 
     Settings that already carry bounds or a fold rule are returned unchanged.
     """
     if settings.bounds is not None or settings.stop_after_folds is not None:
         return settings
-    if param == "compensation.r" and start == "hopf" and arm:
+    if arm and split_joint_key(param)[0] == "compensation.r" and start == "hopf":  # the common r or a joint's
         settings.stop_after_folds = 1
         settings.points_after_fold = 5
     elif param == "compensation.r" and start == "hopf":
