@@ -144,3 +144,49 @@ def test_refusals(tmp_path):
                             output=tmp_path / "b.h5")
     with pytest.raises(UserError, match="--fold-curve"):
         api.fold_curve(TWO_LINK, second="observer.joints.elbow.q_ref", output=tmp_path / "f.h5")
+
+
+@pytest.mark.slow
+def test_the_fold_is_auto07ps(two_link):
+    """The two-link arm's fold by AUTO-07p (bifpy, the arm's field and Jacobian called back from AUTO's Fortran;
+    an optional peer, ``make bench-peers``): equilibrium to its Hopf point, then the cycles to the first fold.
+
+    The cycles are small (0.2 mrad at the fold) against their change of period, so AUTO needs small steps
+    (DS 1e-4, DSMAX 1e-3 in its norm): with the Table 5.2 bench's DSMAX 0.5 it jumps from the Hopf point to
+    r = 1.000885 in two steps and flags a fold there whose second multiplier is 1.86, not 1."""
+    pytest.importorskip("bifpy.auto")
+    from bifpy import auto
+    from bifpy.results import PointType
+
+    cfg, res = two_link
+    system = res.branch.system.with_value(0.99)
+    n = system.n
+
+    def func(state, par):
+        return system.field(np.asarray(state[:n], float), float(par[0]))
+
+    def jac(state, par):
+        y, v = np.asarray(state[:n], float), float(par[0])
+        dp = system.fd_step(v)
+        dfdp = (system.field(y, v + dp) - system.field(y, v - dp)) / (2 * dp)
+        return system.jacobian(y, v), np.column_stack([dfdp, np.zeros(n), np.zeros(n)])
+
+    def stpnt(state, par, t):
+        state[:n] = 0.0
+        par[0] = 0.99
+
+    base = dict(ndim=n, npar=12, ncol=4, iad=3, isp=2, ilp=1, itmx=9, itnw=7, nwtn=3, jac=1, iplt=0, epsl=1e-8,
+                epsu=1e-8, epss=1e-8, a0=0.0, a1=1e300, mxbf=0, iid=2, ntst=128)
+    eq = auto.run(func, stpnt, dict(base, ips=auto.IPS_EQUILIBRIUM, nmx=200, ds=1e-3, dsmin=1e-7, dsmax=5e-3,
+                                    rl0=0.9, rl1=1.2), icu=[1], jac=jac, stop=["HB1"])
+    hb = next(p for b in eq.branches for p in b.points if p.point_type == PointType.HOPF_BIFURCATION)
+    down = auto.restart(func, dict(base, ips=auto.IPS_PERIODIC_ORBIT, nmx=3000, ds=-1e-4, dsmin=1e-8, dsmax=1e-3,
+                                   rl0=0.9, rl1=1.2), hb, icu=[1, auto.PERIOD_INDEX],
+                        isw=auto.ISW_HOPF_TO_PERIODIC_ORBIT, source_ips=auto.IPS_EQUILIBRIUM, jac=jac, stop=["LP1"])
+    lp = next(p for b in down.branches for p in b.points if p.point_type == PointType.FOLD)
+    # AUTO writes 11 significant digits
+    assert float(hb.parameters[0]) == pytest.approx(res.hopf[0]["r"], abs=2e-9)
+    assert float(lp.parameters[0]) == pytest.approx(res.folds[0]["r"], abs=2e-10)
+    assert float(lp.periodic_orbit.period) == pytest.approx(res.folds[0]["period"], rel=1e-8)
+    mu = np.sort(np.abs(np.asarray(lp.floquet_multipliers, complex)))[::-1]
+    assert mu[0] == pytest.approx(1.0, abs=1e-2) and mu[1] == pytest.approx(1.0, abs=1e-2)  # a fold: two at 1

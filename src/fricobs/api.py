@@ -1042,7 +1042,7 @@ def _fold_curve(cfg, values, second, param, start, range_, steps, output, comman
                         "and --from")
     if steps < 1:
         raise UserError("--fold-steps must be at least 1")
-    conf = load(cfg, values, one_link="continue --fold-curve")
+    conf = load(cfg, values)
     if not smooth_loop(conf):
         raise UserError(f"{conf.source}: friction.model: the fold curve needs a smooth loop: the smooth friction "
                         "model (3.1) (friction.model: smooth and eps), or LuGre with compensation.law: smooth")
