@@ -25,7 +25,6 @@ from fricobs import api, config, engine
 from fricobs.analysis import arm_stability
 from fricobs.analysis.continuation import branch as B
 from fricobs.analysis.continuation import driver
-from fricobs.analysis.continuation import fold_curve as FC
 from fricobs.errors import UserError
 
 TWO_LINK = "configs/arm/two-link-smooth.yaml"
@@ -120,9 +119,12 @@ def test_a_stable_cycle_of_the_branch_is_the_simulated_attractor(two_link):
 
 
 @pytest.mark.slow
-def test_fold_curve_over_a_joint_gain_passes_through_the_branch_fold(two_link):
+def test_fold_curve_over_a_joint_gain_passes_through_the_branch_fold(two_link, tmp_path):
     cfg, res = two_link
-    curve = FC.follow(cfg, "observer.joints.elbow.L", (1100.0, 1300.0), steps=1)
+    out = api.fold_curve(TWO_LINK, second="observer.joints.elbow.L", range="1100:1300", steps=1,
+                         output=tmp_path / "fc.h5")  # fricobs continue --fold-curve, as the command calls it
+    curve = out.analysis
+    assert [row["observer.joints.elbow.L"] for row in out.to_dict()["fold_curve"]] == [1100.0, 1200.0, 1300.0]
     at = {f.second: f.r for f in curve.folds}
     assert at[1200.0] == pytest.approx(res.folds[0]["r"], abs=1e-9)
     # a larger elbow gain lowers the fold and the Hopf value (the one-link trend of Table 5.2)
