@@ -12,6 +12,7 @@ lists them with their descriptions; the first of each is its default):
   ``mode``, ``projection`` (also of several runs over each other); ``adaptation`` (:mod:`.adaptive`).
 * ``arm`` (:mod:`.arm`): ``joints``, ``joint-phase``, ``arm`` (a planar chain in its plane).
 * ``gain_map`` and ``lyapunov_regions`` (:mod:`.maps`): ``gain_map``, ``lyapunov``.
+* ``rest_set`` (:mod:`.rest_set`): ``rest_set`` (an arm's rest set, from ``equilibrium-set ARM -o``).
 * ``sweep`` (:mod:`.sweep`): ``bifurcation``, ``coexistence``.
 * ``branch`` (:mod:`.branch`): ``branch``.
 * ``fold_curve`` (:mod:`.fold_curve`): ``fold_curve``.
@@ -52,10 +53,12 @@ from .identify import plot_design, plot_friction_fit
 from .maps import plot_gain_map, plot_lyapunov
 from .registry import Kind, check_kind, default_kind, describe, kinds_for
 from .render import Plot, default_output, figure, plot, plot_many
+from .rest_set import plot_rest_set, rest_set_intervals
 from .simulation import plot_friction, plot_mode, plot_phase, plot_projection, plot_states, plot_torque
 from .sweep import CLASS_STYLE, plot_bifurcation, plot_coexistence
 
-# the imports of .branch, .identify, .maps, .simulation and .sweep above have registered their kinds
+# the imports of .adaptive, .arm, .branch, .fold_curve, .identify, .maps, .rest_set, .simulation and .sweep
+# above have registered their kinds
 KINDS: dict[str, tuple[str, ...]] = registry.by_file()  # figure kinds per result-file kind, default first
 ALL_KINDS: tuple[str, ...] = registry.all_kinds()
 DESCRIPTIONS: dict[str, str] = dict(registry.describe(list(ALL_KINDS)))
@@ -69,5 +72,5 @@ __all__ = [
     "plot_bifurcation", "plot_branch", "plot_coexistence", "plot_fold_curve", "plot_friction", "plot_gain_map",
     "plot_lyapunov",
     "plot_mode", "plot_phase", "plot_projection", "plot_states", "plot_torque", "plot_design", "plot_friction_fit",
-    "plot_arm_plane", "plot_joint_phase", "plot_joints", "plot_adaptation",
+    "plot_arm_plane", "plot_joint_phase", "plot_joints", "plot_adaptation", "plot_rest_set", "rest_set_intervals",
 ]

@@ -23,8 +23,8 @@ from .._files import write_files
 from ..errors import UserError
 
 # result-file kinds (root attribute ``kind``) that have figures, in listing order
-FILES = ("simulation", "arm", "gain_map", "lyapunov_regions", "sweep", "branch", "fold_curve", "identification",
-         "design")
+FILES = ("simulation", "arm", "gain_map", "rest_set", "lyapunov_regions", "sweep", "branch", "fold_curve",
+         "identification", "design")
 FORMATS = ("png", "pdf", "svg")
 DPI = 150
 
