@@ -8,10 +8,12 @@ and attribute names of the result files those runs wrote; the columns of the swe
 the states every block declares; the exit codes of :mod:`fricobs.errors` and the command line. Each
 name must appear in docs/ as inline code (`` `name` ``, also inside a longer span such as
 `` `{shape, tau}` `` or a table cell); a documented placeholder such as `` `<name>_final` `` or
-`` `x1.<joint>` `` stands for every name of that form.
+`` `x1.<joint>` `` stands for every name of that form, and an arm's joint names as the keys of its per-joint
+values (``equilibrium-set``'s ``{"shoulder": ..., "elbow": ...}``) are the placeholder `` `<joint>` ``.
 
 Where a name is stated matters: a command's JSON keys must be in its own section of
-docs/commands.md (its ``## `fricobs CMD ...` `` section) or, for nested keys, anywhere in docs/;
+docs/commands.md (its ``## `fricobs CMD ...` `` section) or, for nested keys, anywhere in docs/ (an arm's
+``equilibrium-set``: in its section too);
 result-file names in docs/hdf5.md; sweep-table columns in docs/sweeps.md; exit codes in the table of
 docs/commands.md; states in docs/model.md. A config key ``a.b.c`` must appear on a page that also
 names its section ``b`` (or as ``b.c`` or the full dotted key).
@@ -220,21 +222,23 @@ runner = CliRunner()
 # keys whose values are keyed by data, not by names of the contract: config keys (checked above), swept values
 DATA_KEYED = {"config", "sweep", "first", "axes", "values", "fold_curve", "hopf_curve", "rows", "runs"}
 BY_NAME = {"joints"}  # a mapping from joint names to objects of the contract
+JOINT = "<joint>"  # the placeholder docs/commands.md states for a key that is a joint's name (`{<joint>: value}`)
 
 
-def json_keys(obj, nested: bool = False):
+def json_keys(obj, nested: bool = False, joints=frozenset()):
     """``(key, nested)`` of every mapping in ``obj``, recursively (lists too), not inside :data:`DATA_KEYED`;
-    under :data:`BY_NAME` the objects' keys, not the names."""
+    under :data:`BY_NAME` the objects' keys, not the names. A key that is one of ``joints`` (the run's joint
+    names: an arm's per-joint values ``{<joint>: value}``) is given as the placeholder :data:`JOINT`."""
     if isinstance(obj, dict):
         for k, v in obj.items():
-            yield k, nested
+            yield (JOINT if k in joints else k), nested
             if k in BY_NAME and isinstance(v, dict):
-                yield from json_keys(list(v.values()), True)
+                yield from json_keys(list(v.values()), True, joints)
             elif k not in DATA_KEYED:
-                yield from json_keys(v, True)
+                yield from json_keys(v, True, joints)
     elif isinstance(obj, list):
         for v in obj:
-            yield from json_keys(v, nested)
+            yield from json_keys(v, nested, joints)
 
 
 class Runs:
@@ -243,16 +247,18 @@ class Runs:
     def __init__(self, folder: Path):
         self.folder = folder
         self.json: dict[str, list[dict]] = {}
+        self.joints: dict[str, set[str]] = {}  # per command, the joint names of its arms (keys of per-joint values)
         self.files: list[Path] = []
         self.tables: list[Path] = []
 
-    def __call__(self, command: str, *args: str, expect: int = 0) -> dict:
+    def __call__(self, command: str, *args: str, expect: int = 0, joints: tuple[str, ...] = ()) -> dict:
         result = runner.invoke(app, [command, *args, "--json"])
         if result.exception is not None and not isinstance(result.exception, SystemExit):
             raise result.exception
         assert result.exit_code == expect, (command, args, result.stdout, result.stderr)
         obj = json.loads(result.stdout)
         self.json.setdefault(command, []).append(obj)
+        self.joints.setdefault(command, set()).update(joints)
         return obj
 
     def out(self, name: str) -> str:
@@ -338,18 +344,25 @@ def long(tmp_path_factory):
     return run
 
 
-def check_json(run: Runs):
+def check_json(run: Runs, own_section: bool = False):
+    """Every key a command printed is in its section of docs/commands.md; a nested one there or anywhere in docs/
+    (``own_section``: there too). An arm's joint names as keys stand for the placeholder :data:`JOINT`."""
     problems = []
     for command, objects in run.json.items():
         section = Docs([command_section(command)])
-        top = {k for obj in objects for k, nested in json_keys(obj) if not nested}
-        inner = {k for obj in objects for k, nested in json_keys(obj) if nested} - top
+        joints = frozenset(run.joints.get(command, ()))
+        keys = [kn for obj in objects for kn in json_keys(obj, joints=joints)]
+        top = {k for k, nested in keys if not nested}
+        inner = {k for k, nested in keys if nested} - top
         if "error" in top:  # the error object is stated once, for every command
             top.discard("error")
         missing = section.missing(top) + [k for k in ALL_DOCS.missing(inner) if not section.states(k)]
+        if own_section:
+            missing = section.missing(top | inner)
         if missing:
-            problems.append(f"`fricobs {command} --json` prints keys its section of docs/commands.md (or, nested, "
-                            f"docs/) does not state: {missing}")
+            where = "" if own_section else " (or, nested, docs/)"
+            problems.append(f"`fricobs {command} --json` prints keys its section of docs/commands.md{where} does "
+                            f"not state: {missing}")
     assert not problems, "\n".join(problems)
 
 
@@ -427,6 +440,32 @@ def test_sweep_columns_of_an_arm_are_documented(long):
     check_tables(long)
 
 
+@pytest.fixture(scope="module")
+def arm_rest_set(tmp_path_factory):
+    """``equilibrium-set`` of the two-link arm with r = 0.8 at the elbow (about 2 s; a rest set with every key:
+    its map of two joints, a piece with rest states) and its file of kind ``rest_set``."""
+    run = Runs(tmp_path_factory.mktemp("reference-rest-set"))
+    cfg, under = str(CONFIGS / "arm" / "two-link.yaml"), "compensation.joints.elbow.r=0.8"
+    obj = run("equilibrium-set", cfg, "--set", under, "-o", run.out("rest-set.h5"),
+              joints=config.load(cfg, [under]).joint_names)
+    assert obj["map"] is not None and obj["pieces"][0]["at_rest"] > 0
+    return run
+
+
+@pytest.mark.slow  # an arm
+def test_json_keys_of_an_arms_rest_set_are_in_its_section(arm_rest_set):
+    (obj,) = arm_rest_set.json["equilibrium-set"]
+    keys = {k for k, _ in json_keys(obj, joints=frozenset(arm_rest_set.joints["equilibrium-set"]))}
+    assert JOINT in keys and not keys & {"shoulder", "elbow"}  # the per-joint values, keyed by the joints' names
+    assert {"extreme_states", "refinement_gain", "tested_error_min", "inside", "x1", "min"} <= keys  # nested ones
+    check_json(arm_rest_set, own_section=True)
+
+
+@pytest.mark.slow  # an arm
+def test_result_file_names_of_an_arms_rest_set_are_documented(arm_rest_set):
+    check_files(arm_rest_set)
+
+
 # ----------------------------------------------------------------------------------------------- the checks themselves
 def test_a_name_missing_from_the_docs_is_found():
     docs = Docs(["a `known` key, `{shape: warmup | sine, tau}`, `<name>_final` and `x1.<joint>`."])
@@ -434,6 +473,10 @@ def test_a_name_missing_from_the_docs_is_found():
     assert docs.missing(["unknown", "x2.elbow", "final"]) == ["final", "unknown", "x2.elbow"]
     assert list(json_keys({"a": {"b": [{"c": 1}]}, "config": {"d": 1}})) == [
         ("a", False), ("b", True), ("c", True), ("config", False)]
+    per_joint = {"a": {"elbow": {"min": 1}}, "b": [{"elbow": 2}], "elbow_final": 3}
+    assert list(json_keys(per_joint, joints=frozenset({"elbow"}))) == [
+        ("a", False), (JOINT, True), ("min", True), ("b", False), (JOINT, True), ("elbow_final", False)]
+    assert Docs(["per joint as `{<joint>: value}`"]).missing([JOINT, "elbow"]) == ["elbow"]
 
 
 def test_the_config_walk_finds_nested_keys():
