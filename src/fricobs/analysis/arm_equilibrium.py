@@ -475,8 +475,9 @@ class _Piece:
                 self.limited = True
                 break
             # widen the sides the set reaches, doubling their distance from the rest point
-            lo = np.where(faces[:, 0], d0 - 2.0 * (d0 - lo), lo)
-            hi = np.where(faces[:, 1], d0 + 2.0 * (hi - d0), hi)
+            low_face, high_face = faces.T  # per joint: the set reaches the box's lower, upper side
+            lo = np.where(low_face, d0 - 2.0 * (d0 - lo), lo)
+            hi = np.where(high_face, d0 + 2.0 * (hi - d0), hi)
             self.grown = grown + 1
         self.lo, self.hi = lo, hi
         parts = [first]

@@ -89,10 +89,10 @@ def _draw_map(ax, data: dict, iv: dict, unit: str) -> None:
             line(values[k], color="C3", ls="--", lw=1.0, gid=f"extreme-{joints[k]}-{side}",
                  label="each joint's extremes" if (k, side) == (0, "min") else None)
     at = np.vstack([iv["at_min"], iv["at_max"]])
-    ax.plot(at[:, 0], at[:, 1], "o", color="C3", ms=4, label="rest states at the extremes")
+    ax.plot(*at.T, "o", color="C3", ms=4, label="rest states at the extremes")
     rest = iv["rest_errors"]
     if len(rest) and np.any(rest != 0.0):
-        ax.plot(rest[:, 0], rest[:, 1], "D", color="k", mfc="none", ms=7, label=r"rest point(s) ($\hat{x}_2 = 0$)")
+        ax.plot(*rest.T, "D", color="k", mfc="none", ms=7, label=r"rest point(s) ($\hat{x}_2 = 0$)")
     at_rest = bool(iv["attrs"].get("contains_set_point", True))
     ax.plot([0.0], [0.0], "+", color="k", ms=12, mew=2.0, label="set point" + ("" if at_rest else " (not at rest)"))
     handles, _ = ax.get_legend_handles_labels()
