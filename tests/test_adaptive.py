@@ -112,8 +112,10 @@ def test_drift_validation_names_when_fs_falls_below_fc():
         load(ASYM_YAML, "friction.drift={shape: sine, tau: 40, Fs: 0.7, Fc: 1.0}")
     # within the run's time it holds: accepted (t_end 1 s, tau 100 s)
     load(FIG413_YAML, "friction.drift={shape: warmup, tau: 100, Fs: 0.5}", "simulation.t_end=1")
-    with pytest.raises(UserError, match="event treatment"):  # the continuous exact stick/slip: not yet
-        load(ASYM_YAML, "friction.drift={tau: 10}")
+    # the continuous exact stick/slip drifts too (tests/test_event_drift.py), but does not adapt yet
+    assert load(ASYM_YAML, "friction.drift={tau: 10}").friction.law == "event"
+    with pytest.raises(UserError, match="event treatment"):
+        load(ASYM_YAML, "friction.drift={tau: 10}", "compensation.adapt={}")
 
 
 # ----------------------------------------------------------------------------------- the adaptive law

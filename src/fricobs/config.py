@@ -815,6 +815,10 @@ class Config(_Section):
         extra = [b for b in blocks_of(self) if b not in THESIS_BLOCKS]
         drift = self.friction.drift
         if drift is not None and drift.shape == "table":
+            if self.friction.law == "event" and self.sampling is None:
+                raise ValueError("@friction.drift.shape: the event treatment's stick/slip mode machine drifts by "
+                                 "shape: warmup or sine; a table of measured levels runs with treatment: switch or "
+                                 "model: smooth (or a sampled-data loop, sampling:)")
             if self._joint_names:
                 raise ValueError("@friction.drift.shape: an arm's joints drift by shape: warmup or sine (a table of "
                                  "measured levels is modelled for the one-link loop)")
@@ -828,10 +832,14 @@ class Config(_Section):
         if "actuator.lag" in extra and self.sampling is not None:
             raise ValueError("@sampling: the sampled-data loop holds the controller's torque on the plant; it does "
                              "not compose the actuator lag (actuator.tau) yet")
-        if extra and self.friction.law == "event" and self.sampling is None:
-            raise ValueError(f"@friction.treatment: the event treatment's stick/slip mode machine covers the thesis's "
-                             f"loop; with {', '.join(extra)} use treatment: switch or model: smooth (a sampled-data "
-                             "loop, sampling:, runs it with every block)")
+        if self.friction.law == "event" and self.sampling is None:
+            # the continuous mode machine drifts the plant's levels in time (warm-up, sine); the other blocks add
+            # states or a compensation of their own that its phases do not carry
+            extra = [b for b in extra if b != "friction.drift"]
+            if extra:
+                raise ValueError(f"@friction.treatment: the event treatment's stick/slip mode machine covers the "
+                                 f"thesis's loop and a drifting friction; with {', '.join(extra)} use treatment: "
+                                 "switch or model: smooth (a sampled-data loop, sampling:, runs it with every block)")
         return self
 
     @property

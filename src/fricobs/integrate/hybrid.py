@@ -13,6 +13,13 @@ A mode machine (stick, and slip phases labelled by the signs of ``x2`` and
   level in its direction (located on the closed form; the compensation jump
   at ``xh = 0``, rule (4.2), is taken into account).
 
+A drifting friction (``friction.drift``, warm-up or sine) moves the plant's levels with time
+(:func:`fricobs.model.adaptive.drifted`): a slip phase integrates the field with the levels at each instant
+(its record's time origin set to the phase's start), the tests at ``x2 = 0`` use the levels at that instant,
+and a stick phase ends at the first instant ``|u(t)|`` exceeds the level ``Fs(t)`` in its direction, located
+in time (:func:`stick_exit_drifting`: the level may fall while ``u`` stays, so the exit is not bracketed on
+the path of ``xh`` alone). Without a drift every step is the fixed levels' own.
+
 Every phase runs in local time from 0, so phases far shorter than the
 resolution of the global time (the window between the ``xh`` and ``x2``
 crossings is ``|e| / |x2'|`` long, 1e-100 s when ``|e|`` is) are still
@@ -28,7 +35,7 @@ import numpy as np
 
 from .. import params as P
 from .._jit import jit
-from ..model import controller, loop
+from ..model import adaptive, controller, loop
 from ..model import friction as fr
 from ..model.kernels import slip_loop_model
 from ..modes import KERNEL_STICK as STICK
@@ -122,6 +129,75 @@ def stick_exit(x1, xh0, tau_max, p):
 
 
 @jit
+def _breaks_away_at(x1, xh, p, t):
+    """:func:`_breaks_away` with the plant's levels at the global time ``t`` (a drifting friction)."""
+    if p[P.DRIFT] != 0.0:  # u with the compensation's nominal levels, against the plant's level at t
+        u = _u_stick(x1, xh, p)
+        return abs(u) > fr.static_level(u, adaptive.drifted(t - p[P.T_ORIGIN], p))
+    return _breaks_away(x1, xh, p)
+
+
+@jit
+def _first_break_in_time(x1, xh0, a, b, p, t0, include_a, include_b):
+    """First local time in ``[a, b]`` (``a`` itself only if ``include_a``, ``b`` only if ``include_b``) at which
+    the stick phase that started at the global time ``t0`` with ``xh0`` breaks away under a drifting friction;
+    ``inf`` if it does not. Scanned on the union of two grids, :data:`STICK_SAMPLES` points equally spaced in
+    ``xh`` along its closed-form path (where ``xh`` moves fast) and equally spaced in time at most 1/64 of the
+    drift's time constant or period apart (where only the level moves), then bisected to the resolution of the
+    time."""
+    if include_a and _breaks_away_at(x1, _xh_stick(x1, xh0, a, p), p, t0 + a):
+        return a
+    xa, xb = _xh_stick(x1, xh0, a, p), _xh_stick(x1, xh0, b, p)
+    n_time = int(min(max(STICK_SAMPLES, math.ceil(64.0 * (b - a) / p[P.DRIFT_TAU])), 100_000))
+    grid = np.empty(STICK_SAMPLES + n_time)
+    for k in range(STICK_SAMPLES):
+        tau = _tau_of_xh(x1, xh0, xa + (xb - xa) * (k + 1) / STICK_SAMPLES, p) if xb != xa else b
+        grid[k] = min(max(tau, a), b) if math.isfinite(tau) else b
+    for k in range(n_time):
+        grid[STICK_SAMPLES + k] = a + (b - a) * (k + 1) / n_time
+    grid.sort()
+    prev = a
+    for k in range(grid.shape[0]):
+        cur = grid[k]
+        if cur <= prev:
+            continue
+        if cur >= b and not include_b:
+            break  # (the zero of xh at b belongs to the next piece)
+        if _breaks_away_at(x1, _xh_stick(x1, xh0, cur, p), p, t0 + cur):
+            lo, hi = prev, cur  # no break at lo, break at hi
+            for _ in range(200):
+                mid = 0.5 * (lo + hi)
+                if mid == lo or mid == hi:
+                    break
+                if _breaks_away_at(x1, _xh_stick(x1, xh0, mid, p), p, t0 + mid):
+                    hi = mid
+                else:
+                    lo = mid
+            return hi
+        prev = cur
+    return np.inf
+
+
+@jit
+def stick_exit_drifting(x1, xh0, tau_max, p, t0):
+    """:func:`stick_exit` under a drifting friction, for a stick phase starting at the global time ``t0``:
+    ``(duration, xh at its end)``, the duration ``inf`` beyond ``tau_max``. Where ``xh`` crosses zero the path
+    has two pieces, as in :func:`stick_exit`: the zero itself (rule (4.2)'s jump) starts the second."""
+    tau0 = _tau_of_xh(x1, xh0, 0.0, p) if xh0 != 0.0 else np.inf
+    if tau0 < tau_max:
+        tau = _first_break_in_time(x1, xh0, 0.0, tau0, p, t0, False, False)
+        if tau >= tau0:  # none before the zero: from the zero on, xh = 0 exactly there
+            if _breaks_away_at(x1, 0.0, p, t0 + tau0):
+                return tau0, 0.0
+            tau = _first_break_in_time(x1, xh0, tau0, tau_max, p, t0, False, True)
+    else:
+        tau = _first_break_in_time(x1, xh0, 0.0, tau_max, p, t0, False, True)
+    if not math.isfinite(tau):
+        return np.inf, _xh_stick(x1, xh0, tau_max, p)
+    return tau, _xh_stick(x1, xh0, tau, p)
+
+
+@jit
 def _put(ts, ys, ks, nout, t, y, kmode):
     ts = C.grow(ts, nout + 1)
     ys = C.grow(ys, nout + 1)
@@ -192,7 +268,7 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
     if where == START:  # the initial mode
         x1, x2, xh, e = loop.split(y, coords, p)
         if x2 == 0.0:
-            if _breaks_away(x1, xh, p):
+            if _breaks_away_at(x1, xh, p, t):
                 u = _u_stick(x1, xh, p)
                 sx = 1.0 if u > 0.0 else -1.0
                 mode = loop.slip_mode(sx, 1.0 if xh > 0.0 or (xh == 0.0 and x1 < 0.0) else -1.0)
@@ -228,7 +304,10 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
             if where == IN_STICK:
                 tau, xh_exit, kk = carry[F_TAU], carry[F_XH_EXIT], carry[F_KK]
             else:
-                tau, xh_exit = stick_exit(x1, xh, tau_max, p)
+                if p[P.DRIFT] != 0.0:
+                    tau, xh_exit = stick_exit_drifting(x1, xh, tau_max, p, t)
+                else:
+                    tau, xh_exit = stick_exit(x1, xh, tau_max, p)
                 kk = math.floor(t / dt_out) + 1.0 if dt_out > 0.0 else 0.0
             where = AT_BOUNDARY
             tau_stop = min(tau, tau_max)
@@ -294,7 +373,8 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
             for i in range(stats.shape[0]):
                 saved[i] = stats[i]
             status, tl, y_new, h_new, nout, ts, ys, k_ev = dopri5.integrate_in(
-                y_from, tl0, t_end - t, h, p, slip_loop_model(coords, mode), 0.0, rtol, atol, budget, dt_out, -t,
+                y_from, tl0, t_end - t, h, adaptive.at_time(p, t) if p[P.DRIFT] != 0.0 else p,
+                slip_loop_model(coords, mode), 0.0, rtol, atol, budget, dt_out, -t,
                 ev_kinds, ev_signs, ts, ys, nout, stats, prog, t, work, coef, g_work)
             if status != C.TOO_MANY_STEPS or budget == left:
                 break  # (the phase's whole budget spent: a failure, as without chunks)
@@ -355,7 +435,7 @@ def run(t_end, p, coords, rtol, atol, max_steps, dt_out, ts, ys, ks, nout, stats
             if coords == loop.ERROR:
                 xh = -e
             _state(x1, 0.0, xh, -xh, coords, y)
-            if _breaks_away(x1, xh, p):
+            if _breaks_away_at(x1, xh, p, t_new):
                 # slip on in the direction of u: a reversal, or (tangency) back to the side it came from
                 u = _u_stick(x1, xh, p)
                 sx_new = 1.0 if u > 0.0 else -1.0

@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit, kernel
-from ..params import DRIFT, E_ABSOLUTE, EVENT, SMOOTH, SWITCH
+from ..params import DRIFT, E_ABSOLUTE, EVENT, SMOOTH, SWITCH, T_ORIGIN
 from . import adaptive, arm, composed, loop, plant, testset
 
 # families: the length of the model tuple (at least 3: family, a, b)
@@ -187,8 +187,11 @@ def rhs(t, y, p, model, u, out):
         loop.smooth_field(y, p, model[1], out)
     elif len(model) == LOOP_SWITCH:
         loop.switch_field(y, p, model[1], out)
-    elif len(model) == LOOP_SLIP:
-        loop.slip_field(y, p, model[1], model[2], out)
+    elif len(model) == LOOP_SLIP:  # a slip phase of the event treatment, its plant's levels drifting or not
+        if p[DRIFT] != 0.0:
+            loop.slip_field_drifting(y, p, adaptive.drifted(t, p), model[1], model[2], out)
+        else:
+            loop.slip_field(y, p, model[1], model[2], out)
     elif len(model) == PLANT_SMOOTH:  # the plant alone, its friction drifting or not (the sampled-data loop)
         _plant_rows(t, y, p, model, u, out)
     elif len(model) == PLANT_SWITCH:
@@ -215,7 +218,7 @@ def jacobian(t, y, p, model, u, out):
     elif len(model) == LOOP_SWITCH:
         loop.jacobian(y, p, model[1], SWITCH, out)
     elif len(model) == LOOP_SLIP:
-        loop.jacobian(y, p, model[1], EVENT, out)
+        loop.jacobian(y, p, model[1], EVENT, out)  # (unused: the event treatment's phases are explicit)
     elif len(model) == PLANT_SMOOTH:
         _plant_jacobian_at(t, y, p, model, u, out)
     elif len(model) == PLANT_SWITCH:
@@ -292,6 +295,9 @@ def trajectory_torques(ts, ys, p, model, modes, out):
             uc, u, f, fc, d = loop.switch_torques(x1, x2, xh, e, p, coords)
         elif len(model) == LOOP_COMPOSED:
             uc, u, f, fc, u_command = composed.torques(ts[i], ys[i], p, model)
+        elif p[DRIFT] != 0.0:  # the event treatment's, the plant's levels at the row's time
+            uc, u, f, fc = loop.event_torques_drifting(ys[i], p, adaptive.drifted(ts[i] - p[T_ORIGIN], p), coords,
+                                                       modes[i])
         else:
             uc, u, f, fc = loop.event_torques(ys[i], p, coords, modes[i])
         out[i, 0] = uc

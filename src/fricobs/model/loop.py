@@ -392,6 +392,51 @@ def slip_field(y, p, coords, mode, out):
         out[2] = observer.rate(x1, x2, xh, p)
 
 
+@kernel
+def slip_torques_drifting(x1, x2, xh, e, p, q, coords, sx, sh):
+    """:func:`slip_torques` under a drifting friction: the plant's friction from ``q`` (the record with the
+    plant's levels at the time, :func:`fricobs.model.adaptive.drifted`), the compensation from ``p`` (its
+    nominal levels), so ``d = r fc - f`` is the plain difference (the curves are no longer one)."""
+    ox = fr.POS if sx > 0.0 else fr.NEG
+    oh = fr.POS if sh > 0.0 else fr.NEG
+    uc = controller.pd(x1, xh, p)
+    f = sx * fr.stribeck_branch(x2, q, ox, sx)
+    fc = sh * fr.stribeck_branch(xh, p, oh, sh)
+    return uc, uc + p[R] * fc, f, fc, p[R] * fc - f
+
+
+@kernel
+def slip_field_drifting(y, p, q, coords, mode, out):
+    """:func:`slip_field` under a drifting friction (``q``: the plant's levels at the time, see
+    :func:`slip_torques_drifting`); the observer's model keeps ``p``'s."""
+    sx, sh = mode_signs(mode)
+    x1, x2, xh, e = split(y, coords, p)
+    uc, u, f, fc, d = slip_torques_drifting(x1, x2, xh, e, p, q, coords, sx, sh)
+    Jm = p[J]
+    bp = q[(fr.POS if sx > 0.0 else fr.NEG) + B]
+    out[0] = x2
+    out[1] = (uc - bp * x2 + d) / Jm
+    if coords == ERROR:
+        bo = p[B_OBS]
+        out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
+    else:
+        out[2] = observer.rate(x1, x2, xh, p)
+
+
+@kernel
+def event_torques_drifting(y, p, q, coords, mode):
+    """:func:`event_torques` under a drifting friction (``q``: the plant's levels at the row's time): the
+    compensation and ``u`` from ``p``, the friction (in stick: ``u`` held up to the static level) from ``q``."""
+    x1, x2, xh, e = split(y, coords, p)
+    if mode > 0:
+        sx, sh = mode_signs(mode)
+        uc, u, f, fc, d = slip_torques_drifting(x1, x2, xh, e, p, q, coords, sx, sh)
+    else:
+        uc, fc, u = controller.torque(x1, xh, p)
+        f = fr.nonsmooth(u, 0.0, q)
+    return uc, u, f, fc
+
+
 @jit
 def rhs(y, p, coords, mode, out):
     """Dispatch: mode 0 is the continuous model (smooth or switch, by ``p[MODEL]``), 1..4 slip
