@@ -98,6 +98,12 @@ class ProcessPool:
         manager = getattr(self.pool, "_executor_manager_thread", None)
         if manager is not None:
             manager.join(5)
+            if not manager.is_alive():
+                # and a finished manager has nothing left to wake: drop it from the exit hook's list, whose
+                # write to its (by then closed) wakeup pipe still printed that traceback now and then
+                from concurrent.futures import process as futures_process
+
+                getattr(futures_process, "_threads_wakeups", {}).pop(manager, None)
 
 
 class Dask:
