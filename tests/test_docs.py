@@ -49,6 +49,8 @@ SKIP = {
     "make bench": "fricobs against scipy solve_ivp scripts, about 10 minutes",
     "make experiments": "the four virtual experiments, minutes; the quick study (--quick --only) runs below",
     "make adaptive": "the four questions of the adaptive study, minutes; tests/test_adaptive.py runs its quick form",
+    "make arm": "the four questions of the arm study (installs the urdf extra); CI runs it (.ci/run) and "
+                "tests/test_arm_study.py runs its quick form",
     ".venv/bin/dask scheduler --port 8786 &": "starts a Dask scheduler that runs until it is stopped",
     ".venv/bin/dask worker tcp://127.0.0.1:8786 --nworkers 2 --nthreads 1 &":
         "starts Dask workers that run until they are stopped",
