@@ -376,13 +376,10 @@ def slip_torques(x1, x2, xh, e, p, coords, sx, sh):
 
 
 @kernel
-def slip_field(y, p, coords, mode, out):
-    """Vector field of a slip phase (mode 1..4) of the event treatment."""
-    sx, sh = mode_signs(mode)
-    x1, x2, xh, e = split(y, coords, p)
-    uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
+def _slip_rates(x1, x2, xh, e, uc, d, bp, p, coords, out):
+    """The rates of a slip phase from its PD torque ``uc``, friction difference ``d`` and the plant's viscous
+    coefficient ``bp`` on the phase's side (the observer's model: ``p``'s)."""
     Jm = p[J]
-    bp = p[(fr.POS if sx > 0.0 else fr.NEG) + B]
     out[0] = x2
     out[1] = (uc - bp * x2 + d) / Jm
     if coords == ERROR:
@@ -390,6 +387,15 @@ def slip_field(y, p, coords, mode, out):
         out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
     else:
         out[2] = observer.rate(x1, x2, xh, p)
+
+
+@kernel
+def slip_field(y, p, coords, mode, out):
+    """Vector field of a slip phase (mode 1..4) of the event treatment."""
+    sx, sh = mode_signs(mode)
+    x1, x2, xh, e = split(y, coords, p)
+    uc, u, f, fc, d = slip_torques(x1, x2, xh, e, p, coords, sx, sh)
+    _slip_rates(x1, x2, xh, e, uc, d, p[(fr.POS if sx > 0.0 else fr.NEG) + B], p, coords, out)
 
 
 @kernel
@@ -412,15 +418,7 @@ def slip_field_drifting(y, p, q, coords, mode, out):
     sx, sh = mode_signs(mode)
     x1, x2, xh, e = split(y, coords, p)
     uc, u, f, fc, d = slip_torques_drifting(x1, x2, xh, e, p, q, coords, sx, sh)
-    Jm = p[J]
-    bp = q[(fr.POS if sx > 0.0 else fr.NEG) + B]
-    out[0] = x2
-    out[1] = (uc - bp * x2 + d) / Jm
-    if coords == ERROR:
-        bo = p[B_OBS]
-        out[2] = ((bo - bp) * x2 - (p[L] * Jm + bo) * e + d) / Jm
-    else:
-        out[2] = observer.rate(x1, x2, xh, p)
+    _slip_rates(x1, x2, xh, e, uc, d, q[(fr.POS if sx > 0.0 else fr.NEG) + B], p, coords, out)
 
 
 @kernel

@@ -18,7 +18,6 @@ runs with ``fricobs simulate`` or ``fricobs sweep``); this module runs them, mea
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,14 +26,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .. import __version__, config, experiment, plots, results
-from .._files import write_files
 from .._format import fmt
 from ..analysis import critical_gain as cg
 from ..params import ADAPT_DEAD as P_DEAD
 from ..params import ADAPT_LP as P_LP
 from ..params import from_config
 from .common import questions_main
-from .report import rel
+from .report import Answer, run_questions
 from .report import table as _table
 
 COMMAND = "python -m fricobs.studies.adaptive"
@@ -129,13 +127,6 @@ HEADER = ["run", "engine's class", "max abs x1, tail [rad]", "peak to peak [rad]
           f"within {BAND:g} rad from", "theta.Fs, theta.Fc at the end", "max r theta Fs / Fs(t)"]
 
 
-@dataclass
-class Answer:
-    name: str
-    question: str
-    answer: str
-    evidence: list[str]
-    figures: list[Path]
 
 
 def warmup(out: Path, quick: bool) -> Answer:
@@ -288,29 +279,12 @@ def design(out: Path, quick: bool) -> Answer:
 STUDIES = {"warmup": warmup, "gains": gains, "noise": noise, "design": design}
 
 
-def markdown(answers: list[Answer], out: Path, seconds: float, quick: bool) -> str:
-    lines = ["# Drifting friction and adaptive compensation", "",
-             f"Written by `{COMMAND} --out {out.as_posix()}{' --quick' if quick else ''}` (fricobs {__version__}) in "
-             f"{fmt(seconds, 3)} s. The configs are in `configs/adaptive/`; the law and its derivation in "
-             "`docs/adaptive.md`.", "", "| question | answer | evidence |", "|---|---|---|"]
-    for a in answers:
-        lines.append(f"| {a.question} | {a.answer} | [{a.name}](#{a.name}) |")
-    for a in answers:
-        lines += ["", f"## {a.name}", "", a.question, "", a.answer, "", *a.evidence, ""]
-        lines += [f"![{p.stem}]({rel(p, out)})" for p in a.figures]
-    return "\n".join(lines) + "\n"
+TITLE = "Drifting friction and adaptive compensation"
+ABOUT = "The configs are in `configs/adaptive/`; the law and its derivation in `docs/adaptive.md`."
 
 
 def run_all(out: Path, quick: bool = False, names=NAMES, progress=print) -> Path:
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    answers = []
-    for name in names:
-        progress(f"{name} ...")
-        answers.append(STUDIES[name](out, quick))
-    path = out / "REPORT.md"
-    write_files({path: markdown(answers, out, time.perf_counter() - t0, quick)})
-    return path
+    return run_questions(STUDIES, names, out, quick, progress, TITLE, COMMAND, ABOUT)
 
 
 def main(argv: list[str] | None = None) -> int:

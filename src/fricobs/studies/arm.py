@@ -18,20 +18,17 @@ the optional extra ``fricobs[urdf]`` (pinocchio), which ``make arm`` installs.
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import __version__, api, config, experiment, plots
-from .._files import write_files
+from .. import api, config, experiment, plots
 from .._format import fmt
 from ..analysis import arm_gain, equilibria
 from ..model import rigid, robot
 from .common import questions_main
-from .report import rel
+from .report import Answer, run_questions
 from .report import table as _table
 
 COMMAND = "python -m fricobs.studies.arm"
@@ -41,13 +38,6 @@ MARGIN = 1.1  # the gains of the "rule" runs: 1.1 times each bound
 SETTLED = 1e-6  # rad: a joint is on its set point when its final error is below this
 
 
-@dataclass
-class Answer:
-    name: str
-    question: str
-    answer: str
-    evidence: list[str]
-    figures: list[Path]
 
 
 def config_dir() -> Path:
@@ -320,29 +310,12 @@ def six(out: Path, quick: bool) -> Answer:
 STUDIES = {"rule": rule, "rest": rest, "hunt": hunt, "six": six}
 
 
-def markdown(answers: list[Answer], out: Path, seconds: float, quick: bool) -> str:
-    lines = ["# Arms of several joints: the design rule", "",
-             f"Written by `{COMMAND} --out {out.as_posix()}{' --quick' if quick else ''}` (fricobs {__version__}) in "
-             f"{fmt(seconds, 3)} s. The configs are in `configs/arm/`; the derivations in `docs/arms.md`.", "",
-             "| question | answer | evidence |", "|---|---|---|"]
-    for a in answers:
-        lines.append(f"| {a.question} | {a.answer} | [{a.name}](#{a.name}) |")
-    for a in answers:
-        lines += ["", f"## {a.name}", "", a.question, "", a.answer, "", *a.evidence, ""]
-        lines += [f"![{p.stem}]({rel(p, out)})" for p in a.figures]
-    return "\n".join(lines) + "\n"
+TITLE = "Arms of several joints: the design rule"
+ABOUT = "The configs are in `configs/arm/`; the derivations in `docs/arms.md`."
 
 
 def run_all(out: Path, quick: bool = False, names=NAMES, progress=print) -> Path:
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    answers = []
-    for name in names:
-        progress(f"{name} ...")
-        answers.append(STUDIES[name](out, quick))
-    path = out / "REPORT.md"
-    write_files({path: markdown(answers, out, time.perf_counter() - t0, quick)})
-    return path
+    return run_questions(STUDIES, names, out, quick, progress, TITLE, COMMAND, ABOUT)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -8,6 +8,7 @@ experiment | agree?.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -93,4 +94,50 @@ def write(sections: list[Section], out: Path, seconds: float, quick: bool) -> Pa
     """Write ``out/REPORT.md``; returns its path."""
     path = Path(out) / "REPORT.md"
     path.write_text(markdown(sections, Path(out), seconds, quick))
+    return path
+
+
+# ----------------------------------------------------------------- studies of questions (make adaptive, make arm)
+
+
+@dataclass
+class Answer:
+    """One question of a study of questions: its answer (a sentence with the numbers), the Markdown lines of
+    its evidence and its figures."""
+
+    name: str
+    question: str
+    answer: str
+    evidence: list[str]
+    figures: list[Path]
+
+
+def questions_markdown(title: str, command: str, about: str, answers: list[Answer], out: Path, seconds: float,
+                       quick: bool) -> str:
+    """A study's REPORT.md: how it was written, the question | answer | evidence table, one section per answer."""
+    lines = [f"# {title}", "",
+             f"Written by `{command} --out {out.as_posix()}{' --quick' if quick else ''}` (fricobs {__version__}) in "
+             f"{fmt(seconds, 3)} s. {about}", "", "| question | answer | evidence |", "|---|---|---|"]
+    for a in answers:
+        lines.append(f"| {a.question} | {a.answer} | [{a.name}](#{a.name}) |")
+    for a in answers:
+        lines += ["", f"## {a.name}", "", a.question, "", a.answer, "", *a.evidence, ""]
+        lines += [f"![{p.stem}]({rel(p, out)})" for p in a.figures]
+    return "\n".join(lines) + "\n"
+
+
+def run_questions(studies: dict, names, out: Path, quick: bool, progress, title: str, command: str,
+                  about: str) -> Path:
+    """Answer the questions ``names`` (each ``studies[name](out, quick) -> Answer``) and write ``out/REPORT.md``
+    (:func:`questions_markdown`); returns its path."""
+    from .._files import write_files
+
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    answers = []
+    for name in names:
+        progress(f"{name} ...")
+        answers.append(studies[name](out, quick))
+    path = out / "REPORT.md"
+    write_files({path: questions_markdown(title, command, about, answers, out, time.perf_counter() - t0, quick)})
     return path
