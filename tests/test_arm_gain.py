@@ -94,6 +94,9 @@ def test_bound_at_a_pose_and_the_joint_that_sets_it():
     bound is linear in the d_i: leaving out a joint with d_i = 0 changes nothing."""
     cfg = config.load(TWO_LINK)
     res = arm_gain.critical_gain(cfg)
+    # the command's set_point is the bound at q_ref (the two-link arm's: 988 1/s, below the 1083 of its range)
+    assert res.set_point == arm_gain.bound_at(cfg, cfg.q_ref()).as_dict()
+    assert res.set_point["L_c"] < res.L_c and res.set_point["setting_joint"] == "elbow"
     at = arm_gain.bound_at(cfg, [res.worst_position[n] for n in cfg.joint_names])
     assert at.L_c == pytest.approx(res.L_c, rel=1e-12)
     assert at.setting_joint == min(at.without, key=at.without.get)

@@ -201,6 +201,10 @@ def arm_gain_table(res, cfg) -> None:
               f"position); the config's smallest L = {fmt(res.L)}, margin {res.margin:+.4g} 1/s")
     out.print(f"naive rule (3.13) per joint: {'met' if res.meets_naive else 'not met'}; the sufficient condition "
               f"sym(M L) - D > 0 with the config's gains: smallest eigenvalue {res.weakest_eigenvalue:.4g}")
+    if res.set_point:
+        sp = res.set_point
+        out.print(escape(f"at the set point q_ref: L_c = {sp['L_c']:.6g} 1/s, set by joint {sp['setting_joint']} "
+                         f"(without its friction {sp['without'][sp['setting_joint']]:.4g} 1/s)"))
     colour = "green" if res.observer_error_stable else "yellow"
     out.print(f"[{colour}]{escape(res.verdict)}[/]")
 

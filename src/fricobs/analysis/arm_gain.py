@@ -66,6 +66,7 @@ class ArmCriticalGain:
     grid: str = ""
     model: str = ""
     verdict: str = ""
+    set_point: dict = field(default_factory=dict)  # the bound at the set point q_ref and the joint that sets it
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -149,7 +150,8 @@ def critical_gain(cfg, points: int = 13) -> ArmCriticalGain:
         meets_naive=meets_naive, d=dict(zip(names, d.tolist(), strict=True)),
         worst_position=dict(zip(names, worst_q.tolist(), strict=True)),
         weakest_position=dict(zip(names, weakest_q.tolist(), strict=True)), weakest_eigenvalue=weakest,
-        positions=len(qs), grid=grid, model=cfg.friction.label)
+        positions=len(qs), grid=grid, model=cfg.friction.label,
+        set_point=bound_at(cfg, cfg.q_ref()).as_dict())
     if stable:
         res.verdict = ("sym(M L) - D > 0 at every position: the observer error decays near rest wherever the arm "
                        "is (a sufficient condition)")

@@ -300,7 +300,9 @@ def six(out: Path, quick: bool) -> Answer:
               f"1/s, below what it needs: the light flange feels 1/(M^-1)_ii when the wrist moves. Over the "
               f"robot's whole range the bound is {fmt(g.L_c, 5)} 1/s ({g.grid}).")
     evidence = ["`fricobs critical-gain configs/arm/six-axis.yaml` (the whole range) and, at the home pose, "
-                "`fricobs.analysis.arm_gain.bound_at` (docs/arms.md):", "",
+                "`fricobs critical-gain configs/arm/six-axis.yaml --set 'controller.q_ref=[0,0,0,0,0,0]' --json | "
+                "jq .set_point` (the bound at the set point, `fricobs.analysis.arm_gain.bound_at`; docs/arms.md):",
+                "",
                 *_table(["joint", "one-joint rule d/M_ii [1/s]", "d (M^-1)_ii [1/s]", "critical mode",
                          "L_c without its friction [1/s]", "configured L [1/s]"], rows)]
     return Answer("six", "A six-joint URDF robot at its home pose: which joint sets its critical gain?", answer,
