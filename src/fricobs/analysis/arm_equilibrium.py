@@ -109,6 +109,7 @@ import numpy as np
 from .. import params as P
 from ..errors import UserError
 from ..model import rigid, robot
+from .arm_gain import joint_values
 
 GRID_POINTS = 12_000
 """Positions of the fine grid around one rest point (module docstring, 'Computation')."""
@@ -310,13 +311,7 @@ class Rest:
     # ------------------------------------------------------------------ rest points (xh = 0)
     def _positions(self):
         """Positions of every joint (the root's too: gravity depends on it) over their ranges."""
-        ch = self.chain
-        ranges = []
-        for i in range(self.n):
-            lo, hi = ch.lower[i], ch.upper[i]
-            if not np.isfinite(lo) or not np.isfinite(hi):
-                lo, hi = (-np.pi, np.pi) if ch.kind[i] == rigid.REVOLUTE else (0.0, 0.0)
-            ranges.append(np.linspace(lo, hi, POSITION_GRID) if hi > lo else np.array([lo]))
+        ranges = [joint_values(self.chain, i, POSITION_GRID) for i in range(self.n)]
         total = int(np.prod([len(r) for r in ranges]))
         if total <= MAX_POSITIONS:
             return np.array(list(itertools.product(*ranges)))

@@ -72,6 +72,15 @@ class ArmCriticalGain:
         return asdict(self)
 
 
+def joint_values(chain: rigid.Chain, i: int, points: int) -> np.ndarray:
+    """``points`` equally spaced values of joint ``i`` over its range (a URDF's ``<limit>``, else ``[-pi, pi]``
+    for a revolute joint and 0 for a prismatic one); one value where the range is a point."""
+    lo, hi = chain.lower[i], chain.upper[i]
+    if not np.isfinite(lo) or not np.isfinite(hi):
+        lo, hi = (-np.pi, np.pi) if chain.kind[i] == rigid.REVOLUTE else (0.0, 0.0)
+    return np.linspace(lo, hi, points) if hi > lo else np.array([lo])
+
+
 def positions(chain: rigid.Chain, points: int = 13, max_grid: int = MAX_GRID) -> tuple[np.ndarray, str]:
     """The positions the bound is taken over (module docstring) and a sentence saying which."""
     n = chain.n
@@ -80,10 +89,7 @@ def positions(chain: rigid.Chain, points: int = 13, max_grid: int = MAX_GRID) ->
         if chain.parent[i] < 0:
             ranges.append(np.zeros(1))
             continue
-        lo, hi = chain.lower[i], chain.upper[i]
-        if not np.isfinite(lo) or not np.isfinite(hi):
-            lo, hi = (-np.pi, np.pi) if chain.kind[i] == rigid.REVOLUTE else (0.0, 0.0)
-        ranges.append(np.linspace(lo, hi, points) if hi > lo else np.array([lo]))
+        ranges.append(joint_values(chain, i, points))
     total = int(np.prod([len(r) for r in ranges]))
     if total <= max_grid:
         return np.array(list(product(*ranges))), f"a grid of {total} positions ({points} per moving joint)"
